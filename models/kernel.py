@@ -1,0 +1,257 @@
+"""Compiled fixed-step integrator of the SAS plant (classical RK4 with substeps, numba).
+
+Layout of the flat parameter vector (``pack_plant``) is fixed by the ``P_*`` indices below. Inputs (coil
+current, external torque) are given per channel in one of three sampling modes, so that the integrator
+evaluates them exactly at every RK4 stage instead of guessing between samples:
+
+* ``HOLD``   value k holds on [t_k, t_k+1): piecewise constant, switching only at output instants, which
+             are step boundaries, so a current step never falls inside an integration step (a naive
+             evaluation of a step inside a step makes the error first order in the step size);
+* ``LINEAR`` linear between output samples;
+* ``FINE``   samples on the stage grid, 2 * substeps per output interval (t_k + j h / 2), for inputs the
+             caller has resampled itself (band-limited interpolation of a multisine, for example).
+
+The damper's hysteresis state is integrated in the same RK4 step as the mechanics. n = 1 is special-cased
+because (BW-2) then needs no ``pow``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from models.elements import BoucWenDamper, DahlDamper, LuGreDamper
+
+HOLD, LINEAR, FINE = 0, 1, 2
+KIND_BOUC_WEN, KIND_LUGRE = 0, 1
+
+(P_J, P_K1, P_C1, P_C2, P_A1, P_A2, P_KIND, P_GAMMA, P_BETA, P_DELTA, P_N, P_SIG0, P_SIG1, P_FC, P_FS,
+ P_VS, P_SEXP, P_K3, P_T0, P_FCOUL, P_VEPS, P_TAU, P_CQ, P_AQ) = range(24)
+N_PARAMS = 24
+
+# A state beyond these magnitudes has diverged; comparisons are also False for NaN.
+_THETA_LIMIT = 1e6
+_H_LIMIT = 1e12
+
+# Fast-math flags that are worth 1.7x here (mostly "arcp" and "contract") and keep results reproducible:
+# no "reassoc" (it lets each compiled context reorder sums differently, so a batched run would differ
+# from a single one in the last bits), no "nnan"/"ninf" (the divergence checks must still see NaN, inf).
+_FAST = {"contract", "nsz", "arcp", "afn"}
+
+
+def pack_plant(plant) -> np.ndarray:
+    """Flat float64 parameter vector of an :class:`models.plant.SASPlant` for the kernels."""
+    p = np.zeros(N_PARAMS)
+    d = plant.damper
+    e = plant.extensions
+    p[P_J] = plant.J_kgm2
+    p[P_K1] = plant.k1_nm_per_rad
+    if isinstance(d, BoucWenDamper):
+        p[P_KIND] = KIND_BOUC_WEN
+        p[[P_C1, P_C2, P_A1, P_A2]] = d.c1, d.c2, d.alpha1, d.alpha2
+        p[[P_GAMMA, P_BETA, P_DELTA, P_N]] = d.gamma, d.beta, d.delta, d.n
+    elif isinstance(d, DahlDamper):
+        # (D-2) is Bouc-Wen with n = 1, gamma = delta = rho, beta = 0.
+        p[P_KIND] = KIND_BOUC_WEN
+        p[[P_C1, P_C2, P_A1, P_A2]] = d.k_x, 0.0, d.k_wa, d.k_wb
+        p[[P_GAMMA, P_BETA, P_DELTA, P_N]] = d.rho, 0.0, d.rho, 1.0
+    elif isinstance(d, LuGreDamper):
+        p[P_KIND] = KIND_LUGRE
+        p[[P_C1, P_C2, P_A1, P_A2]] = d.c1, d.c2, d.alpha1, d.alpha2
+        p[[P_SIG0, P_SIG1, P_FC, P_FS, P_VS, P_SEXP]] = (
+            d.sigma0, d.sigma1, d.f_coulomb, d.f_static, d.v_stribeck, d.stribeck_exponent)
+    else:  # pragma: no cover - SASPlant validates the type
+        raise TypeError(type(d))
+    p[P_K3] = e.cubic_stiffness_nm_per_rad3
+    p[P_T0] = e.torque_offset_nm
+    p[P_FCOUL] = e.coulomb_friction_nm
+    p[P_VEPS] = e.coulomb_velocity_eps_rad_s
+    p[P_TAU] = e.current_lag_s
+    p[P_CQ] = e.c_quadratic
+    p[P_AQ] = e.alpha_quadratic
+    return p
+
+
+@njit(inline="always", fastmath=_FAST)
+def _unpack(p):
+    """Parameters as a tuple of scalars, with J replaced by 1/J: divisions sit on the RK4 stages'
+    dependency chain, multiplications are several times shorter. Scalars (not array loads) also let the
+    compiler keep them in registers, since stores to the output arrays could alias ``p``."""
+    return (1.0 / p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14],
+            p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23])
+
+
+@njit(inline="always", fastmath=_FAST)
+def _input(u, mode, k, j, two_s):
+    if mode == HOLD:
+        return u[k]
+    if mode == LINEAR:
+        return u[k] + (j / two_s) * (u[k + 1] - u[k])
+    return u[k * two_s + j]
+
+
+@njit(inline="always", fastmath=_FAST)
+def _rates(p, th, om, h, ie, i_cmd, tin):
+    """Returns (theta', omega', h', i_eff', damper torque)."""
+    tau = p[P_TAU]
+    if tau > 0.0:
+        i = ie
+        die = (i_cmd - ie) / tau
+    else:
+        i = i_cmd
+        die = 0.0
+    c = p[P_C1] + i * (p[P_C2] + p[P_CQ] * i)
+    a = p[P_A1] + i * (p[P_A2] + p[P_AQ] * i)
+    av = abs(om)
+    if p[P_KIND] == KIND_BOUC_WEN:
+        n = p[P_N]
+        if n == 1.0:
+            dh = p[P_DELTA] * om - p[P_GAMMA] * av * h - p[P_BETA] * om * abs(h)
+        else:
+            ah = abs(h)
+            dh = p[P_DELTA] * om - p[P_GAMMA] * av * h * ah ** (n - 1.0) - p[P_BETA] * om * ah**n
+        hyst = h
+    else:
+        g = p[P_FC] + (p[P_FS] - p[P_FC]) * np.exp(-(av / p[P_VS]) ** p[P_SEXP])
+        dh = om - p[P_SIG0] * av * h / g
+        hyst = p[P_SIG0] * h + p[P_SIG1] * dh
+    td = c * om + a * hyst
+    spring = p[P_K1] * th + p[P_K3] * th * th * th
+    fric = 0.0
+    if p[P_FCOUL] != 0.0:
+        fric = p[P_FCOUL] * np.tanh(om / p[P_VEPS])
+    dom = (tin + p[P_T0] - spring - td - fric) * p[P_J]  # p[P_J] holds 1/J, see _unpack
+    return om, dom, dh, die, td
+
+
+@njit(inline="always", fastmath=_FAST)
+def _rk4_from(p, th, om, h, ie, a0, b0, c0, d0, h_step, i2, i3, t2, t3):
+    """One RK4 step whose first-stage rates (a0, b0, c0, d0) are already known."""
+    hh = 0.5 * h_step
+    a1, b1, c1, d1, _ = _rates(p, th + hh * a0, om + hh * b0, h + hh * c0, ie + hh * d0, i2, t2)
+    a2, b2, c2, d2, _ = _rates(p, th + hh * a1, om + hh * b1, h + hh * c1, ie + hh * d1, i2, t2)
+    a3, b3, c3, d3, _ = _rates(p, th + h_step * a2, om + h_step * b2, h + h_step * c2, ie + h_step * d2, i3, t3)
+    s = h_step / 6.0
+    th = th + s * (a0 + 2.0 * a1 + 2.0 * a2 + a3)
+    om = om + s * (b0 + 2.0 * b1 + 2.0 * b2 + b3)
+    h = h + s * (c0 + 2.0 * c1 + 2.0 * c2 + c3)
+    ie = ie + s * (d0 + 2.0 * d1 + 2.0 * d2 + d3)
+    return th, om, h, ie
+
+
+@njit(inline="always", fastmath=_FAST)
+def _rk4(p, th, om, h, ie, h_step, i1, i2, i3, t1, t2, t3):
+    a0, b0, c0, d0, _ = _rates(p, th, om, h, ie, i1, t1)
+    return _rk4_from(p, th, om, h, ie, a0, b0, c0, d0, h_step, i2, i3, t2, t3)
+
+
+@njit(cache=True, fastmath=_FAST)
+def simulate_one(p, x0, cur, cur_mode, tin, tin_mode, n_out, substeps, dt, out_x, out_td):
+    """Integrate one trajectory; writes ``out_x`` (n_out, 4) and ``out_td`` (n_out,).
+
+    Returns -1 on success, or the first output index at which the state diverged (the rest is NaN).
+    The damper torque at t_k is the first RK4 stage of interval k (input from the right, as the loop
+    sees it), so it costs no extra evaluation.
+    """
+    two_s = 2 * substeps
+    h_step = dt / substeps
+    p = _unpack(p)
+    lag = p[P_TAU] > 0.0
+    th, om, h, ie = x0[0], x0[1], x0[2], x0[3]
+    for k in range(n_out - 1):
+        for s in range(substeps):
+            j = 2 * s
+            i1 = _input(cur, cur_mode, k, j, two_s)
+            t1 = _input(tin, tin_mode, k, j, two_s)
+            if not lag:
+                ie = i1
+            a0, b0, c0, d0, td = _rates(p, th, om, h, ie, i1, t1)
+            if s == 0:
+                out_x[k, 0], out_x[k, 1], out_x[k, 2], out_x[k, 3] = th, om, h, ie
+                out_td[k] = td
+            i2 = _input(cur, cur_mode, k, j + 1, two_s)
+            i3 = _input(cur, cur_mode, k, j + 2, two_s)
+            t2 = _input(tin, tin_mode, k, j + 1, two_s)
+            t3 = _input(tin, tin_mode, k, j + 2, two_s)
+            th, om, h, ie = _rk4_from(p, th, om, h, ie, a0, b0, c0, d0, h_step, i2, i3, t2, t3)
+        if not (abs(th) < _THETA_LIMIT and abs(h) < _H_LIMIT and abs(om) < _THETA_LIMIT * 1e3):
+            for m in range(k + 1, n_out):
+                for q in range(4):
+                    out_x[m, q] = np.nan
+                out_td[m] = np.nan
+            return k + 1
+    # The last sample has no interval after it: use the input at the end of the last interval.
+    k = n_out - 1
+    i_end = _input(cur, cur_mode, k - 1, two_s, two_s)
+    t_end = _input(tin, tin_mode, k - 1, two_s, two_s)
+    if not lag:
+        ie = i_end
+    out_x[k, 0], out_x[k, 1], out_x[k, 2], out_x[k, 3] = th, om, h, ie
+    out_td[k] = _rates(p, th, om, h, ie, i_end, t_end)[4]
+    return -1
+
+
+@njit(cache=True, parallel=True, fastmath=_FAST)
+def simulate_batch(params, x0, cur, cur_mode, tin, tin_mode, n_out, substeps, dt, out_x, out_td, status):
+    """Integrate B trajectories in parallel. ``params`` (B, P), ``x0`` (B, 4); ``cur`` and ``tin`` have 1 or
+    B rows (one row is shared by all). Writes ``out_x`` (B, n_out, 4), ``out_td`` (B, n_out), ``status`` (B,)."""
+    n_b = params.shape[0]
+    for b in prange(n_b):
+        # b - b, not 0: prange's index is unsigned and mixing it with a signed 0 would type it as float.
+        rc = b if cur.shape[0] > 1 else b - b
+        rt = b if tin.shape[0] > 1 else b - b
+        status[b] = simulate_one(params[b], x0[b], cur[rc], cur_mode, tin[rt], tin_mode, n_out, substeps, dt,
+                                 out_x[b], out_td[b])
+
+
+@njit(cache=True, fastmath=_FAST)
+def advance_hold(p, x, i_cmd, tin, dt, substeps):
+    """Advance the state ``x`` (4,) in place by one period ``dt`` with held inputs; returns the damper
+    torque at the new state. This is the simulated backend's tick."""
+    h_step = dt / substeps
+    p = _unpack(p)
+    th, om, h, ie = x[0], x[1], x[2], x[3]
+    for _ in range(substeps):
+        th, om, h, ie = _rk4(p, th, om, h, ie, h_step, i_cmd, i_cmd, i_cmd, tin, tin, tin)
+    if p[P_TAU] <= 0.0:
+        ie = i_cmd
+    x[0], x[1], x[2], x[3] = th, om, h, ie
+    return _rates(p, th, om, h, ie, i_cmd, tin)[4]
+
+
+@njit(cache=True, fastmath=_FAST)
+def element_one(p, h0, vel, cur, cur_mode, n_out, substeps, dt, out_h, out_td):
+    """Integrate the damper element alone under an imposed velocity (a test bench, the paper's "static"
+    case). ``vel`` is on the stage grid (FINE); ``cur`` in ``cur_mode``. Writes the hysteresis state and the
+    damper torque at the output samples; returns -1 or the first diverged index."""
+    two_s = 2 * substeps
+    p = _unpack(p)
+    h_step = dt / substeps
+    h = h0
+    for k in range(n_out - 1):
+        for s in range(substeps):
+            j = 2 * s
+            v1 = vel[k * two_s + j]
+            v2 = vel[k * two_s + j + 1]
+            v3 = vel[k * two_s + j + 2]
+            i1 = _input(cur, cur_mode, k, j, two_s)
+            i2 = _input(cur, cur_mode, k, j + 1, two_s)
+            i3 = _input(cur, cur_mode, k, j + 2, two_s)
+            r0 = _rates(p, 0.0, v1, h, i1, i1, 0.0)
+            if s == 0:
+                out_h[k] = h
+                out_td[k] = r0[4]
+            r1 = _rates(p, 0.0, v2, h + 0.5 * h_step * r0[2], i2, i2, 0.0)
+            r2 = _rates(p, 0.0, v2, h + 0.5 * h_step * r1[2], i2, i2, 0.0)
+            r3 = _rates(p, 0.0, v3, h + h_step * r2[2], i3, i3, 0.0)
+            h = h + h_step / 6.0 * (r0[2] + 2.0 * r1[2] + 2.0 * r2[2] + r3[2])
+        if not abs(h) < _H_LIMIT:
+            for m in range(k + 1, n_out):
+                out_h[m] = np.nan
+                out_td[m] = np.nan
+            return k + 1
+    k = n_out - 1
+    i_end = _input(cur, cur_mode, k - 1, two_s, two_s)
+    out_h[k] = h
+    out_td[k] = _rates(p, 0.0, vel[(n_out - 1) * two_s], h, i_end, i_end, 0.0)[4]
+    return -1

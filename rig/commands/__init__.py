@@ -1,0 +1,1 @@
+"""Subcommands of the ``rig`` command line, one module each."""

@@ -1,0 +1,1 @@
+"""Matplotlib figures (PNG, headless Agg backend)."""

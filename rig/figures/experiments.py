@@ -1,0 +1,87 @@
+"""Figures of the paper's experiments, written as PNG files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless: never needs a display
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def plot(name: str, result, path: Path) -> Path:
+    """Draw the figure of experiment ``name`` and save it to ``path`` (folders are created)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig = _PLOTTERS[name](result)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _static(res):
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for i, row in zip(res.currents_a, res.peak_torque_nm):
+        ax.plot(res.frequencies_hz, row, marker="o", ms=3, label=f"{i:.2f} A")
+    ax.set_xlabel("frequency of the forced angle [Hz]")
+    ax.set_ylabel("peak damper torque [N m]")
+    ax.set_title(f"Static characteristic, forced sine of {res.amplitude_deg:g} deg (cf. paper Fig. 1)")
+    ax.grid(alpha=0.3)
+    ax.legend(title="coil current")
+    return fig
+
+
+def _resonance(res):
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for i, row, pr in zip(res.currents_a, res.peak_deg, res.peak_ratios):
+        (line,) = ax.plot(res.ratios, row, label=f"{i:.2f} A (peak at r = {pr:.2f})")
+        ax.axvline(pr, color=line.get_color(), ls=":", lw=0.8)
+    cross = res.zero_current_best_above
+    if cross is not None:
+        ax.axvline(cross, color="k", ls="--", lw=1, label=f"0 A best above r = {cross:.2f}")
+    ax.axvline(2.2, color="grey", ls="-.", lw=1, label="paper: 0 A best above r = 2.2")
+    ax.set_xlabel(f"frequency ratio f / f_n  (f_n = {res.natural_frequency_hz:.3f} Hz)")
+    ax.set_ylabel("steady-state peak angle [deg]")
+    ax.set_title(f"Resonance, input torque {res.torque_amplitude_nm:g} N m (cf. paper Fig. 3)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def _drop(res):
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    styles = {0: "-", 1: "--"}
+    for k, run in enumerate(res.runs):
+        ax.plot(run.trace.t_s, run.trace.theta_deg, ls=styles.get(k % 2, "-"),
+                label=f"{run.model}, {run.current_a:g} A")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("arm angle [deg]")
+    ax.set_title(f"Drop test from {res.theta0_deg:g} deg (cf. paper Fig. 22)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def _loops(res):
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    for lp in res.loops:
+        label = f"{lp.model}, {lp.current_a:g} A ({lp.dissipated_energy_j:.3f} J/cycle)"
+        a1.plot(np.degrees(lp.theta_rad), lp.torque_nm, label=label)
+        a2.plot(lp.velocity_rad_s, lp.torque_nm, label=label)
+    a1.set_xlabel("arm angle [deg]")
+    a2.set_xlabel("angular velocity [rad/s]")
+    for a in (a1, a2):
+        a.set_ylabel("damper torque [N m]")
+        a.grid(alpha=0.3)
+    a1.set_title("torque against angle (cf. Fig. 23)")
+    a2.set_title("torque against velocity (cf. Fig. 24)")
+    a2.legend(fontsize=8)
+    fig.suptitle(f"Hysteresis loops, forced sine {res.amplitude_deg:g} deg at {res.frequency_hz:g} Hz")
+    return fig
+
+
+_PLOTTERS = {"static": _static, "resonance": _resonance, "drop": _drop, "loops": _loops}

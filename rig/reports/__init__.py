@@ -1,0 +1,1 @@
+"""Plain-text renderings of result summaries for the terminal."""

@@ -1,0 +1,32 @@
+"""Shared fixtures and options for the test suite."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+#: The shared data folder, beside the project root (never copied into the project).
+SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+
+
+def pytest_addoption(parser):
+    parser.addoption("--hardware", action="store_true", default=False,
+                     help="run tests that need the physical SAS rig")
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption("--hardware"):
+        return
+    skip = pytest.mark.skip(reason="needs the physical rig: enable with --hardware")
+    for item in items:
+        if "hardware" in item.keywords:
+            item.add_marker(skip)
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    """Path of ../shared/data; skips the test with a clear reason when the folder is missing."""
+    if not SHARED_DATA.is_dir():
+        pytest.skip(f"shared data folder {SHARED_DATA} is missing (tests on measured data need it)")
+    return SHARED_DATA
