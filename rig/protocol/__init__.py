@@ -1,0 +1,1 @@
+"""Wire protocols of the rig bridge: frame codecs with no I/O."""

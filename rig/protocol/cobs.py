@@ -1,0 +1,135 @@
+"""Consistent Overhead Byte Stuffing (Cheshire and Baker, 1999).
+
+COBS rewrites a packet so that it contains no 0x00 byte, at a cost of one byte per 254 bytes (at least
+one), so 0x00 can delimit frames on a byte stream and a receiver resynchronises at the next delimiter
+after any loss. Each zero of the input becomes a code byte giving the distance to the next zero; a code
+of 0xFF marks a run of 254 non-zero bytes with no zero after it.
+
+The encoder follows the paper's reference code (a packet that ends in a full 254-byte run gets a final
+``01``); the decoder also accepts the shorter form that omits it (as on Wikipedia), so either kind of
+firmware encoder interoperates.
+
+:class:`FrameError` lives in this module, the lowest of the package, so that COBS decoding can raise it
+without an import cycle; :mod:`rig.protocol.serial_frames` re-exports it.
+"""
+
+from __future__ import annotations
+
+import enum
+
+from models.errors import RigError
+
+__all__ = ["FrameError", "FrameErrorReason", "cobs_decode", "cobs_encode"]
+
+_MAX_RUN = 254
+
+
+class FrameErrorReason(enum.Enum):
+    """Why a received frame was rejected (the keys of ``FrameDecoder.errors``)."""
+
+    BAD_COBS = "bad_cobs"
+    BAD_CRC = "bad_crc"
+    TOO_SHORT = "too_short"
+    BAD_VERSION = "bad_version"
+    UNKNOWN_TYPE = "unknown_type"
+    BAD_LENGTH = "bad_length"
+    OVERSIZE = "oversize"
+
+
+class FrameError(RigError, ValueError):
+    """A received frame is malformed.
+
+    Parameters
+    ----------
+    reason : FrameErrorReason
+        The class of defect, also available as the ``reason`` attribute.
+    detail : str
+        A human-readable description (values found and expected).
+    """
+
+    def __init__(self, reason: FrameErrorReason, detail: str = "") -> None:
+        # Both go to args so that the exception pickles and copies faithfully.
+        super().__init__(reason, detail)
+        self.reason = reason
+        self.detail = detail
+
+    def __str__(self) -> str:
+        return f"{self.reason.value}: {self.detail}" if self.detail else self.reason.value
+
+
+def cobs_encode(data: bytes) -> bytes:
+    """COBS-encode ``data``; the result contains no 0x00 byte and no trailing delimiter.
+
+    Parameters
+    ----------
+    data : bytes
+        Any bytes, zeros included.
+
+    Returns
+    -------
+    bytes
+        The encoded bytes, ``len(data) + 1 + len(data) // 254`` long at most.
+
+    Examples
+    --------
+    >>> cobs_encode(b"\\x11\\x22\\x00\\x33").hex(" ")
+    '03 11 22 02 33'
+    >>> cobs_encode(b"")
+    b'\\x01'
+    """
+    out = bytearray()
+    # Each zero ends a block; the final block ends at the virtual zero the decoder drops.
+    for block in bytes(data).split(b"\x00"):
+        while len(block) >= _MAX_RUN:
+            out.append(0xFF)
+            out += block[:_MAX_RUN]
+            block = block[_MAX_RUN:]
+        out.append(len(block) + 1)
+        out += block
+    return bytes(out)
+
+
+def cobs_decode(data: bytes) -> bytes:
+    """Decode one COBS-encoded packet (without its delimiter).
+
+    Parameters
+    ----------
+    data : bytes
+        The encoded bytes, at least one, none of them 0x00.
+
+    Returns
+    -------
+    bytes
+        The original packet.
+
+    Raises
+    ------
+    FrameError
+        With reason ``BAD_COBS`` when ``data`` is empty, contains 0x00 or a code byte points past its end.
+
+    Examples
+    --------
+    >>> cobs_decode(bytes.fromhex("03 11 22 02 33")).hex(" ")
+    '11 22 00 33'
+    """
+    data = bytes(data)
+    n = len(data)
+    if n == 0:
+        raise FrameError(FrameErrorReason.BAD_COBS, "empty packet (the shortest encoding is 1 byte)")
+    zero_at = data.find(0)
+    if zero_at >= 0:
+        raise FrameError(FrameErrorReason.BAD_COBS, f"0x00 at offset {zero_at} inside an encoded packet")
+    out = bytearray()
+    i = 0
+    while i < n:
+        code = data[i]
+        end = i + code
+        if end > n:
+            raise FrameError(FrameErrorReason.BAD_COBS,
+                             f"code 0x{code:02X} at offset {i} runs {end - n} bytes past the end ({n})")
+        out += data[i + 1:end]
+        i = end
+        # A full run (0xFF) carries no zero; neither does the last block (its zero is the virtual one).
+        if code != 0xFF and i < n:
+            out.append(0)
+    return bytes(out)
