@@ -205,18 +205,21 @@ def simulate_batch(params, x0, cur, cur_mode, tin, tin_mode, n_out, substeps, dt
 
 
 @njit(cache=True, fastmath=_FAST)
-def advance_hold(p, x, i_cmd, tin, dt, substeps):
-    """Advance the state ``x`` (4,) in place by one period ``dt`` with held inputs; returns the damper
-    torque at the new state. This is the simulated backend's tick."""
+def advance(p, x, i_cmd, tin_stages, dt, substeps):
+    """Advance the state ``x`` (4,) in place by one period ``dt`` with the current held at ``i_cmd`` and the
+    external torque given at the 2 substeps + 1 stage instants of the period; returns the damper torque at
+    the new state. This is the simulated rig's tick."""
     h_step = dt / substeps
     p = _unpack(p)
     th, om, h, ie = x[0], x[1], x[2], x[3]
-    for _ in range(substeps):
-        th, om, h, ie = _rk4(p, th, om, h, ie, h_step, i_cmd, i_cmd, i_cmd, tin, tin, tin)
+    for s in range(substeps):
+        j = 2 * s
+        th, om, h, ie = _rk4(p, th, om, h, ie, h_step, i_cmd, i_cmd, i_cmd, tin_stages[j], tin_stages[j + 1],
+                             tin_stages[j + 2])
     if p[P_TAU] <= 0.0:
         ie = i_cmd
     x[0], x[1], x[2], x[3] = th, om, h, ie
-    return _rates(p, th, om, h, ie, i_cmd, tin)[4]
+    return _rates(p, th, om, h, ie, i_cmd, tin_stages[2 * substeps])[4]
 
 
 @njit(cache=True, fastmath=_FAST)

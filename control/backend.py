@@ -1,0 +1,108 @@
+"""The interface between the control loop and whatever it drives (simulated plant, serial or CAN bridge).
+
+A backend is a context manager: ``open()`` on enter, ``close()`` on exit, and ``close()`` always commands
+0 A before it releases the device. ``read()`` returns the newest :class:`Sample` (blocking until one is
+there, up to the backend's timeout); ``command(current_a)`` sends the coil current to hold until the next
+command.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntFlag
+from typing import Protocol, runtime_checkable
+
+
+class SampleFlag(IntFlag):
+    """Status bits of a sample. The low five match the rig bridge's wire protocol status field."""
+
+    NONE = 0
+    WATCHDOG_TRIPPED = 1
+    CURRENT_LIMITED = 2
+    SENSOR_FAULT = 4
+    AMPLIFIER_FAULT = 8
+    OUTPUT_ENABLED = 16
+    # Host-side judgements, never sent by a device:
+    STALE = 1 << 8
+    MISSED = 1 << 9
+
+
+#: Flags that make a sample unusable for control: the supervisor goes to 0 A on any of these.
+FAULT_FLAGS = SampleFlag.WATCHDOG_TRIPPED | SampleFlag.SENSOR_FAULT | SampleFlag.AMPLIFIER_FAULT | SampleFlag.STALE
+
+
+@dataclass(frozen=True, slots=True)
+class Sample:
+    """One reading of the rig.
+
+    Attributes
+    ----------
+    t_s : float
+        Host time of arrival on the backend's clock [s] (virtual time for the simulated backend).
+    theta_rad : float
+        Arm angle from the encoder [rad], positive as the plant's theta.
+    current_a : float
+        Measured coil current [A] (NaN where the device has no current sensor).
+    seq : int
+        Sequence number of the sample as sent by the device.
+    device_time_s : float
+        Device timestamp [s] (NaN when unknown).
+    drum_rad : float
+        Drum (road) angle [rad], NaN when not measured.
+    flags : SampleFlag
+        Status bits.
+    fault : int
+        Device fault code (0 = none), as in the wire protocol.
+    """
+
+    t_s: float
+    theta_rad: float
+    current_a: float
+    seq: int
+    device_time_s: float = math.nan
+    drum_rad: float = math.nan
+    flags: SampleFlag = SampleFlag.NONE
+    fault: int = 0
+
+    @property
+    def faulty(self) -> bool:
+        """True when the sample must not be used for control."""
+        return bool(self.flags & FAULT_FLAGS) or not math.isfinite(self.theta_rad)
+
+
+@runtime_checkable
+class Backend(Protocol):
+    """What the control loop needs from a rig or a simulation of one."""
+
+    #: Registry name of the backend ("sim", "serial", "can", "replay").
+    name: str
+
+    def open(self) -> None:
+        """Connect (or build the simulation); idempotent."""
+
+    def close(self) -> None:
+        """Command 0 A, then release the device; idempotent and safe after errors."""
+
+    def read(self) -> Sample:
+        """The newest sample; raises :class:`control.errors.SensorTimeout` when none arrives in time."""
+
+    def command(self, current_a: float) -> None:
+        """Send the coil current to hold until the next command (already clamped by the caller)."""
+
+    def __enter__(self) -> Backend: ...
+
+    def __exit__(self, *exc) -> None: ...
+
+
+class BackendBase:
+    """Context-manager plumbing shared by the concrete backends."""
+
+    name = "base"
+
+    def __enter__(self):
+        self.open()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,172 @@
+"""The fixed-rate control loop: read, compute, clamp, command, publish; 0 A on every way out.
+
+The loop itself is small on purpose. Everything that could stall it (encoding, compression, viewing) is
+behind ``publish``, which the application points at a queue feeding other processes.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import threading
+from collections.abc import Callable
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+from control.backend import Backend, Sample
+from control.controller import ControlOutput, Controller
+from control.errors import BackendError, SensorTimeout
+from control.estimators import VelocityEstimator
+from control.pacing import Pacer, TimingSummary
+from control.supervisor import StopReason, Supervisor
+
+
+@dataclass(frozen=True, slots=True)
+class TickRow:
+    """Everything the loop knows about one tick; the recorder writes one of these per tick."""
+
+    tick: int
+    t_s: float
+    theta_rad: float
+    omega_est_rad_s: float
+    current_cmd_a: float
+    current_meas_a: float
+    torque_request_nm: float
+    lateness_s: float
+    compute_s: float
+    flags: int
+    seq: int
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """How a run ended and how well it kept time."""
+
+    reason: StopReason
+    detail: str
+    ticks: int
+    duration_s: float
+    timing: TimingSummary
+    clamped: int
+
+    @property
+    def exit_code(self) -> int:
+        return self.reason.exit_code
+
+
+class Terminated(BaseException):
+    """Raised in the loop's thread by the SIGTERM handler. A BaseException, like KeyboardInterrupt, so
+    that the loop's catch-all around the controller does not mistake it for a controller bug."""
+
+
+@contextmanager
+def stop_on_signals():
+    """Turn SIGTERM into :class:`Terminated` (Ctrl-C already raises KeyboardInterrupt) while the loop
+    runs; only possible in the main thread, elsewhere this does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_term(signum, frame):
+        raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def run_loop(
+    backend: Backend,
+    controller: Controller,
+    supervisor: Supervisor,
+    pacer: Pacer,
+    duration_s: float,
+    publish: Callable[[TickRow], None] | None = None,
+    on_event: Callable[[str, str], None] | None = None,
+) -> RunResult:
+    """Run ``controller`` on the (already open) ``backend`` for ``duration_s`` at the pacer's rate.
+
+    Whatever happens (a fault, an exception, Ctrl-C, SIGTERM, a sensor timeout) the last command sent is
+    0 A, the reason is returned and, through ``on_event``, reported. Only errors of the publisher itself
+    propagate, after 0 A.
+    """
+    period = pacer.period_s
+    n_ticks = int(round(duration_s / period)) + 1
+    estimator = VelocityEstimator(period)
+    controller.reset()
+    clock = pacer.clock
+    reason, detail = StopReason.COMPLETED, ""
+    start = pacer.start()
+    try:
+        with stop_on_signals():
+            lateness = 0.0
+            first = True
+            while True:
+                if not first:
+                    lateness = pacer.wait_next()
+                first = False
+                tick = pacer.tick
+                if tick >= n_ticks:  # deadlines skipped after an overrun count towards the duration
+                    break
+                woke = pacer.woke_at
+                try:
+                    sample: Sample = backend.read()
+                except SensorTimeout as exc:
+                    reason, detail = StopReason.SENSOR_TIMEOUT, str(exc)
+                    break
+                except BackendError as exc:
+                    reason, detail = StopReason.BACKEND_ERROR, str(exc)
+                    break
+                stop = supervisor.check_sample(sample, clock.now())
+                if stop is not None:
+                    reason, detail = stop, _sample_detail(stop, sample, clock.now())
+                    break
+                omega = estimator.update(sample.theta_rad)
+                # Schedules see the tick's nominal time, so a run is the same whatever the jitter.
+                t_run = pacer.tick * period
+                try:
+                    out: ControlOutput = controller.compute(sample, t_run, omega)
+                except Exception as exc:  # noqa: BLE001 - any controller bug must end at 0 A
+                    reason, detail = StopReason.CONTROLLER_ERROR, f"{type(exc).__name__}: {exc}"
+                    break
+                if not math.isfinite(out.current_a):
+                    reason, detail = StopReason.NON_FINITE_COMMAND, f"controller returned {out.current_a!r}"
+                    break
+                current = supervisor.clamp(out.current_a)
+                try:
+                    backend.command(current)
+                except BackendError as exc:
+                    reason, detail = StopReason.BACKEND_ERROR, str(exc)
+                    break
+                compute = clock.now() - woke
+                pacer.record(lateness, compute)
+                if publish is not None:
+                    publish(TickRow(tick, t_run, sample.theta_rad, omega, current, sample.current_a,
+                                    out.torque_request_nm, lateness, compute, int(sample.flags), sample.seq))
+    except KeyboardInterrupt:
+        reason, detail = StopReason.INTERRUPTED, "Ctrl-C"
+    except Terminated:
+        reason, detail = StopReason.TERMINATED, "SIGTERM"
+    finally:
+        _command_zero(backend)
+    if on_event is not None and reason is not StopReason.COMPLETED:
+        on_event(reason.name.lower(), detail or reason.text)
+    return RunResult(reason, detail or reason.text, pacer.summary().ticks, pacer.summary().ticks * period,
+                     pacer.summary(skip_s=0.1), supervisor.clamped)
+
+
+def _command_zero(backend: Backend) -> None:
+    try:
+        backend.command(0.0)
+    except Exception:  # noqa: BLE001 - the connection may be gone; close() tries again
+        pass
+
+
+def _sample_detail(reason: StopReason, sample: Sample, now_s: float) -> str:
+    if reason is StopReason.ANGLE_LIMIT:
+        return f"arm angle {math.degrees(sample.theta_rad):.2f} deg beyond the limit"
+    if reason is StopReason.STALE_SAMPLE:
+        return f"sample {sample.seq} is {1e3 * (now_s - sample.t_s):.1f} ms old"
+    return f"sample {sample.seq}: flags {int(sample.flags):#06x}, fault {sample.fault}"

@@ -1,0 +1,126 @@
+"""The one object that owns a fixed-rate loop's deadlines, lateness and overrun counts.
+
+Deadlines are absolute (start + k period), never "sleep for a period", so timing errors do not add up.
+When a tick is later than a whole period, the deadlines it missed are skipped (counted in ``missed``)
+rather than run back to back.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from control.clock import Clock
+from control.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class TimingSummary:
+    """Lateness statistics of a run [s] and counts."""
+
+    ticks: int
+    lateness_p50_s: float
+    lateness_p99_s: float
+    lateness_max_s: float
+    compute_p50_s: float
+    compute_p99_s: float
+    compute_max_s: float
+    overruns: int
+    missed: int
+
+    def to_dict(self) -> dict:
+        us = 1e6
+        return {
+            "ticks": self.ticks,
+            "lateness_p50_us": round(self.lateness_p50_s * us, 2),
+            "lateness_p99_us": round(self.lateness_p99_s * us, 2),
+            "lateness_max_us": round(self.lateness_max_s * us, 2),
+            "compute_p50_us": round(self.compute_p50_s * us, 2),
+            "compute_p99_us": round(self.compute_p99_s * us, 2),
+            "compute_max_us": round(self.compute_max_s * us, 2),
+            "overruns": self.overruns,
+            "missed_deadlines": self.missed,
+        }
+
+
+class Pacer:
+    """Absolute-deadline pacing at ``period_s`` on ``clock``; records lateness and compute time per tick."""
+
+    def __init__(self, period_s: float, clock: Clock, capacity: int = 1 << 16):
+        if not (1e-4 <= period_s <= 1.0):
+            raise ConfigError(f"loop period {period_s!r} s: expected 1e-4 to 1 s")
+        self.period_s = period_s
+        self.clock = clock
+        self._start = None
+        self._k = 0
+        self.missed = 0
+        self.overruns = 0
+        self._late = np.empty(capacity)
+        self._compute = np.empty(capacity)
+        self._n = 0
+        self._wake = 0.0
+
+    @property
+    def tick(self) -> int:
+        """Index of the current deadline."""
+        return self._k
+
+    def start(self) -> float:
+        """Take the first deadline as now; returns it."""
+        self._start = self.clock.now()
+        self._k = 0
+        self._wake = self._start
+        return self._start
+
+    def deadline(self, k: int | None = None) -> float:
+        """Absolute time of deadline ``k`` (the current one by default)."""
+        return self._start + (self._k if k is None else k) * self.period_s
+
+    def wait_next(self) -> float:
+        """Wait for the next deadline; returns the lateness of the wake-up [s]."""
+        self._k += 1
+        now = self.clock.now()
+        late_by = now - self.deadline()
+        if late_by > self.period_s:  # overran: skip the deadlines already gone
+            skip = int(late_by // self.period_s)
+            self.missed += skip
+            self._k += skip
+        woke = self.clock.wait_until(self.deadline())
+        self._wake = woke
+        return woke - self.deadline()
+
+    def record(self, lateness_s: float, compute_s: float) -> None:
+        """Store one tick's lateness and compute time (grows the buffers when full)."""
+        if self._n == self._late.size:
+            self._late = np.concatenate([self._late, np.empty(self._late.size)])
+            self._compute = np.concatenate([self._compute, np.empty(self._compute.size)])
+        self._late[self._n] = lateness_s
+        self._compute[self._n] = compute_s
+        if compute_s + lateness_s > self.period_s:
+            self.overruns += 1
+        self._n += 1
+
+    @property
+    def woke_at(self) -> float:
+        """When the current tick woke up."""
+        return self._wake
+
+    def summary(self, skip_s: float = 0.0) -> TimingSummary:
+        """Statistics over the recorded ticks, leaving out the first ``skip_s`` seconds (start-up)."""
+        first = min(self._n, int(round(skip_s / self.period_s)))
+        late = self._late[first:self._n]
+        comp = self._compute[first:self._n]
+        if late.size == 0:
+            return TimingSummary(self._n, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.overruns, self.missed)
+        p = np.percentile
+        return TimingSummary(self._n, float(p(late, 50)), float(p(late, 99)), float(late.max()),
+                             float(p(comp, 50)), float(p(comp, 99)), float(comp.max()), self.overruns, self.missed)
+
+    @property
+    def lateness_s(self) -> np.ndarray:
+        return self._late[:self._n]
+
+    @property
+    def compute_s(self) -> np.ndarray:
+        return self._compute[:self._n]

@@ -1,0 +1,242 @@
+"""Open-loop current schedules: small frozen objects, each a function of run time t [s] -> current [A].
+
+``parse_schedule`` builds one from the CLI's text form, e.g. ``step:0@0,1@2`` (0 A from t = 0, 1 A from
+t = 2 s) or ``prbs:0,1,0.05,7`` (levels 0 and 1 A, 50 ms dwell, seed 7).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from control.controller import ControlOutput
+from control.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Constant:
+    current_a: float
+
+    def __call__(self, t: float) -> float:
+        return self.current_a
+
+
+@dataclass(frozen=True)
+class Steps:
+    """Piecewise constant: ``currents_a[j]`` from ``times_s[j]`` on (0 A before the first time)."""
+
+    times_s: tuple[float, ...]
+    currents_a: tuple[float, ...]
+
+    def __post_init__(self):
+        if len(self.times_s) != len(self.currents_a) or not self.times_s:
+            raise ConfigError("step schedule: expected matching, non-empty lists of times and currents")
+        if any(b <= a for a, b in zip(self.times_s, self.times_s[1:])):
+            raise ConfigError(f"step schedule: times {self.times_s} must increase")
+
+    def __call__(self, t: float) -> float:
+        j = int(np.searchsorted(self.times_s, t + 1e-12, side="right")) - 1
+        return self.currents_a[j] if j >= 0 else 0.0
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """Linear from ``start_a`` at ``t0_s`` to ``end_a`` at ``t1_s``, held outside."""
+
+    start_a: float
+    end_a: float
+    t0_s: float
+    t1_s: float
+
+    def __post_init__(self):
+        if self.t1_s <= self.t0_s:
+            raise ConfigError(f"ramp schedule: end time {self.t1_s} must follow start time {self.t0_s}")
+
+    def __call__(self, t: float) -> float:
+        f = min(max((t - self.t0_s) / (self.t1_s - self.t0_s), 0.0), 1.0)
+        return self.start_a + f * (self.end_a - self.start_a)
+
+
+@dataclass(frozen=True)
+class Square:
+    """Alternates ``low_a`` and ``high_a`` at ``frequency_hz`` (duty 50 %), starting low."""
+
+    low_a: float
+    high_a: float
+    frequency_hz: float
+
+    def __post_init__(self):
+        _positive("square schedule", "frequency", self.frequency_hz)
+
+    def __call__(self, t: float) -> float:
+        return self.high_a if (t * self.frequency_hz + 1e-9) % 1.0 >= 0.5 else self.low_a
+
+
+@dataclass(frozen=True)
+class Sine:
+    """offset + amplitude sin(2 pi f t)."""
+
+    offset_a: float
+    amplitude_a: float
+    frequency_hz: float
+
+    def __post_init__(self):
+        _positive("sine schedule", "frequency", self.frequency_hz)
+
+    def __call__(self, t: float) -> float:
+        return self.offset_a + self.amplitude_a * math.sin(2 * math.pi * self.frequency_hz * t)
+
+
+@dataclass(frozen=True)
+class Chirp:
+    """offset + amplitude sin(phase), frequency sweeping f0 -> f1 over ``duration_s`` (linear or log)."""
+
+    offset_a: float
+    amplitude_a: float
+    f0_hz: float
+    f1_hz: float
+    duration_s: float
+    logarithmic: bool = False
+
+    def __post_init__(self):
+        for n, v in (("f0", self.f0_hz), ("f1", self.f1_hz), ("duration", self.duration_s)):
+            _positive("chirp schedule", n, v)
+
+    def __call__(self, t: float) -> float:
+        tc = min(max(t, 0.0), self.duration_s)
+        f0, f1, d = self.f0_hz, self.f1_hz, self.duration_s
+        if self.logarithmic and f1 != f0:
+            k = (f1 / f0) ** (1 / d)
+            phase = 2 * math.pi * f0 * (k**tc - 1) / math.log(k)
+        else:
+            phase = 2 * math.pi * (f0 * tc + 0.5 * (f1 - f0) / d * tc * tc)
+        phase += 2 * math.pi * f1 * (t - tc)
+        return self.offset_a + self.amplitude_a * math.sin(phase)
+
+
+@dataclass(frozen=True)
+class PRBS:
+    """Pseudo-random binary sequence between two levels, switching only at multiples of ``dwell_s``.
+
+    The bits come from a 15-bit maximal-length LFSR seeded by ``seed``, so a schedule repeats exactly.
+    """
+
+    low_a: float
+    high_a: float
+    dwell_s: float
+    seed: int = 1
+
+    def __post_init__(self):
+        _positive("prbs schedule", "dwell", self.dwell_s)
+        if not 1 <= self.seed < 2**15:
+            raise ConfigError(f"prbs schedule: seed {self.seed} must be in [1, 32767]")
+
+    def __call__(self, t: float) -> float:
+        if t < 0:
+            return self.low_a
+        # The epsilon keeps t = k * dwell (computed in floating point) in slot k, not k - 1.
+        slot = int(math.floor(t / self.dwell_s + 1e-9))
+        return self.high_a if self._bits()[slot % (2**15 - 1)] else self.low_a
+
+    def _bits(self) -> np.ndarray:
+        return _lfsr15_bits(self.seed)
+
+
+@functools.lru_cache(maxsize=16)
+def _lfsr15_bits(seed: int) -> np.ndarray:
+    """One period of the 15-bit maximal-length LFSR x^15 + x^14 + 1 from ``seed``."""
+    bits = np.empty(2**15 - 1, dtype=np.uint8)
+    state = seed
+    for j in range(bits.size):
+        b = ((state >> 14) ^ (state >> 13)) & 1
+        state = ((state << 1) | b) & 0x7FFF
+        bits[j] = state & 1
+    bits.flags.writeable = False
+    return bits
+
+
+@dataclass(frozen=True)
+class PiecewiseLinear:
+    """Linear interpolation through (time, current) points, held outside (from a CSV file in ``rig``)."""
+
+    times_s: tuple[float, ...]
+    currents_a: tuple[float, ...]
+
+    def __post_init__(self):
+        if len(self.times_s) < 2 or len(self.times_s) != len(self.currents_a):
+            raise ConfigError("piecewise-linear schedule: expected at least two (time, current) points")
+        if any(b <= a for a, b in zip(self.times_s, self.times_s[1:])):
+            raise ConfigError("piecewise-linear schedule: times must increase")
+        if not all(math.isfinite(v) for v in self.times_s + self.currents_a):
+            raise ConfigError("piecewise-linear schedule: times and currents must be finite")
+
+    def __call__(self, t: float) -> float:
+        return float(np.interp(t, self.times_s, self.currents_a))
+
+
+Schedule = Constant | Steps | Ramp | Square | Sine | Chirp | PRBS | PiecewiseLinear
+
+
+def _positive(what: str, name: str, v: float) -> None:
+    if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+        raise ConfigError(f"{what}: {name} = {v!r}: expected a positive number")
+
+
+_FORMS = ("const:I", "step:I@T,I@T,...", "ramp:I0,I1,T0,T1", "square:LOW,HIGH,F", "sine:OFFSET,AMP,F",
+          "chirp:OFFSET,AMP,F0,F1,T[,log]", "prbs:LOW,HIGH,DWELL[,SEED]")
+
+
+def parse_schedule(spec: str) -> Schedule:
+    """A schedule from its text form.
+
+    >>> parse_schedule("step:0@0,1@2")(2.5)
+    1.0
+    >>> parse_schedule("const:0.5")(10.0)
+    0.5
+    """
+    kind, _, rest = spec.strip().partition(":")
+    parts = [p.strip() for p in rest.split(",") if p.strip()]
+    try:
+        nums = [float(p) for p in parts] if kind not in ("step", "chirp") else None
+        if kind == "const" and len(parts) == 1:
+            return Constant(nums[0])
+        if kind == "step" and parts:
+            pairs = [p.split("@") for p in parts]
+            if any(len(p) != 2 for p in pairs):
+                raise ValueError("each step is CURRENT@TIME")
+            return Steps(tuple(float(t) for _, t in pairs), tuple(float(i) for i, _ in pairs))
+        if kind == "ramp" and len(parts) == 4:
+            return Ramp(*nums)
+        if kind == "square" and len(parts) == 3:
+            return Square(*nums)
+        if kind == "sine" and len(parts) == 3:
+            return Sine(*nums)
+        if kind == "chirp" and len(parts) in (5, 6):
+            log = len(parts) == 6
+            if log and parts[5] != "log":
+                raise ValueError(f"last chirp field {parts[5]!r}, expected 'log'")
+            return Chirp(*(float(p) for p in parts[:5]), logarithmic=log)
+        if kind == "prbs" and len(parts) in (3, 4):
+            return PRBS(nums[0], nums[1], nums[2], int(nums[3]) if len(parts) == 4 else 1)
+    except ValueError as exc:
+        if isinstance(exc, ConfigError):
+            raise
+        raise ConfigError(f"schedule {spec!r}: {exc}") from None
+    raise ConfigError(f"schedule {spec!r}: expected one of {', '.join(_FORMS)}")
+
+
+class ScheduleController:
+    """Open loop: the current is the schedule's value at the run time."""
+
+    def __init__(self, schedule: Schedule):
+        self.schedule = schedule
+        self.name = f"schedule:{type(schedule).__name__.lower()}"
+
+    def reset(self) -> None:
+        pass
+
+    def compute(self, sample, t_s: float, omega_rad_s: float) -> ControlOutput:
+        return ControlOutput(float(self.schedule(t_s)))

@@ -1,0 +1,78 @@
+"""The safety supervisor: clamps the current and decides when a run must stop at 0 A, and why."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+from control.backend import Sample, SampleFlag
+from control.errors import ConfigError
+
+
+class StopReason(Enum):
+    """Why a run ended; each has its own process exit code."""
+
+    COMPLETED = ("completed", 0)
+    ANGLE_LIMIT = ("arm angle beyond the limit", 20)
+    STALE_SAMPLE = ("sample older than two periods", 21)
+    SENSOR_FAULT = ("device reported a sensor, amplifier or watchdog fault", 22)
+    SENSOR_TIMEOUT = ("no sample arrived in time", 23)
+    NON_FINITE_COMMAND = ("controller returned a NaN or infinite current", 24)
+    CONTROLLER_ERROR = ("controller raised an exception", 25)
+    BACKEND_ERROR = ("backend lost the connection", 26)
+    INTERRUPTED = ("interrupted (Ctrl-C)", 130)
+    TERMINATED = ("terminated (SIGTERM)", 143)
+
+    @property
+    def text(self) -> str:
+        return self.value[0]
+
+    @property
+    def exit_code(self) -> int:
+        return self.value[1]
+
+
+@dataclass(frozen=True)
+class SafetyLimits:
+    """Limits the supervisor enforces."""
+
+    i_max_a: float = 1.0
+    theta_limit_rad: float = math.radians(15.0)
+    stale_periods: float = 2.0
+
+    def __post_init__(self):
+        if not (math.isfinite(self.i_max_a) and 0 <= self.i_max_a <= 10):
+            raise ConfigError(f"i_max_a = {self.i_max_a!r}: expected 0 to 10 A")
+        if not (math.isfinite(self.theta_limit_rad) and 0 < self.theta_limit_rad <= math.pi):
+            raise ConfigError(f"theta_limit_rad = {self.theta_limit_rad!r}: expected (0, pi]")
+        if not self.stale_periods >= 1:
+            raise ConfigError(f"stale_periods = {self.stale_periods!r}: expected at least 1")
+
+
+class Supervisor:
+    """Checks every sample and every command against :class:`SafetyLimits`."""
+
+    def __init__(self, limits: SafetyLimits, period_s: float):
+        self.limits = limits
+        self.period_s = period_s
+        self.clamped = 0
+
+    def check_sample(self, sample: Sample, now_s: float) -> StopReason | None:
+        """A reason to stop, or None when the sample is fit for control."""
+        if not math.isfinite(sample.theta_rad) or sample.flags & (SampleFlag.SENSOR_FAULT |
+                                                                  SampleFlag.AMPLIFIER_FAULT |
+                                                                  SampleFlag.WATCHDOG_TRIPPED):
+            return StopReason.SENSOR_FAULT
+        if now_s - sample.t_s > self.limits.stale_periods * self.period_s or sample.flags & SampleFlag.STALE:
+            return StopReason.STALE_SAMPLE
+        if abs(sample.theta_rad) > self.limits.theta_limit_rad:
+            return StopReason.ANGLE_LIMIT
+        return None
+
+    def clamp(self, current_a: float) -> float:
+        """The current limited to [0, i_max]; counts how often it had to clamp."""
+        c = min(max(current_a, 0.0), self.limits.i_max_a)
+        if c != current_a:
+            self.clamped += 1
+        return c
