@@ -1,0 +1,1 @@
+"""Backends the control loop can drive: ``sim`` (the simulated plant), ``serial`` and ``can`` (a rig bridge)."""

@@ -1,0 +1,171 @@
+"""The CAN backend: a rig bridge on a CAN bus (any python-can interface) speaking ``docs/protocol.md``."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import can
+
+from control.backend import BackendBase, Sample, SampleFlag
+from control.clock import Clock
+from control.errors import BackendError, PortError, SensorTimeout
+from rig.options import option
+from rig.protocol import can_frames as cf
+
+HANDSHAKE_TIMEOUT_S = 1.0
+
+
+@dataclass(frozen=True)
+class CanOptions:
+    """Options of the CAN backend."""
+
+    interface: str = option("virtual", "python-can interface (socketcan, pcan, kvaser, virtual, ...)")
+    channel: str = option("sas0", "CAN channel (can0, PCAN_USBBUS1, or a name on the virtual interface)")
+    bitrate: int = option(1_000_000, "bit rate [bit/s]")
+    timeout_ms: float = option(20.0, "how long a read waits for a sample before a sensor timeout [ms]")
+
+
+class CanBackend(BackendBase):
+    """Host side of the CAN protocol.
+
+    ``open()`` sends a heartbeat and waits for SAS_STATUS, which carries the encoder resolution.
+    ``read()`` pairs SAS_SAMPLE with the SAS_SAMPLE_AUX of the same counter and returns the newest pair;
+    gaps in the rolling counter are flagged MISSED.
+    """
+
+    name = "can"
+
+    def __init__(self, options: CanOptions, period_s: float, clock: Clock | None = None,
+                 bus: can.BusABC | None = None):
+        self.options = options
+        self.period_s = period_s
+        self._now = clock.now if clock is not None else time.perf_counter
+        self._bus = bus
+        self._owns_bus = bus is None
+        self._opened = False
+        self._counter = 0
+        self._tracker = cf.CounterTracker()
+        self._seq = 0
+        self.status: cf.StatusFrame | None = None
+        self.rejected = 0
+        self.missed = 0
+        self._pending_sample: cf.SampleFrame | None = None
+        self._early: list = []  # sample pairs that arrived with the handshake
+
+    @property
+    def where(self) -> str:
+        return f"CAN {self.options.interface}:{self.options.channel}"
+
+    def open(self) -> None:
+        if self._opened:
+            return
+        if self._bus is None:
+            try:
+                self._bus = can.Bus(interface=self.options.interface, channel=self.options.channel,
+                                    bitrate=self.options.bitrate)
+            except (can.CanError, OSError, ValueError, ImportError) as exc:
+                raise PortError(f"{self.where}: cannot open ({str(exc).splitlines()[0] if str(exc) else exc!r})") from None
+        self._opened = True
+        try:
+            self._send(cf.encode_heartbeat(self._next_counter()))
+            deadline = time.perf_counter() + HANDSHAKE_TIMEOUT_S
+            while self.status is None and time.perf_counter() < deadline:
+                self._early.extend(self._receive(0.05))
+            if self.status is None:
+                raise BackendError(f"{self.where}: no SAS_STATUS from a rig bridge within {HANDSHAKE_TIMEOUT_S:g} s")
+        except BaseException:
+            self._release()
+            raise
+
+    def close(self) -> None:
+        if not self._opened:
+            return
+        try:
+            self._send(cf.encode_command(0.0, self._next_counter(), enable=False))  # 0 A before letting go
+        except BackendError:
+            pass
+        self._release()
+
+    def _release(self) -> None:
+        if self._owns_bus and self._bus is not None:
+            self._bus.shutdown()
+            self._bus = None
+        self._opened = False
+
+    def command(self, current_a: float) -> None:
+        self._send(cf.encode_command(min(max(current_a, 0.0), 65.535), self._next_counter()))
+
+    def heartbeat(self) -> None:
+        """Keep the bridge's watchdog alive without changing the current."""
+        self._send(cf.encode_heartbeat(self._next_counter()))
+
+    def read(self) -> Sample:
+        deadline = time.perf_counter() + self.options.timeout_ms * 1e-3
+        newest = None
+        skipped = 0
+        while True:
+            if self._early:
+                pairs, self._early = self._early, []
+            else:
+                pairs = self._receive(0.0 if newest is not None else max(deadline - time.perf_counter(), 0.0))
+            for pair in pairs:
+                if newest is not None:
+                    skipped += 1
+                newest = pair
+            if newest is not None and not pairs:
+                return self._to_sample(*newest, skipped)
+            if newest is None and time.perf_counter() >= deadline:
+                raise SensorTimeout(f"{self.where}: no sample for {self.options.timeout_ms:g} ms")
+
+    def _to_sample(self, s: cf.SampleFrame, aux: cf.SampleAuxFrame, skipped: int) -> Sample:
+        step = self._tracker.update(s.counter)
+        self._seq += 1 + step.missed
+        flags = SampleFlag(int(s.status))
+        if step.missed or skipped:
+            self.missed += max(step.missed, skipped)
+            flags |= SampleFlag.MISSED
+        counts = self.status.encoder_counts_per_rev
+        fault = int(self.status.fault)
+        return Sample(t_s=self._now(), theta_rad=2 * math.pi * s.arm_count / counts, current_a=s.current_meas_a,
+                      seq=self._seq, device_time_s=aux.device_time_us * 1e-6,
+                      drum_rad=2 * math.pi * aux.drum_count / counts, flags=flags, fault=fault)
+
+    def _next_counter(self) -> int:
+        self._counter = (self._counter + 1) & 0xF
+        return self._counter
+
+    def _send(self, msg: can.Message) -> None:
+        if self._bus is None:
+            raise BackendError(f"{self.where}: not open")
+        try:
+            self._bus.send(msg)
+        except (can.CanError, OSError) as exc:
+            raise BackendError(f"{self.where}: send failed ({exc})") from None
+
+    def _receive(self, timeout_s: float) -> list[tuple[cf.SampleFrame, cf.SampleAuxFrame]]:
+        """Complete (sample, aux) pairs from what arrives within ``timeout_s``."""
+        if self._bus is None:
+            raise BackendError(f"{self.where}: not open")
+        pairs = []
+        try:
+            msg = self._bus.recv(timeout_s)
+            while msg is not None:
+                try:
+                    frame = cf.decode_message(msg)
+                except cf.CanFrameError:
+                    self.rejected += 1
+                    frame = None
+                if isinstance(frame, cf.SampleFrame):
+                    self._pending_sample = frame
+                elif isinstance(frame, cf.SampleAuxFrame):
+                    if self._pending_sample is not None and self._pending_sample.counter == frame.counter:
+                        pairs.append((self._pending_sample, frame))
+                    self._pending_sample = None
+                elif isinstance(frame, cf.StatusFrame):
+                    self.status = frame
+                msg = self._bus.recv(0.0)
+        except (can.CanError, OSError) as exc:
+            raise BackendError(f"{self.where}: receive failed ({exc})") from None
+        return pairs

@@ -1,0 +1,195 @@
+"""The serial backend: a rig bridge on a serial port (USB CDC, UART) speaking ``docs/protocol.md``."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import serial
+
+from control.backend import BackendBase, Sample, SampleFlag
+from control.clock import Clock
+from control.errors import BackendError, PortError, SensorTimeout
+from rig.options import option
+from rig.protocol import serial_frames as sf
+
+HANDSHAKE_TIMEOUT_S = 1.0
+
+
+@dataclass(frozen=True)
+class SerialOptions:
+    """Options of the serial backend."""
+
+    port: str = option("", "serial port: a device path (/dev/ttyACM0) or a pyserial URL (socket://host:port)")
+    baud: int = option(921600, "baud rate (a UART needs at least 460800 for 1 kHz samples)")
+    timeout_ms: float = option(20.0, "how long a read waits for a sample before a sensor timeout [ms]")
+
+
+class SerialBackend(BackendBase):
+    """Host side of the serial protocol.
+
+    ``open()`` opens the port exclusively (two processes must never drive one amplifier), says HELLO and
+    learns the encoder resolution and limits from HELLO_REPLY. ``read()`` drains what the port holds in one
+    call, splits frames itself and returns the newest sample; samples skipped on the way are flagged MISSED.
+    """
+
+    name = "serial"
+
+    def __init__(self, options: SerialOptions, period_s: float, clock: Clock | None = None):
+        if not options.port:
+            from control.errors import ConfigError
+
+            raise ConfigError("serial backend: --port is required (a device path or a pyserial URL)")
+        self.options = options
+        self.period_s = period_s
+        self._now = clock.now if clock is not None else time.perf_counter
+        self._port: serial.SerialBase | None = None
+        self._decoder = sf.FrameDecoder()
+        self._pending: list[sf.Frame] = []  # frames that arrived with the handshake
+        self._seq = 0
+        self._last_seq: int | None = None
+        self.info: sf.HelloReplyPayload | None = None
+        self.fault = 0
+        self.missed = 0
+
+    # ------------------------------------------------------------------ lifecycle
+    def open(self) -> None:
+        if self._port is not None:
+            return
+        url = self.options.port
+        try:
+            self._port = serial.serial_for_url(url, baudrate=self.options.baud, timeout=0, exclusive=True)
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise PortError(f"serial port {url!r}: {_why(exc)}") from None
+        try:
+            self._handshake()
+        except BaseException:
+            self._release()
+            raise
+
+    def _handshake(self) -> None:
+        self._send(sf.hello_frame(self._next_seq()))
+        deadline = time.perf_counter() + HANDSHAKE_TIMEOUT_S
+        while time.perf_counter() < deadline:
+            frames = self._receive(0.05)
+            for j, frame in enumerate(frames):
+                if frame.type == sf.FrameType.HELLO_REPLY:
+                    if frame.payload.protocol_version != sf.PROTOCOL_VERSION:
+                        raise BackendError(f"serial port {self.options.port!r}: bridge speaks protocol "
+                                           f"{frame.payload.protocol_version}, expected {sf.PROTOCOL_VERSION}")
+                    self.info = frame.payload
+                    self._pending = frames[j + 1:]
+                    return
+        raise BackendError(f"serial port {self.options.port!r}: no HELLO_REPLY within {HANDSHAKE_TIMEOUT_S:g} s "
+                           f"(is a rig bridge connected at {self.options.baud} baud?)")
+
+    def close(self) -> None:
+        if self._port is None:
+            return
+        try:
+            self._send(sf.command_frame(self._next_seq(), 0))  # 0 A before letting go
+            self._port.flush()
+        except BackendError:
+            pass
+        self._release()
+
+    def _release(self) -> None:
+        try:
+            self._port.close()
+        except Exception:  # noqa: BLE001 - closing a dead port must not hide the reason it died
+            pass
+        self._port = None
+
+    # ------------------------------------------------------------------ I/O
+    def command(self, current_a: float) -> None:
+        ma = int(round(min(max(current_a, 0.0), 65.535) * 1000))
+        self._send(sf.command_frame(self._next_seq(), ma))
+
+    def heartbeat(self) -> None:
+        """Keep the bridge's watchdog alive without changing the current."""
+        self._send(sf.heartbeat_frame(self._next_seq()))
+
+    def read(self) -> Sample:
+        deadline = time.perf_counter() + self.options.timeout_ms * 1e-3
+        newest = None
+        skipped = 0
+        while True:
+            remaining = deadline - time.perf_counter()
+            # once a sample is in hand, only drain what is already there
+            frames = self._receive(0.0 if newest is not None else max(remaining, 0.0))
+            for frame in frames:
+                if frame.type == sf.FrameType.SAMPLE:
+                    if newest is not None:
+                        skipped += 1
+                    newest = frame
+                elif frame.type == sf.FrameType.FAULT:
+                    self.fault = int(frame.payload.fault)
+                elif frame.type == sf.FrameType.STATUS:
+                    self.fault = int(frame.payload.fault)
+            if newest is not None and not frames:
+                return self._to_sample(newest, skipped)
+            if newest is None and time.perf_counter() >= deadline:
+                raise SensorTimeout(f"serial port {self.options.port!r}: no sample for "
+                                    f"{self.options.timeout_ms:g} ms")
+
+    @property
+    def decoder(self) -> sf.FrameDecoder:
+        """Frame statistics: ``decoder.errors`` counts CRC errors and malformed frames."""
+        return self._decoder
+
+    def _to_sample(self, frame: sf.Frame, skipped: int) -> Sample:
+        p = frame.payload
+        flags = SampleFlag(int(p.status) & 0xFF)
+        gap = 0 if self._last_seq is None else ((frame.seq - self._last_seq) & 0xFFFF) - 1
+        self._last_seq = frame.seq
+        if gap > 0 or skipped:
+            self.missed += max(gap, skipped)
+            flags |= SampleFlag.MISSED
+        counts = self.info.encoder_counts_per_rev
+        drum = self.info.drum_counts_per_rev
+        return Sample(t_s=self._now(), theta_rad=2 * math.pi * p.arm_count / counts,
+                      current_a=p.current_meas_ma / 1000.0, seq=frame.seq, device_time_s=frame.device_time_us * 1e-6,
+                      drum_rad=2 * math.pi * p.drum_count / drum, flags=flags, fault=self.fault)
+
+    def _next_seq(self) -> int:
+        self._seq = sf.next_seq(self._seq)
+        return self._seq
+
+    def _send(self, frame: sf.Frame) -> None:
+        if self._port is None:
+            raise BackendError("serial backend is not open")
+        try:
+            self._port.write(sf.encode_frame(frame))
+        except (serial.SerialException, OSError) as exc:
+            raise BackendError(f"serial port {self.options.port!r}: write failed ({_why(exc)})") from None
+
+    def _receive(self, timeout_s: float) -> list[sf.Frame]:
+        """Frames from whatever arrives within ``timeout_s`` (read in chunks, never byte by byte)."""
+        port = self._port
+        if port is None:
+            raise BackendError("serial backend is not open")
+        if self._pending:
+            pending, self._pending = self._pending, []
+            return pending
+        try:
+            waiting = port.in_waiting
+            if not waiting and timeout_s > 0:
+                port.timeout = timeout_s
+                first = port.read(1)  # blocks until a byte or the timeout
+                port.timeout = 0
+                if not first:
+                    return []
+                return self._decoder.feed(first + port.read(port.in_waiting))
+            return self._decoder.feed(port.read(waiting)) if waiting else []
+        except (serial.SerialException, OSError) as exc:
+            raise BackendError(f"serial port {self.options.port!r}: {_why(exc)}") from None
+
+
+def _why(exc: BaseException) -> str:
+    text = str(exc)
+    if "Errno 2" in text or "No such file" in text:
+        return "no such port"
+    if "Could not exclusively lock" in text or "Resource temporarily unavailable" in text or "busy" in text:
+        return "port is busy (another program has it open)"
+    return text.splitlines()[0] if text else type(exc).__name__

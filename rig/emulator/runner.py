@@ -1,0 +1,149 @@
+"""The emulator's main loop, the same for every transport: take host messages, tick the bridge, reply.
+
+A transport turns bytes or CAN frames into :class:`HostMessage` values and :class:`DeviceSample` values
+back into bytes or frames; this module holds the timing (lockstep or real time) and the bridge's reactions.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from typing import Protocol
+
+from rig.emulator.bridge import FAULT_WATCHDOG, BridgeDevice, DeviceSample
+
+STATUS_EVERY_S = 0.1
+
+
+@dataclass(frozen=True, slots=True)
+class HostMessage:
+    """A decoded message from the host: ``kind`` is "hello", "command" or "heartbeat"."""
+
+    kind: str
+    current_a: float = 0.0
+
+
+class EmulatorTransport(Protocol):
+    """The device end of one link (a pseudo-terminal, a CAN bus)."""
+
+    def receive(self, timeout_s: float) -> list[HostMessage]: ...
+
+    def send_hello_reply(self, device: BridgeDevice) -> None: ...
+
+    def send_sample(self, device: BridgeDevice, sample: DeviceSample) -> None: ...
+
+    def send_status(self, device: BridgeDevice) -> None: ...
+
+    def send_fault(self, device: BridgeDevice, code: int) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class EmulatorRunner:
+    """Runs a :class:`BridgeDevice` behind a transport, in a background thread or in the foreground.
+
+    ``lockstep``: the rig advances one period per command (deterministic; no watchdog, since rig time only
+    moves when the host commands). Otherwise the rig ticks with the wall clock at ``period_s`` and the
+    watchdog runs on that time.
+    """
+
+    def __init__(self, device: BridgeDevice, transport: EmulatorTransport, *, lockstep: bool, period_s: float):
+        self.device = device
+        self.transport = transport
+        self.lockstep = lockstep
+        self.period_s = period_s
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.error: BaseException | None = None
+        self.received = 0
+
+    # ------------------------------------------------------------------ lifecycle
+    def start(self) -> EmulatorRunner:
+        """Run in a daemon thread (for ``--emulate`` and tests)."""
+        self._thread = threading.Thread(target=self._run_safely, name="rig-emulator", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self, timeout_s: float = 2.0) -> None:
+        """Stop the loop and close the transport."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+        self.transport.close()
+
+    def run_forever(self) -> None:
+        """Run in the calling thread until :meth:`stop` (or Ctrl-C in the caller)."""
+        self._run_safely()
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+
+    def _run_safely(self) -> None:
+        try:
+            if self.lockstep:
+                self._run_lockstep()
+            else:
+                self._run_realtime()
+        except BaseException as exc:  # noqa: BLE001 - reported to whoever started us
+            self.error = exc
+        finally:
+            if self.device.disconnected():
+                self.transport.close()
+
+    # ------------------------------------------------------------------ host messages
+    def _handle(self, msg: HostMessage) -> bool:
+        """React to one host message; returns True when it was a command (lockstep steps on it)."""
+        dev = self.device
+        self.received += 1
+        if msg.kind == "hello":
+            self.transport.send_hello_reply(dev)
+            self.transport.send_status(dev)
+            if self.lockstep:
+                self.transport.send_sample(dev, dev.sample())
+        elif msg.kind == "heartbeat":
+            dev.on_heartbeat(dev.now_s)
+        elif msg.kind == "command":
+            dev.on_command(msg.current_a, dev.now_s)
+            return True
+        return False
+
+    # ------------------------------------------------------------------ timing
+    def _run_lockstep(self) -> None:
+        dev = self.device
+        while not self._stop.is_set():
+            for msg in self.transport.receive(0.05):
+                if self._handle(msg):
+                    dev.step()
+                    if dev.disconnected():
+                        return
+                    if not dev.stalled():
+                        self.transport.send_sample(dev, dev.sample())
+
+    def _run_realtime(self) -> None:
+        dev = self.device
+        period = self.period_s
+        status_every = max(1, int(round(STATUS_EVERY_S / period)))
+        deadline = time.perf_counter()
+        while not self._stop.is_set():
+            for msg in self.transport.receive(max(0.0, deadline - time.perf_counter())):
+                self._handle(msg)
+            now = time.perf_counter()
+            if now < deadline:
+                continue
+            deadline += period
+            if now - deadline > 10 * period:  # fell far behind (a debugger, a stalled machine): resync
+                deadline = now + period
+            dev.step()
+            if dev.check_watchdog(dev.now_s):
+                self.transport.send_fault(dev, FAULT_WATCHDOG)
+                self.transport.send_status(dev)
+            if dev.disconnected():
+                return
+            if not dev.stalled():
+                self.transport.send_sample(dev, dev.sample())
+                if dev.rig.k % status_every == 0:
+                    self.transport.send_status(dev)

@@ -1,0 +1,43 @@
+"""Context managers that start a rig emulator behind a real pseudo-terminal or python-can's virtual bus."""
+
+from __future__ import annotations
+
+import itertools
+from contextlib import contextmanager
+
+import can
+
+from rig.backends.sim import SimOptions
+from rig.emulator.bridge import BridgeDevice, FaultInjection
+from rig.emulator.can_link import CanBusTransport
+from rig.emulator.runner import EmulatorRunner
+from rig.emulator.serial_link import PtySerialTransport
+
+PERIOD = 1e-3
+_channels = itertools.count()
+
+
+@contextmanager
+def serial_emulator(sim: SimOptions = SimOptions(), *, lockstep=True, faults=None, watchdog_s=0.05):
+    transport = PtySerialTransport()
+    device = BridgeDevice(sim.rig_config(PERIOD), watchdog_timeout_s=watchdog_s, faults=faults or FaultInjection())
+    runner = EmulatorRunner(device, transport, lockstep=lockstep, period_s=PERIOD).start()
+    try:
+        yield transport.path, runner
+    finally:
+        runner.stop()
+        assert runner.error is None, runner.error
+
+
+@contextmanager
+def can_emulator(sim: SimOptions = SimOptions(), *, lockstep=True, faults=None, watchdog_s=0.05):
+    channel = f"sas-test-{next(_channels)}"
+    transport = CanBusTransport(can.Bus(interface="virtual", channel=channel))
+    device = BridgeDevice(sim.rig_config(PERIOD), watchdog_timeout_s=watchdog_s, faults=faults or FaultInjection())
+    runner = EmulatorRunner(device, transport, lockstep=lockstep, period_s=PERIOD).start()
+    try:
+        yield channel, runner
+    finally:
+        runner.stop()
+        assert runner.error is None, runner.error
+

@@ -1,0 +1,78 @@
+"""The same loop drives sim, serial + emulator (a real pseudo-terminal) and CAN + emulator (virtual bus)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from emulators import PERIOD, can_emulator, serial_emulator
+
+from control.clock import VirtualClock
+from control.loop import run_loop
+from control.pacing import Pacer
+from control.schedules import ScheduleController, parse_schedule
+from control.supervisor import SafetyLimits, StopReason, Supervisor
+from rig.backends.can import CanBackend, CanOptions
+from rig.backends.serial import SerialBackend, SerialOptions
+from rig.backends.sim import SimBackend, SimOptions
+
+SCHEDULE = "prbs:0,1,0.04,3"
+
+
+def run(backend, clock, duration=1.5):
+    rows = []
+    with backend:
+        result = run_loop(backend, ScheduleController(parse_schedule(SCHEDULE)), Supervisor(SafetyLimits(), PERIOD),
+                          Pacer(PERIOD, clock), duration, rows.append)
+    return result, rows
+
+
+def test_sim_serial_and_can_give_the_same_trajectory():
+    sim = SimOptions(theta0_deg=5.0, torque="sine:1.5,2.0")
+    clock = VirtualClock()
+    r_sim, rows_sim = run(SimBackend(sim, PERIOD, clock), clock)
+    with serial_emulator(sim) as (path, _):
+        clock = VirtualClock()
+        r_ser, rows_ser = run(SerialBackend(SerialOptions(port=path, timeout_ms=500), PERIOD, clock), clock)
+    with can_emulator(sim) as (channel, _):
+        clock = VirtualClock()
+        r_can, rows_can = run(CanBackend(CanOptions(channel=channel, timeout_ms=500), PERIOD, clock), clock)
+    for r in (r_sim, r_ser, r_can):
+        assert r.reason is StopReason.COMPLETED, r.detail
+    th = [np.array([r.theta_rad for r in rows]) for rows in (rows_sim, rows_ser, rows_can)]
+    assert len(th[0]) == len(th[1]) == len(th[2]) == 1501
+    assert np.ptp(th[0]) > math.radians(3)  # it moved
+    q = 2 * math.pi / 4096
+    assert np.max(np.abs(th[1] - th[0])) <= q + 1e-12
+    assert np.max(np.abs(th[2] - th[0])) <= q + 1e-12
+    # the measured coil current made the round trip too (1 mA resolution on the wire)
+    cur_sim = np.array([r.current_meas_a for r in rows_sim])
+    cur_can = np.array([r.current_meas_a for r in rows_can])
+    assert np.max(np.abs(cur_can - cur_sim)) <= 1e-3
+
+
+def test_lost_samples_in_lockstep_end_the_run_at_zero_current_with_a_timeout():
+    from rig.emulator.bridge import FaultInjection
+
+    with serial_emulator(faults=FaultInjection(drop_fraction=0.02, seed=1)) as (path, runner):
+        clock = VirtualClock()
+        result, rows = run(SerialBackend(SerialOptions(port=path, timeout_ms=30), PERIOD, clock), clock, duration=5)
+        assert result.reason is StopReason.SENSOR_TIMEOUT and "no sample for 30 ms" in result.detail
+        assert 0 < len(rows) < 5000
+        assert runner.device.current_cmd_a == 0.0  # the last thing the bridge heard was 0 A
+
+
+@pytest.mark.parametrize("emulator, make", [
+    (serial_emulator, lambda where, clk: SerialBackend(SerialOptions(port=where), PERIOD, clk)),
+    (can_emulator, lambda where, clk: CanBackend(CanOptions(channel=where), PERIOD, clk)),
+])
+def test_stuck_sensor_puts_the_loop_in_the_safe_state(emulator, make):
+    from rig.emulator.bridge import FaultInjection
+
+    with emulator(faults=FaultInjection(stuck_after_s=0.3)) as (where, runner):
+        clock = VirtualClock()
+        result, rows = run(make(where, clock), clock)
+        assert result.reason is StopReason.SENSOR_FAULT
+        assert len(rows) == pytest.approx(300, abs=2)
+        assert runner.device.current_cmd_a == 0.0

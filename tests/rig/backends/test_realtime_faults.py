@@ -1,0 +1,86 @@
+"""Real-time emulator: the watchdog, corrupt frames and disconnects, over a pty and the virtual bus."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from emulators import PERIOD, can_emulator, serial_emulator
+
+from control.backend import SampleFlag
+from control.clock import WallClock
+from control.errors import PortError
+from control.loop import run_loop
+from control.pacing import Pacer
+from control.schedules import ScheduleController, parse_schedule
+from control.supervisor import SafetyLimits, StopReason, Supervisor
+from rig.backends.can import CanBackend, CanOptions
+from rig.backends.serial import SerialBackend, SerialOptions
+from rig.emulator.bridge import FaultInjection
+
+BACKENDS = [
+    (serial_emulator, lambda where: SerialBackend(SerialOptions(port=where, timeout_ms=100), PERIOD)),
+    (can_emulator, lambda where: CanBackend(CanOptions(channel=where, timeout_ms=100), PERIOD)),
+]
+
+
+@pytest.mark.parametrize("emulator, make", BACKENDS, ids=["serial", "can"])
+def test_watchdog_drops_the_amplifier_to_zero_when_commands_stop(emulator, make):
+    with emulator(lockstep=False, watchdog_s=0.05) as (where, runner), make(where) as backend:
+        for _ in range(100):  # 0.1 s of normal operation at 1 A
+            backend.read()
+            backend.command(1.0)
+        assert runner.device.applied_current_a == 1.0
+        t_stop = time.perf_counter()
+        tripped_at = None
+        while time.perf_counter() - t_stop < 0.5:
+            s = backend.read()  # keep reading, send nothing
+            if s.flags & SampleFlag.WATCHDOG_TRIPPED:
+                tripped_at = time.perf_counter() - t_stop
+                break
+        assert tripped_at is not None, "watchdog never tripped"
+        # 50 ms timeout, plus a tick and the time for the sample to arrive
+        assert 0.045 < tripped_at < 0.05 + 0.03
+        assert runner.device.applied_current_a == 0.0 and runner.device.trips == 1
+        assert not s.flags & SampleFlag.OUTPUT_ENABLED
+        backend.command(0.5)  # a new command re-enables the output
+        time.sleep(0.01)
+        assert runner.device.applied_current_a == 0.5
+
+
+@pytest.mark.parametrize("emulator, make", BACKENDS, ids=["serial", "can"])
+def test_corrupt_frames_are_counted_and_skipped(emulator, make):
+    with emulator(lockstep=False, faults=FaultInjection(corrupt_fraction=0.05, seed=2)) as (where, runner):
+        backend = make(where)
+        with backend:
+            result = run_loop(backend, ScheduleController(parse_schedule("const:0.5")),
+                              Supervisor(SafetyLimits(), PERIOD), Pacer(PERIOD, WallClock()), 0.6)
+        assert result.reason is StopReason.COMPLETED, result.detail
+        rejected = sum(backend.decoder.errors.values()) if hasattr(backend, "decoder") else backend.rejected
+        assert 5 < rejected < 120  # about 5 % of 600 samples
+        assert backend.missed > 0
+
+
+@pytest.mark.parametrize("emulator, make", BACKENDS, ids=["serial", "can"])
+def test_disconnect_ends_the_run_with_a_reason(emulator, make):
+    with emulator(lockstep=False, faults=FaultInjection(disconnect_after_s=0.2)) as (where, runner):
+        backend = make(where)
+        with backend:
+            result = run_loop(backend, ScheduleController(parse_schedule("const:0.5")),
+                              Supervisor(SafetyLimits(), PERIOD), Pacer(PERIOD, WallClock()), 2.0)
+        assert result.reason in (StopReason.SENSOR_TIMEOUT, StopReason.BACKEND_ERROR)
+        assert 0.15 < result.duration_s < 0.4
+
+
+def test_missing_and_busy_ports_name_the_port():
+    with pytest.raises(PortError, match=r"'/dev/nonexistent-sas': no such port"):
+        SerialBackend(SerialOptions(port="/dev/nonexistent-sas"), PERIOD).open()
+    with serial_emulator(lockstep=False) as (path, _):
+        with SerialBackend(SerialOptions(port=path), PERIOD):
+            with pytest.raises(PortError, match="busy"):
+                SerialBackend(SerialOptions(port=path), PERIOD).open()
+
+
+def test_unknown_can_interface_is_a_port_error():
+    with pytest.raises(PortError, match="CAN nosuchbus:x"):
+        CanBackend(CanOptions(interface="nosuchbus", channel="x"), PERIOD).open()
