@@ -15,10 +15,15 @@ from rig import __version__
 
 #: Subcommand name -> module. Order is the order shown in ``rig --help``.
 COMMANDS = {
+    "run": "rig.commands.run",
+    "emulate": "rig.commands.emulate",
     "experiment": "rig.commands.experiment",
 }
 
 EPILOG = """examples:
+  rig run --backend sim                    # drop test with a current step, in virtual time
+  rig run --backend serial --emulate       # the same over the serial protocol to an emulated rig
+  rig emulate --serial                     # an emulated rig on a pseudo-terminal, for another terminal
   rig experiment drop -o logs/figures      # the paper's drop test at 0 A and 1 A, with a PNG
   rig experiment resonance --json          # resonance sweep numbers as one JSON object
 """

@@ -33,12 +33,20 @@ def _field_type(cls, f: dataclasses.Field):
 
 
 def add_option_arguments(parser: argparse.ArgumentParser, cls, title: str) -> None:
-    """Add one ``--flag`` per field of ``cls`` to ``parser``, in a group called ``title``."""
+    """Add one ``--flag`` per field of ``cls`` to ``parser``, in a group called ``title``.
+
+    A field name that an earlier option class already declared (``timeout_ms`` of serial and CAN) shares
+    that flag: the name means the same thing for whichever backend is chosen.
+    """
     group = parser.add_argument_group(title)
+    seen = parser.__dict__.setdefault("_rig_option_fields", set())
     for f in dataclasses.fields(cls):
+        if f.name in seen:
+            continue
+        seen.add(f.name)
         t, _ = _field_type(cls, f)
         flag = "--" + f.name.replace("_", "-")
-        kwargs: dict[str, Any] = {"dest": f"{cls.__name__}.{f.name}", "default": None,
+        kwargs: dict[str, Any] = {"dest": f"opt.{f.name}", "default": None,
                                   "help": f"{f.metadata.get('help', '')} (default: {f.default})"}
         if t is bool:
             kwargs["action"] = argparse.BooleanOptionalAction
@@ -51,7 +59,7 @@ def options_from_args(cls, args: argparse.Namespace, base: Mapping[str, Any] | N
     """Options of ``cls`` from parsed flags, over ``base`` (a TOML table), over the defaults."""
     values = dict(base or {})
     for f in dataclasses.fields(cls):
-        v = getattr(args, f"{cls.__name__}.{f.name}", None)
+        v = getattr(args, f"opt.{f.name}", None)
         if v is not None:
             values[f.name] = v
     return options_from_mapping(cls, values, "command line")

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import io
 import math
+import select
 import time
 from dataclasses import dataclass
 
@@ -174,16 +176,31 @@ class SerialBackend(BackendBase):
             return pending
         try:
             waiting = port.in_waiting
-            if not waiting and timeout_s > 0:
-                port.timeout = timeout_s
-                first = port.read(1)  # blocks until a byte or the timeout
-                port.timeout = 0
-                if not first:
+            if waiting:
+                return self._decoder.feed(port.read(waiting))
+            if timeout_s <= 0:
+                return []
+            fd = _fileno(port)
+            if fd is not None:
+                # select, not port.timeout: changing the timeout reconfigures the terminal on every read
+                if not select.select([fd], [], [], timeout_s)[0]:
                     return []
-                return self._decoder.feed(first + port.read(port.in_waiting))
-            return self._decoder.feed(port.read(waiting)) if waiting else []
+                data = port.read(max(port.in_waiting, 1))
+            else:  # URL handlers without a file descriptor
+                port.timeout = timeout_s
+                data = port.read(1)
+                port.timeout = 0
+                data += port.read(port.in_waiting) if data else b""
+            return self._decoder.feed(data)
         except (serial.SerialException, OSError) as exc:
             raise BackendError(f"serial port {self.options.port!r}: {_why(exc)}") from None
+
+
+def _fileno(port) -> int | None:
+    try:
+        return port.fileno()
+    except (AttributeError, io.UnsupportedOperation, serial.SerialException):
+        return None
 
 
 def _why(exc: BaseException) -> str:

@@ -1,0 +1,73 @@
+"""``rig emulate``: an emulated rig bridge, driven by the simulated plant, for another program to drive."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from rig.backends.sim import SimOptions
+from rig.options import add_option_arguments, options_from_args
+
+NAME = "emulate"
+HELP = "serve an emulated rig bridge on a pseudo-terminal (--serial) or a CAN channel (--can CHANNEL)"
+EXAMPLES = """examples:
+  rig emulate --serial                           # prints the pty path; in another terminal:
+  rig run --backend serial --port /dev/pts/N     #   drive it
+  rig emulate --serial --faults corrupt=0.01 --torque sine:2,1.66
+  rig emulate --can can0 --interface socketcan   # on a real or virtual SocketCAN channel
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument("--serial", action="store_true", help="create a pseudo-terminal and print its path")
+    where.add_argument("--can", metavar="CHANNEL", help="serve on this CAN channel")
+    p.add_argument("--interface", default="socketcan", help="python-can interface for --can (default socketcan)")
+    p.add_argument("--rate", type=float, default=1000.0, help="the bridge's sample rate [Hz] (default 1000)")
+    p.add_argument("--watchdog-ms", type=float, default=50.0,
+                   help="drop to 0 A when no command or heartbeat came for this long (default 50 ms)")
+    p.add_argument("--faults", default="", help="drop=F, corrupt=F, stall=T:D, disconnect=T, stuck=T, seed=N")
+    p.add_argument("--run-for", type=float, default=None, help="stop after this many seconds (default: Ctrl-C)")
+    add_option_arguments(p, SimOptions, "emulated rig (sim options)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from control.errors import ConfigError
+    from rig.emulator.bridge import FaultInjection
+    from rig.emulator.launch import start_can_emulator, start_serial_emulator
+
+    if not 100 <= args.rate <= 2000:
+        raise ConfigError(f"--rate {args.rate!r}: expected 100 to 2000 Hz")
+    period = 1.0 / args.rate
+    sim = options_from_args(SimOptions, args)
+    faults = FaultInjection.parse(args.faults)
+    watchdog = args.watchdog_ms * 1e-3
+    if args.serial:
+        path, runner = start_serial_emulator(sim, period, lockstep=False, faults=faults, watchdog_s=watchdog)
+        print(f"rig emulate: serial rig bridge on {path}", flush=True)
+        print(f"  drive it with: rig run --backend serial --port {path}", flush=True)
+    else:
+        if args.interface == "virtual":
+            print("rig emulate: note: python-can's virtual interface only connects buses in one process; "
+                  "use 'rig run --backend can --emulate' for it", file=sys.stderr)
+        runner = start_can_emulator(sim, period, interface=args.interface, channel=args.can, lockstep=False,
+                                    faults=faults, watchdog_s=watchdog)
+        print(f"rig emulate: CAN rig bridge on {args.interface}:{args.can}", flush=True)
+    t0 = time.monotonic()
+    try:
+        while runner.error is None and not runner.device.disconnected():
+            if args.run_for is not None and time.monotonic() - t0 >= args.run_for:
+                break
+            time.sleep(0.05)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        runner.stop()
+    dev = runner.device
+    print(f"rig emulate: stopped after {dev.now_s:.2f} s of rig time, {runner.received} host messages, "
+          f"{dev.trips} watchdog trips", flush=True)
+    if runner.error is not None:
+        print(f"rig emulate: error: {runner.error}", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,162 @@
+"""``rig run``: the fixed-rate loop on a backend, with a current schedule."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+from pathlib import Path
+
+from rig.backends.can import CanOptions
+from rig.backends.serial import SerialOptions
+from rig.backends.sim import SimOptions
+from rig.options import add_option_arguments, options_from_args
+
+NAME = "run"
+HELP = "run the control loop on a backend (sim, serial, can) with a current schedule"
+EXAMPLES = """examples:
+  rig run --backend sim                          # drop from 5 deg, 0 A then 1 A from t = 1 s, virtual time
+  rig run --backend sim --clock wall --duration 10 --schedule "prbs:0,1,0.05"
+  rig run --backend serial --emulate             # the serial protocol against an emulated rig on a pty
+  rig run --backend can --emulate --json
+  rig run --backend serial --port /dev/ttyACM0 --schedule "step:0@0,0.5@2" --duration 5
+"""
+
+DEFAULT_SCHEDULE = "step:0@0,1@1"
+OPTION_CLASSES = {"sim": SimOptions, "serial": SerialOptions, "can": CanOptions}
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=sorted(OPTION_CLASSES), default="sim", help="what to drive (default sim)")
+    p.add_argument("--duration", type=float, default=None, help="run length [s] (default 4)")
+    p.add_argument("--rate", type=float, default=None, help="loop rate [Hz], 100 to 2000 (default 1000)")
+    p.add_argument("--schedule", default=None,
+                   help=f"current schedule, e.g. const:0.5, step:0@0,1@2, prbs:0,1,0.05 (default {DEFAULT_SCHEDULE})")
+    p.add_argument("--clock", choices=("wall", "virtual"), default=None,
+                   help="wall: real time; virtual: as fast as possible, deterministic (sim or --emulate only). "
+                        "Default: virtual for sim, wall otherwise")
+    p.add_argument("--i-max-a", type=float, default=None, help="current limit of the supervisor [A] (default 1)")
+    p.add_argument("--theta-limit-deg", type=float, default=None,
+                   help="stop at 0 A beyond this arm angle [deg] (default 15)")
+    p.add_argument("--emulate", action="store_true",
+                   help="serial/can: start a rig emulator in this process (a pty, or a bus on --channel) "
+                        "driven by the sim options")
+    p.add_argument("--faults", default="", help="with --emulate: faults to inject, e.g. drop=0.01,corrupt=0.01,"
+                                                 "stall=2:0.5,disconnect=3,stuck=1")
+    p.add_argument("--config", type=Path, default=None, help="TOML file with [run], [safety], [sim], [serial], "
+                                                            "[can] tables; flags override it")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    for name, cls in OPTION_CLASSES.items():
+        add_option_arguments(p, cls, f"{name} backend options" if name != "sim" else
+                             "sim backend options (also the emulated rig's)")
+
+
+def _run_settings(args, cfg: dict) -> dict:
+    from control.errors import ConfigError
+
+    table = dict(cfg.get("run", {}))
+    known = {"duration", "rate", "schedule", "clock"}
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise ConfigError(f"config [run]: unknown key {unknown[0]!r}; expected {', '.join(sorted(known))}")
+    out = {
+        "duration": args.duration if args.duration is not None else table.get("duration", 4.0),
+        "rate": args.rate if args.rate is not None else table.get("rate", 1000.0),
+        "schedule": args.schedule or table.get("schedule", DEFAULT_SCHEDULE),
+        "clock": args.clock or table.get("clock"),
+    }
+    if not (isinstance(out["duration"], (int, float)) and 0 < out["duration"] <= 24 * 3600):
+        raise ConfigError(f"--duration {out['duration']!r}: expected (0, 86400] s")
+    if not (isinstance(out["rate"], (int, float)) and 100 <= out["rate"] <= 2000):
+        raise ConfigError(f"--rate {out['rate']!r}: expected 100 to 2000 Hz")
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from control.clock import VirtualClock, WallClock
+    from control.errors import ConfigError
+    from control.loop import run_loop
+    from control.pacing import Pacer
+    from control.schedules import ScheduleController, parse_schedule
+    from control.supervisor import SafetyLimits, Supervisor
+    from rig.backends.registry import create_backend
+    from rig.config_file import load_config
+    from rig.emulator.bridge import FaultInjection
+    from rig.options import options_from_mapping
+
+    cfg = load_config(args.config)
+    settings = _run_settings(args, cfg)
+    period = 1.0 / settings["rate"]
+    backend_name = args.backend
+    sim = options_from_args(SimOptions, args, cfg.get("sim"))
+    options = sim if backend_name == "sim" else options_from_args(OPTION_CLASSES[backend_name], args,
+                                                                  cfg.get(backend_name))
+    clock_name = settings["clock"] or ("virtual" if backend_name == "sim" else "wall")
+    if clock_name == "virtual" and backend_name != "sim" and not args.emulate:
+        raise ConfigError("--clock virtual needs the sim backend or --emulate: a real rig runs in real time")
+    safety_table = dict(cfg.get("safety", {}))
+    if args.i_max_a is not None:
+        safety_table["i_max_a"] = args.i_max_a
+    if args.theta_limit_deg is not None:
+        safety_table["theta_limit_rad"] = math.radians(args.theta_limit_deg)
+    limits = options_from_mapping(SafetyLimits, safety_table, "safety limits")
+    schedule = parse_schedule(settings["schedule"])
+    clock = VirtualClock() if clock_name == "virtual" else WallClock()
+
+    emulator = None
+    if args.emulate:
+        from rig.emulator.launch import start_can_emulator, start_serial_emulator
+
+        faults = FaultInjection.parse(args.faults)
+        lockstep = clock_name == "virtual"
+        if backend_name == "serial":
+            path, emulator = start_serial_emulator(sim, period, lockstep=lockstep, faults=faults)
+            options = dataclasses.replace(options, port=path)
+        elif backend_name == "can":
+            emulator = start_can_emulator(sim, period, interface=options.interface, channel=options.channel,
+                                          lockstep=lockstep, faults=faults)
+        else:
+            raise ConfigError("--emulate goes with --backend serial or can")
+        if lockstep:  # rig time only moves with commands; a long round trip is not a fault
+            options = dataclasses.replace(options, timeout_ms=max(options.timeout_ms, 1000.0))
+    try:
+        backend = create_backend(backend_name, options, period, clock)
+        with backend:
+            result = run_loop(backend, ScheduleController(schedule), Supervisor(limits, period),
+                              Pacer(period, clock), settings["duration"])
+    finally:
+        if emulator is not None:
+            emulator.stop()
+
+    summary = {
+        "backend": backend_name + (" (emulated)" if args.emulate else ""),
+        "clock": clock_name,
+        "rate_hz": settings["rate"],
+        "schedule": settings["schedule"],
+        "stop_reason": result.reason.name.lower(),
+        "detail": result.detail,
+        "exit_code": result.exit_code,
+        "ticks": result.ticks,
+        "duration_s": round(result.duration_s, 6),
+        "clamped_ticks": result.clamped,
+        "timing": result.timing.to_dict(),
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        _print_summary(summary)
+    if result.exit_code:
+        print(f"rig run: stopped at 0 A: {result.detail}", file=sys.stderr)
+    return result.exit_code
+
+
+def _print_summary(s: dict) -> None:
+    t = s["timing"]
+    print(f"rig run: {s['backend']} backend, {s['clock']} clock, {s['rate_hz']:g} Hz, schedule {s['schedule']}")
+    ended = s["stop_reason"] if s["detail"] == "completed" else f"{s['stop_reason']} ({s['detail']})"
+    print(f"  {s['ticks']} ticks, {s['duration_s']:.3f} s, ended: {ended}")
+    print(f"  lateness p50 {t['lateness_p50_us']:.1f} us, p99 {t['lateness_p99_us']:.1f} us, "
+          f"max {t['lateness_max_us']:.1f} us; compute p99 {t['compute_p99_us']:.1f} us")
+    print(f"  overruns {t['overruns']}, missed deadlines {t['missed_deadlines']}, clamped ticks {s['clamped_ticks']}")

@@ -1,0 +1,30 @@
+"""Reading the optional ``--config FILE.toml`` of ``rig run`` and ``rig emulate``."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from control.errors import ConfigError
+
+#: Tables a config file may have; each maps to one options dataclass or to the run settings.
+TABLES = ("run", "safety", "sim", "serial", "can", "emulator")
+
+
+def load_config(path: Path | None) -> dict[str, dict]:
+    """The tables of a TOML config file (empty when no file is given); clear errors for bad files."""
+    if path is None:
+        return {}
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"config file {str(path)!r}: no such file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {str(path)!r}: not valid TOML ({exc})") from None
+    unknown = sorted(set(data) - set(TABLES))
+    if unknown:
+        raise ConfigError(f"config file {str(path)!r}: unknown table [{unknown[0]}]; expected {', '.join(TABLES)}")
+    for name, table in data.items():
+        if not isinstance(table, dict):
+            raise ConfigError(f"config file {str(path)!r}: {name} must be a table ([{name}])")
+    return data

@@ -1,0 +1,95 @@
+"""``rig run`` and ``rig emulate`` from the command line: summaries, exit codes, config files, signals."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from rig.backends.serial import SerialBackend, SerialOptions
+from rig.cli import main
+
+
+def run_json(capsys, *argv):
+    code = main(["run", "--json", *argv])
+    out = capsys.readouterr()
+    return code, (json.loads(out.out) if out.out.strip() else None), out.err
+
+
+def test_run_sim_with_no_flags_does_a_drop_test(capsys):
+    code, s, _ = run_json(capsys)
+    assert code == 0 and s["stop_reason"] == "completed"
+    assert s["backend"] == "sim" and s["clock"] == "virtual" and s["ticks"] == 4001
+    assert s["schedule"] == "step:0@0,1@1"
+
+
+@pytest.mark.parametrize("backend", ["serial", "can"])
+def test_run_each_transport_against_the_emulator(capsys, backend):
+    code, s, _ = run_json(capsys, "--backend", backend, "--emulate", "--clock", "virtual", "--duration", "0.5")
+    assert code == 0 and s["ticks"] == 501 and s["backend"] == f"{backend} (emulated)"
+
+
+def test_config_file_sets_run_and_backend_options(capsys, tmp_path):
+    cfg = tmp_path / "run.toml"
+    cfg.write_text('[run]\nduration = 0.25\nschedule = "const:0.4"\n[sim]\ntheta0_deg = 3.0\n')
+    code, s, _ = run_json(capsys, "--config", str(cfg))
+    assert code == 0 and s["ticks"] == 251 and s["schedule"] == "const:0.4"
+    code, s, _ = run_json(capsys, "--config", str(cfg), "--duration", "0.1")  # flags override the file
+    assert s["ticks"] == 101
+
+
+@pytest.mark.parametrize("argv, code, message", [
+    (["--rate", "5000"], 3, "--rate 5000.0: expected 100 to 2000 Hz"),
+    (["--backend", "serial", "--port", "/dev/nonexistent-sas"], 11, "'/dev/nonexistent-sas': no such port"),
+    (["--backend", "serial"], 3, "--port is required"),
+    (["--backend", "serial", "--port", "/dev/null", "--clock", "virtual"], 3, "--clock virtual needs"),
+    (["--schedule", "wobble:1"], 3, "schedule 'wobble:1'"),
+    (["--theta0-deg", "20"], 20, "beyond the limit"),
+    (["--config", "/nonexistent.toml"], 3, "no such file"),
+])
+def test_bad_input_gives_one_line_and_a_distinct_exit_code(capsys, argv, code, message):
+    got, _, err = run_json(capsys, *argv)
+    assert got == code
+    assert message in err
+    assert "Traceback" not in err
+
+
+def test_unknown_config_keys_are_named(capsys, tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[sim]\ntheta0 = 3\n")
+    code, _, err = run_json(capsys, "--config", str(cfg))
+    assert code == 3 and "unknown option 'theta0'" in err and "theta0_deg" in err
+
+
+def test_sigterm_ends_a_wall_clock_run_at_zero_current_with_its_exit_code():
+    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "run", "--clock", "wall", "--duration", "30"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)  # imports and the first ticks
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=10)
+    assert proc.returncode == 143, err
+    assert "terminated" in out and "stopped at 0 A" in err
+
+
+def test_emulate_serial_serves_a_rig_another_process_can_drive():
+    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "emulate", "--serial", "--run-for", "20"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()
+        assert "serial rig bridge on" in line, line + proc.stderr.read()
+        path = line.rsplit(" ", 1)[-1].strip()
+        with SerialBackend(SerialOptions(port=path, timeout_ms=100), 1e-3) as backend:
+            assert backend.info.encoder_counts_per_rev == 4096
+            first = backend.read()
+            for _ in range(200):
+                s = backend.read()
+                backend.command(0.0)
+            assert s.seq != first.seq and abs(s.theta_rad) < abs(first.theta_rad)  # the arm fell
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=10)
+    assert proc.returncode == 0
