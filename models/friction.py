@@ -12,12 +12,12 @@ torque. Units: velocity in rad/s (or m/s), torque in N m (or N).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
 from models.elements.lugre import stribeck_curve
-from models.validation import require_finite, require_range
+from models.validation import require_all_finite, require_range
 
 
 def coulomb(v, f_coulomb: float, v_eps: float = 0.0):
@@ -80,8 +80,7 @@ class BinghamDamper:
     f0: float = 0.0
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            require_finite(type(self).__name__, f.name, getattr(self, f.name))
+        require_all_finite(self)
         require_range(type(self).__name__, "f_c0", self.f_c0, 0.0)
 
     def force(self, v, current_a=0.0):

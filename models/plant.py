@@ -21,7 +21,7 @@ import numpy as np
 
 from models.elements import BoucWenDamper, DahlDamper, DamperModel, LuGreDamper
 from models.errors import ParameterError
-from models.validation import require_finite, require_range
+from models.validation import require_all_finite, require_finite, require_range
 
 STATE_NAMES = ("theta_rad", "omega_rad_s", "h", "i_eff_a")
 N_STATES = 4
@@ -59,8 +59,7 @@ class PlantExtensions:
 
     def __post_init__(self) -> None:
         name = type(self).__name__
-        for f in fields(self):
-            require_finite(name, f.name, getattr(self, f.name))
+        require_all_finite(self)
         require_range(name, "coulomb_friction_nm", self.coulomb_friction_nm, 0.0)
         require_range(name, "coulomb_velocity_eps_rad_s", self.coulomb_velocity_eps_rad_s, 0.0, math.inf, low_open=True)
         require_range(name, "current_lag_s", self.current_lag_s, 0.0, 10.0)

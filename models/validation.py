@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 from models.errors import ParameterError
 
@@ -28,3 +29,9 @@ def require_range(
     if below or value > high:
         left = "(" if low_open else "["
         raise ParameterError(f"{owner}.{name} = {value!r}: expected a value in {left}{low}, {high}]")
+
+
+def require_all_finite(obj) -> None:
+    """Raise unless every field of the dataclass ``obj`` is a finite number."""
+    for f in fields(obj):
+        require_finite(type(obj).__name__, f.name, getattr(obj, f.name))

@@ -19,11 +19,11 @@ decay. ``n`` stays a parameter.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
-from models.validation import require_finite, require_range
+from models.validation import require_all_finite, require_range
 
 
 @dataclass(frozen=True)
@@ -60,8 +60,7 @@ class BoucWenDamper:
     n: float = 1.0
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            require_finite(type(self).__name__, f.name, getattr(self, f.name))
+        require_all_finite(self)
         require_range(type(self).__name__, "n", self.n, 1.0, 10.0)
         require_range(type(self).__name__, "delta", self.delta, 0.0, math.inf, low_open=True)
 

@@ -10,11 +10,11 @@ plant integrates it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
-from models.validation import require_finite, require_range
+from models.validation import require_all_finite, require_range
 
 
 @dataclass(frozen=True)
@@ -43,8 +43,7 @@ class DahlDamper:
     k_x: float = 0.15
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            require_finite(type(self).__name__, f.name, getattr(self, f.name))
+        require_all_finite(self)
         require_range(type(self).__name__, "rho", self.rho, 0.0, 1e7, low_open=True)
 
     @classmethod

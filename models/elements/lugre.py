@@ -12,11 +12,11 @@ z = g(v) sgn(v) / sigma0 and F = g(v) sgn(v) + f(v).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
-from models.validation import require_finite, require_range
+from models.validation import require_all_finite, require_range
 
 
 @dataclass(frozen=True)
@@ -54,8 +54,7 @@ class LuGreDamper:
 
     def __post_init__(self) -> None:
         name = type(self).__name__
-        for f in fields(self):
-            require_finite(name, f.name, getattr(self, f.name))
+        require_all_finite(self)
         require_range(name, "sigma0", self.sigma0, 0.0, 1e9, low_open=True)
         require_range(name, "sigma1", self.sigma1, 0.0)
         require_range(name, "f_coulomb", self.f_coulomb, 0.0, 1e9, low_open=True)
