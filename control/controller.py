@@ -12,11 +12,13 @@ from control.backend import Sample
 
 @dataclass(frozen=True, slots=True)
 class ControlOutput:
-    """A controller's decision for one tick: coil current [A] and the requested damper torque [N m] (NaN
-    for laws that do not ask for a torque)."""
+    """A controller's decision for one tick: coil current [A], the requested damper torque [N m] (NaN
+    for laws that do not ask for a torque), and an optional note the loop logs as an event (a schedule
+    step, a mode change)."""
 
     current_a: float
     torque_request_nm: float = math.nan
+    note: str | None = None
 
 
 class Controller(Protocol):

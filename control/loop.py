@@ -84,13 +84,14 @@ def run_loop(
     pacer: Pacer,
     duration_s: float,
     publish: Callable[[TickRow], None] | None = None,
-    on_event: Callable[[str, str], None] | None = None,
+    on_event: Callable[[float, str, str], None] | None = None,
 ) -> RunResult:
     """Run ``controller`` on the (already open) ``backend`` for ``duration_s`` at the pacer's rate.
 
     Whatever happens (a fault, an exception, Ctrl-C, SIGTERM, a sensor timeout) the last command sent is
-    0 A, the reason is returned and, through ``on_event``, reported. Only errors of the publisher itself
-    propagate, after 0 A.
+    0 A, the reason is returned and, through ``on_event(t_s, kind, detail)``, reported (kind "stop" for an
+    orderly end, "fault" for a safety stop; controller notes come as "controller"). A failing publisher
+    (the log) stops the run too: a run that is not recorded must not go on.
     """
     period = pacer.period_s
     n_ticks = int(round(duration_s / period)) + 1
@@ -134,6 +135,8 @@ def run_loop(
                 if not math.isfinite(out.current_a):
                     reason, detail = StopReason.NON_FINITE_COMMAND, f"controller returned {out.current_a!r}"
                     break
+                if out.note is not None and on_event is not None:
+                    on_event(t_run, "controller", out.note)
                 current = supervisor.clamp(out.current_a)
                 try:
                     backend.command(current)
@@ -143,18 +146,25 @@ def run_loop(
                 compute = clock.now() - woke
                 pacer.record(lateness, compute)
                 if publish is not None:
-                    publish(TickRow(tick, t_run, sample.theta_rad, omega, current, sample.current_a,
-                                    out.torque_request_nm, lateness, compute, int(sample.flags), sample.seq))
+                    try:
+                        publish(TickRow(tick, t_run, sample.theta_rad, omega, current, sample.current_a,
+                                        out.torque_request_nm, lateness, compute, int(sample.flags), sample.seq))
+                    except Exception as exc:  # noqa: BLE001 - an unlogged run must not go on commanding current
+                        reason, detail = StopReason.LOG_FAILED, f"{type(exc).__name__}: {exc}"
+                        break
     except KeyboardInterrupt:
         reason, detail = StopReason.INTERRUPTED, "Ctrl-C"
     except Terminated:
         reason, detail = StopReason.TERMINATED, "SIGTERM"
     finally:
         _command_zero(backend)
-    if on_event is not None and reason is not StopReason.COMPLETED:
-        on_event(reason.name.lower(), detail or reason.text)
-    return RunResult(reason, detail or reason.text, pacer.summary().ticks, pacer.summary().ticks * period,
-                     pacer.summary(skip_s=0.1), supervisor.clamped)
+    ticks = pacer.summary().ticks
+    if on_event is not None:
+        orderly = reason in (StopReason.COMPLETED, StopReason.INTERRUPTED, StopReason.TERMINATED)
+        text = reason.name.lower() if detail in ("", reason.text) else f"{reason.name.lower()}: {detail}"
+        on_event(ticks * period, "stop" if orderly else "fault", text)
+    return RunResult(reason, detail or reason.text, ticks, ticks * period, pacer.summary(skip_s=0.1),
+                     supervisor.clamped)
 
 
 def _command_zero(backend: Backend) -> None:

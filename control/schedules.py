@@ -229,14 +229,21 @@ def parse_schedule(spec: str) -> Schedule:
 
 
 class ScheduleController:
-    """Open loop: the current is the schedule's value at the run time."""
+    """Open loop: the current is the schedule's value at the run time. Steps of a step schedule are
+    reported as notes (the loop logs them as events)."""
 
     def __init__(self, schedule: Schedule):
         self.schedule = schedule
         self.name = f"schedule:{type(schedule).__name__.lower()}"
+        self._last = None
 
     def reset(self) -> None:
-        pass
+        self._last = None
 
     def compute(self, sample, t_s: float, omega_rad_s: float) -> ControlOutput:
-        return ControlOutput(float(self.schedule(t_s)))
+        i = float(self.schedule(t_s))
+        note = None
+        if isinstance(self.schedule, (Steps, Constant)) and i != self._last:
+            note = f"schedule: {i:g} A"
+        self._last = i
+        return ControlOutput(i, note=note)

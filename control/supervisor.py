@@ -21,6 +21,7 @@ class StopReason(Enum):
     NON_FINITE_COMMAND = ("controller returned a NaN or infinite current", 24)
     CONTROLLER_ERROR = ("controller raised an exception", 25)
     BACKEND_ERROR = ("backend lost the connection", 26)
+    LOG_FAILED = ("the run log could not be written", 27)
     INTERRUPTED = ("interrupted (Ctrl-C)", 130)
     TERMINATED = ("terminated (SIGTERM)", 143)
 

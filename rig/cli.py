@@ -17,6 +17,8 @@ from rig import __version__
 COMMANDS = {
     "run": "rig.commands.run",
     "emulate": "rig.commands.emulate",
+    "log": "rig.commands.log",
+    "recover": "rig.commands.recover",
     "experiment": "rig.commands.experiment",
 }
 

@@ -47,7 +47,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                                                  "stall=2:0.5,disconnect=3,stuck=1")
     p.add_argument("--config", type=Path, default=None, help="TOML file with [run], [safety], [sim], [serial], "
                                                             "[can] tables; flags override it")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--json", action="store_true", help="print the summary (with the log's path) as one JSON object")
+    p.add_argument("--name", default="run", help="name in the log file's name (default run)")
+    p.add_argument("--log-dir", type=Path, default=Path("logs"), help="folder of the run logs (default logs)")
+    p.add_argument("--realtime", choices=("auto", "on", "off"), default="auto",
+                   help="SCHED_FIFO, locked memory and a frozen gc for the loop; auto: on with the wall clock")
     for name, cls in OPTION_CLASSES.items():
         add_option_arguments(p, cls, f"{name} backend options" if name != "sim" else
                              "sim backend options (also the emulated rig's)")
@@ -75,20 +79,15 @@ def _run_settings(args, cfg: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from control.clock import VirtualClock, WallClock
     from control.errors import ConfigError
-    from control.loop import run_loop
-    from control.pacing import Pacer
     from control.schedules import ScheduleController, parse_schedule
-    from control.supervisor import SafetyLimits, Supervisor
-    from rig.backends.registry import create_backend
+    from control.supervisor import SafetyLimits
     from rig.config_file import load_config
-    from rig.emulator.bridge import FaultInjection
     from rig.options import options_from_mapping
+    from rig.session import RunRequest, run_session
 
     cfg = load_config(args.config)
     settings = _run_settings(args, cfg)
-    period = 1.0 / settings["rate"]
     backend_name = args.backend
     sim = options_from_args(SimOptions, args, cfg.get("sim"))
     options = sim if backend_name == "sim" else options_from_args(OPTION_CLASSES[backend_name], args,
@@ -96,40 +95,23 @@ def run(args: argparse.Namespace) -> int:
     clock_name = settings["clock"] or ("virtual" if backend_name == "sim" else "wall")
     if clock_name == "virtual" and backend_name != "sim" and not args.emulate:
         raise ConfigError("--clock virtual needs the sim backend or --emulate: a real rig runs in real time")
+    if args.emulate and backend_name == "sim":
+        raise ConfigError("--emulate goes with --backend serial or can")
     safety_table = dict(cfg.get("safety", {}))
     if args.i_max_a is not None:
         safety_table["i_max_a"] = args.i_max_a
     if args.theta_limit_deg is not None:
         safety_table["theta_limit_rad"] = math.radians(args.theta_limit_deg)
     limits = options_from_mapping(SafetyLimits, safety_table, "safety limits")
-    schedule = parse_schedule(settings["schedule"])
-    clock = VirtualClock() if clock_name == "virtual" else WallClock()
-
-    emulator = None
-    if args.emulate:
-        from rig.emulator.launch import start_can_emulator, start_serial_emulator
-
-        faults = FaultInjection.parse(args.faults)
-        lockstep = clock_name == "virtual"
-        if backend_name == "serial":
-            path, emulator = start_serial_emulator(sim, period, lockstep=lockstep, faults=faults)
-            options = dataclasses.replace(options, port=path)
-        elif backend_name == "can":
-            emulator = start_can_emulator(sim, period, interface=options.interface, channel=options.channel,
-                                          lockstep=lockstep, faults=faults)
-        else:
-            raise ConfigError("--emulate goes with --backend serial or can")
-        if lockstep:  # rig time only moves with commands; a long round trip is not a fault
-            options = dataclasses.replace(options, timeout_ms=max(options.timeout_ms, 1000.0))
-    try:
-        backend = create_backend(backend_name, options, period, clock)
-        with backend:
-            result = run_loop(backend, ScheduleController(schedule), Supervisor(limits, period),
-                              Pacer(period, clock), settings["duration"])
-    finally:
-        if emulator is not None:
-            emulator.stop()
-
+    rt = {"auto": clock_name == "wall", "on": True, "off": False}[args.realtime]
+    req = RunRequest(
+        backend=backend_name, options=options, sim_options=sim,
+        controller=ScheduleController(parse_schedule(settings["schedule"])),
+        controller_spec=f"schedule {settings['schedule']}", limits=limits, duration_s=settings["duration"],
+        rate_hz=settings["rate"], clock=clock_name, realtime=rt, name=args.name, log_dir=args.log_dir,
+        emulate=args.emulate, faults=args.faults)
+    outcome = run_session(req)
+    result = outcome.result
     summary = {
         "backend": backend_name + (" (emulated)" if args.emulate else ""),
         "clock": clock_name,
@@ -142,6 +124,8 @@ def run(args: argparse.Namespace) -> int:
         "duration_s": round(result.duration_s, 6),
         "clamped_ticks": result.clamped,
         "timing": result.timing.to_dict(),
+        "realtime": outcome.realtime.to_dict(),
+        "log": str(outcome.log),
     }
     if args.json:
         print(json.dumps(summary))
@@ -160,3 +144,10 @@ def _print_summary(s: dict) -> None:
     print(f"  lateness p50 {t['lateness_p50_us']:.1f} us, p99 {t['lateness_p99_us']:.1f} us, "
           f"max {t['lateness_max_us']:.1f} us; compute p99 {t['compute_p99_us']:.1f} us")
     print(f"  overruns {t['overruns']}, missed deadlines {t['missed_deadlines']}, clamped ticks {s['clamped_ticks']}")
+    rt = s["realtime"]
+    if rt["requested"]:
+        got = [k for k in ("sched_fifo", "memory_locked", "gc_frozen") if rt[k]]
+        print(f"  real time: {', '.join(got) or 'nothing applied'}" + "".join(f"; {n}" for n in rt["notes"]))
+    else:
+        print("  real time: off (virtual clock)" if s["clock"] == "virtual" else "  real time: off")
+    print(f"  log: {s['log']}")

@@ -1,0 +1,1 @@
+"""Run logs: the MCAP log format, the recorder process, reading and recovering logs."""

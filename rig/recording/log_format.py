@@ -1,0 +1,75 @@
+"""The run log's format (``docs/log-format.md``): topics, JSON schemas, and the row packing on the pipe.
+
+One MCAP message per tick on ``/sas/state`` (JSON, so Foxglove plots every field by path without
+plugins), events on ``/sas/events``, and the run's configuration in metadata records. The loop packs rows
+into fixed-size binary records for the pipe to the recorder (a struct pack costs about a microsecond; JSON
+encoding is left to the recorder's process).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import struct
+
+LOG_FORMAT_VERSION = 1
+STATE_TOPIC = "/sas/state"
+EVENT_TOPIC = "/sas/events"
+PROFILE = ""  # plain JSON messages, no ROS or Protobuf profile
+
+#: Field order of a state row; the JSON message uses the same names.
+STATE_FIELDS = (
+    ("tick", "integer", "tick index since the start of the run"),
+    ("t_s", "number", "nominal time of the tick since the start [s]"),
+    ("theta_rad", "number", "arm angle from the encoder [rad]"),
+    ("omega_est_rad_s", "number", "estimated arm angular velocity [rad/s]"),
+    ("current_cmd_a", "number", "coil current commanded this tick, after the clamp [A]"),
+    ("current_meas_a", "number", "measured coil current [A] (null when the rig has no current sensor)"),
+    ("torque_request_nm", "number", "damper torque the control law asked for [N m] (null for open loop)"),
+    ("lateness_us", "number", "wake-up time minus deadline [us]"),
+    ("compute_us", "number", "time from wake-up to command sent [us]"),
+    ("flags", "integer", "sample status bits (protocol status byte; 256 stale, 512 missed samples)"),
+    ("seq", "integer", "sample sequence number from the device"),
+)
+
+STATE_SCHEMA = {
+    "$id": f"sas_rig.State/v{LOG_FORMAT_VERSION}",
+    "title": "sas_rig.State",
+    "description": "One control tick of the SAS rig loop",
+    "type": "object",
+    "properties": {name: {"type": [kind, "null"] if kind == "number" else kind, "description": desc}
+                   for name, kind, desc in STATE_FIELDS},
+    "required": [name for name, _, _ in STATE_FIELDS],
+}
+
+EVENT_SCHEMA = {
+    "$id": f"sas_rig.Event/v{LOG_FORMAT_VERSION}",
+    "title": "sas_rig.Event",
+    "description": "Something that happened during a run: start, stop (with reason), fault, schedule step",
+    "type": "object",
+    "properties": {
+        "t_s": {"type": "number", "description": "time since the start of the run [s]"},
+        "kind": {"type": "string", "description": "start, stop, fault or controller"},
+        "detail": {"type": "string", "description": "human-readable detail"},
+    },
+    "required": ["t_s", "kind", "detail"],
+}
+
+# Pipe records: a type byte and a length, then the payload.
+REC_ROWS, REC_EVENT, REC_METADATA, REC_FINISH = 1, 2, 3, 4
+RECORD_HEADER = struct.Struct("<BI")
+ROW = struct.Struct("<I8dII")  # tick, t, theta, omega, i_cmd, i_meas, torque_req, lateness, compute, flags, seq
+
+
+def row_to_json(values: tuple) -> bytes:
+    """JSON bytes of one unpacked row (NaN becomes null, times in microseconds)."""
+    tick, t, th, om, ic, im, tq, late, comp, flags, seq = values
+    return json.dumps({
+        "tick": tick, "t_s": round(t, 9), "theta_rad": _num(th), "omega_est_rad_s": _num(om),
+        "current_cmd_a": _num(ic), "current_meas_a": _num(im), "torque_request_nm": _num(tq),
+        "lateness_us": round(late * 1e6, 3), "compute_us": round(comp * 1e6, 3), "flags": flags, "seq": seq,
+    }, separators=(",", ":")).encode()
+
+
+def _num(x: float):
+    return None if not math.isfinite(x) else x

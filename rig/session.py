@@ -1,0 +1,133 @@
+"""One run of the loop, wired together: backend (and emulator), recorder, real-time settings, metadata.
+
+The order matters for safety and for the log: the recorder starts first (so the log exists even if the
+backend cannot open), the backend closes (0 A) before the recorder finishes, and the recorder always gets
+the stop event.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import platform
+import socket
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from control.clock import VirtualClock, WallClock
+from control.controller import Controller
+from control.loop import RunResult, run_loop
+from control.pacing import Pacer
+from control.realtime import RealtimeStatus, realtime
+from control.supervisor import SafetyLimits, Supervisor
+from rig import __version__
+from rig.backends.registry import create_backend
+from rig.log_naming import log_path
+from rig.recording.log_format import LOG_FORMAT_VERSION
+from rig.recording.recorder import RecorderClient
+
+
+@dataclass(frozen=True)
+class RunRequest:
+    """Everything a run needs, resolved from flags and the config file."""
+
+    backend: str
+    options: Any
+    sim_options: Any
+    controller: Controller
+    controller_spec: str
+    limits: SafetyLimits
+    duration_s: float
+    rate_hz: float
+    clock: str  # "wall" or "virtual"
+    realtime: bool
+    name: str
+    log_dir: Path
+    emulate: bool = False
+    faults: str = ""
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    result: RunResult
+    log: Path
+    realtime: RealtimeStatus
+    rows_logged: int
+
+
+def _jsonable(obj) -> str:
+    if dataclasses.is_dataclass(obj):
+        return json.dumps(dataclasses.asdict(obj), default=str)
+    return json.dumps(obj, default=str)
+
+
+def run_session(req: RunRequest) -> RunOutcome:
+    """Run the loop as ``req`` says and leave a complete log; returns how it ended."""
+    period = 1.0 / req.rate_hz
+    clock = VirtualClock() if req.clock == "virtual" else WallClock()
+    path = log_path(req.log_dir, req.backend, req.name)
+    recorder = RecorderClient(path, virtual_time=req.clock == "virtual", start_unix_ns=time.time_ns())
+    rt_status = RealtimeStatus()
+    emulator = None
+    result = None
+    try:
+        recorder.metadata("run", {
+            "log_format_version": LOG_FORMAT_VERSION, "backend": req.backend, "emulated": req.emulate,
+            "controller": req.controller_spec, "duration_s": req.duration_s, "rate_hz": req.rate_hz,
+            "clock": req.clock, "name": req.name, "faults": req.faults, "safety": _jsonable(req.limits),
+            "start_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        })
+        recorder.metadata("backend", {"name": req.backend, "options": _jsonable(req.options)})
+        if req.backend == "sim" or req.emulate:
+            rig_cfg = req.sim_options.rig_config(period)
+            recorder.metadata("model", {"sim_options": _jsonable(req.sim_options),
+                                        "plant": _jsonable(rig_cfg.plant), "torque": repr(rig_cfg.torque)})
+        recorder.metadata("software", {"sas_rig": __version__, "python": sys.version.split()[0],
+                                       "platform": platform.platform()})
+        recorder.metadata("host", {"hostname": socket.gethostname(), "machine": platform.machine()})
+
+        options = req.options
+        if req.emulate:
+            emulator, options = _start_emulator(req, options, period)
+        backend = create_backend(req.backend, options, period, clock)
+        recorder.event(0.0, "start", f"{req.backend} backend, {req.controller_spec}, {req.rate_hz:g} Hz, "
+                                     f"{req.clock} clock")
+        with backend:
+            with realtime(req.realtime) as rt_status:
+                result = run_loop(backend, req.controller, Supervisor(req.limits, period), Pacer(period, clock),
+                                  req.duration_s, publish=recorder.row, on_event=recorder.event)
+        recorder.metadata("result", {"stop_reason": result.reason.name.lower(), "detail": result.detail,
+                                     "ticks": result.ticks, "timing": json.dumps(result.timing.to_dict()),
+                                     "realtime": json.dumps(rt_status.to_dict())})
+    except BaseException as exc:
+        if result is None:
+            recorder.event(0.0, "fault", f"run failed to start: {exc}")
+        raise
+    finally:
+        if emulator is not None:
+            emulator.stop()
+        recorder.close()
+    return RunOutcome(result, path, rt_status, recorder.rows_sent)
+
+
+def _start_emulator(req: RunRequest, options, period: float):
+    from control.errors import ConfigError
+    from rig.emulator.bridge import FaultInjection
+    from rig.emulator.launch import start_can_emulator, start_serial_emulator
+
+    faults = FaultInjection.parse(req.faults)
+    lockstep = req.clock == "virtual"
+    if req.backend == "serial":
+        path, emulator = start_serial_emulator(req.sim_options, period, lockstep=lockstep, faults=faults)
+        options = dataclasses.replace(options, port=path)
+    elif req.backend == "can":
+        emulator = start_can_emulator(req.sim_options, period, interface=options.interface,
+                                      channel=options.channel, lockstep=lockstep, faults=faults)
+    else:
+        raise ConfigError("--emulate goes with --backend serial or can")
+    if lockstep:  # rig time only moves with commands; a long round trip is not a fault
+        options = dataclasses.replace(options, timeout_ms=max(options.timeout_ms, 1000.0))
+    return emulator, options

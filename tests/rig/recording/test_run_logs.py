@@ -1,0 +1,183 @@
+"""Every run leaves an MCAP log: read back with the mcap reader, checked with ``rerun mcap``, recoverable."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from rig.cli import main
+from rig.recording.reader import read_log
+
+RERUN = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+
+
+def run_cli(capsys, *argv):
+    code = main(["run", "--json", *argv])
+    return code, json.loads(capsys.readouterr().out)
+
+
+def rerun_check(path: Path) -> str:
+    out = subprocess.run([RERUN, "mcap", "check", str(path)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stdout + out.stderr
+    return out.stdout
+
+
+def messages(path: Path, topic: str):
+    with open(path, "rb") as f:
+        return [(m.log_time, m.data) for _, _, m in make_reader(f).iter_messages(topics=[topic])]
+
+
+def test_a_run_writes_one_state_message_per_tick_and_its_configuration(capsys, tmp_path):
+    code, s = run_cli(capsys, "--log-dir", str(tmp_path), "--name", "drop", "--duration", "1.0")
+    log = Path(s["log"])
+    assert code == 0 and log.parent == tmp_path
+    assert log.name.endswith("_sim_drop.mcap") and log.name[:8].isdigit()
+    with open(log, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        topics = {c.topic: c for c in summary.channels.values()}
+        assert set(topics) == {"/sas/state", "/sas/events"}
+        schema = summary.schemas[topics["/sas/state"].schema_id]
+        assert schema.encoding == "jsonschema" and topics["/sas/state"].message_encoding == "json"
+        assert json.loads(schema.data)["$id"] == "sas_rig.State/v1"
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert {"run", "backend", "model", "software", "host", "result"} <= set(meta)
+    assert meta["run"]["controller"] == "schedule step:0@0,1@1" and meta["run"]["rate_hz"] == "1000.0"
+    assert json.loads(meta["model"]["plant"])["damper"]["beta"] == 873.0
+    state = messages(log, "/sas/state")
+    assert len(state) == 1001 == s["ticks"]
+    first, last = json.loads(state[0][1]), json.loads(state[-1][1])
+    assert first["theta_rad"] == pytest.approx(57 * 2 * 3.141592653589793 / 4096)  # 5 deg in encoder counts
+    assert first["current_cmd_a"] == 0.0 and last["current_cmd_a"] == 1.0 and last["tick"] == 1000
+    events = [json.loads(d) for _, d in messages(log, "/sas/events")]
+    assert [e["kind"] for e in events] == ["start", "controller", "controller", "stop"]
+    assert events[2]["t_s"] == pytest.approx(1.0) and "1 A" in events[2]["detail"]
+    assert "ok" in rerun_check(log)
+
+
+def test_the_same_virtual_run_twice_gives_the_same_log_content(capsys, tmp_path):
+    argv = ["--log-dir", str(tmp_path), "--duration", "0.5", "--schedule", "prbs:0,1,0.02,9", "--noise-deg", "0.02"]
+    _, a = run_cli(capsys, *argv)
+    _, b = run_cli(capsys, *argv)
+    assert a["log"] != b["log"]  # never the same file
+    for topic in ("/sas/state", "/sas/events"):
+        assert messages(Path(a["log"]), topic) == messages(Path(b["log"]), topic)
+
+
+def test_a_safety_stop_is_logged_as_a_fault(capsys, tmp_path):
+    # released at 1 deg, driven at resonance with no current: the arm swings past the 3 deg limit
+    code, s = run_cli(capsys, "--log-dir", str(tmp_path), "--theta-limit-deg", "3", "--theta0-deg", "1",
+                      "--torque", "sine:3,1.66", "--schedule", "const:0")
+    assert code == 20
+    log = read_log(s["log"])
+    assert log.events[-1]["kind"] == "fault" and "angle_limit" in log.events[-1]["detail"]
+    assert not log.truncated and log.ticks == s["ticks"] > 10
+    assert abs(log.state["theta_rad"][-1]) <= 3 * 3.14159265 / 180 < abs(log.state["theta_rad"]).max() * 1.2
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(x) for x in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except FileNotFoundError:
+        return []
+
+
+def _start_wall_run(tmp_path) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "rig.cli", "run", "--clock", "wall", "--duration", "60",
+                             "--log-dir", str(tmp_path), "--realtime", "off"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+
+def _wait_for_log(tmp_path, seconds=10.0) -> Path:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        logs = list(tmp_path.glob("*.mcap"))
+        if logs and logs[0].stat().st_size > 0:
+            return logs[0]
+        time.sleep(0.05)
+    raise AssertionError("no log appeared")
+
+
+def test_sigkill_of_the_loop_leaves_a_finished_log(tmp_path):
+    proc = _start_wall_run(tmp_path)
+    log = _wait_for_log(tmp_path)
+    time.sleep(2.5)
+    proc.kill()  # SIGKILL: no handler, no cleanup in the loop's process
+    proc.wait(10)
+    # the recorder sees the pipe close, finishes the file and exits by itself
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        run = read_log(log)
+        if not run.truncated:
+            break
+        time.sleep(0.1)
+    assert not run.truncated, run.problem
+    assert 1.3 < run.duration_s < 3.0  # what was sent before the kill, at most about a second lost
+    rerun_check(log)
+
+
+def test_sigkill_of_loop_and_recorder_then_rig_recover(tmp_path, capsys):
+    proc = _start_wall_run(tmp_path)
+    log = _wait_for_log(tmp_path)
+    time.sleep(3.0)
+    recorder = _children(proc.pid)
+    assert recorder, "recorder child not found"
+    for pid in recorder:
+        os.kill(pid, signal.SIGKILL)
+    proc.kill()
+    proc.wait(10)
+    cut = read_log(log)
+    assert cut.truncated
+    assert main(["log", "info", str(log)]) == 1
+    assert "rig recover" in capsys.readouterr().out
+    assert main(["recover", str(log), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    fixed = Path(r["output"])
+    assert not r["source_was_complete"]
+    rerun_check(fixed)
+    with open(fixed, "rb") as f:  # indexed again: the seeking reader and its summary work
+        summary = make_reader(f).get_summary()
+    n_state = next(summary.statistics.channel_message_counts[c.id] for c in summary.channels.values()
+                   if c.topic == "/sas/state")
+    # flushed at least every 0.5 s: the kill after 3 s loses about a second at most
+    assert n_state >= 1800
+    assert read_log(fixed).ticks == n_state
+
+
+def test_the_loop_stops_at_zero_current_when_the_recorder_dies(tmp_path):
+    from control.clock import WallClock
+    from control.loop import run_loop
+    from control.pacing import Pacer
+    from control.schedules import ScheduleController, parse_schedule
+    from control.supervisor import SafetyLimits, StopReason, Supervisor
+    from rig.backends.sim import SimBackend, SimOptions
+    from rig.recording.recorder import RecorderClient
+
+    rec = RecorderClient(tmp_path / "x.mcap", virtual_time=False, start_unix_ns=time.time_ns())
+    backend = SimBackend(SimOptions(), 1e-3, WallClock())
+    commands = []
+    orig = backend.command
+    backend.command = lambda i: (commands.append(i), orig(i))[1]
+    killed = []
+
+    def publish(row):
+        if row.tick == 300 and not killed:
+            rec._proc.kill()
+            rec._proc.wait()
+            killed.append(True)
+        rec.row(row)
+
+    with backend:
+        result = run_loop(backend, ScheduleController(parse_schedule("const:1")), Supervisor(SafetyLimits(), 1e-3),
+                          Pacer(1e-3, WallClock()), 5.0, publish=publish)
+    assert result.reason is StopReason.LOG_FAILED and "rig recover" in result.detail
+    assert commands[-1] == 0.0 and result.ticks < 1000
