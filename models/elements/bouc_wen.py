@@ -97,3 +97,64 @@ def bouc_wen_rate(z, v, gamma: float, beta: float, delta: float, n: float):
     """
     az = np.abs(z)
     return -gamma * np.abs(v) * z * az ** (n - 1.0) - beta * v * az**n + delta * v
+
+
+def z_after_travel(z0: float, dtheta: float, gamma: float, beta: float, delta: float, n: float = 1.0) -> float:
+    """z after the arm travels ``dtheta`` in one direction, from (BW-2) written in the angle.
+
+    Dividing (BW-2) by v makes it rate independent: along the travelled arc s = |dtheta| in direction
+    sigma, dz/ds = sigma delta - gamma z |z|^(n-1) - sigma beta |z|^n. For n = 1 this is linear in z on
+    each side of z = 0 and is solved exactly (split where z crosses zero), so an observer fed with encoder
+    increments needs no time step; other n use RK4 in s.
+
+    >>> round(z_after_travel(0.0, 1.0, 1.0, 873.0, 700.0), 6)   # far along: saturated at z_max
+    0.800915
+    """
+    if dtheta == 0.0:
+        return z0
+    sigma = 1.0 if dtheta > 0 else -1.0
+    s = abs(dtheta)
+    if n != 1.0:
+        steps = max(1, int(s / 1e-4))
+        h = s / steps
+        z = z0
+
+        def f(zz):
+            az = abs(zz)
+            return sigma * delta - gamma * zz * az ** (n - 1.0) - sigma * beta * az**n
+
+        for _ in range(steps):
+            k1 = f(z)
+            k2 = f(z + 0.5 * h * k1)
+            k3 = f(z + 0.5 * h * k2)
+            k4 = f(z + h * k3)
+            z += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return z
+    z = z0
+    while s > 0.0:
+        # dz/ds = a - b z on the current side of zero (b depends on the sign of z)
+        a = sigma * delta
+        b = gamma + sigma * beta if (z > 0 or (z == 0 and sigma > 0)) else gamma - sigma * beta
+        z_new = _linear_flow(z, a, b, s)
+        if z != 0.0 and (z_new > 0) != (z > 0) and z_new != 0.0:
+            # crossed zero: go exactly to zero, then continue on the other side
+            s_cross = _time_to_zero(z, a, b)
+            s -= s_cross
+            z = 0.0
+            continue
+        return z_new
+    return z
+
+
+def _linear_flow(z0: float, a: float, b: float, s: float) -> float:
+    if abs(b * s) < 1e-12:
+        return z0 + (a - b * z0) * s
+    z_inf = a / b
+    return z_inf + (z0 - z_inf) * math.exp(-b * s)
+
+
+def _time_to_zero(z0: float, a: float, b: float) -> float:
+    if abs(b) < 1e-12:
+        return -z0 / a
+    z_inf = a / b
+    return math.log((z0 - z_inf) / (-z_inf)) / b

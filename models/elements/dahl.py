@@ -71,3 +71,16 @@ def dahl_rate(w, v, rho: float):
     -30.0
     """
     return rho * (v - np.abs(v) * w)
+
+
+def w_after_travel(w0: float, dtheta: float, rho: float) -> float:
+    """w after the arm travels ``dtheta`` in one direction: (D-2) in the angle, dw/ds = rho (sigma - w),
+    solved exactly.
+
+    >>> round(w_after_travel(0.0, 0.1, 10.0), 6)   # 1 - exp(-1)
+    0.632121
+    """
+    if dtheta == 0.0:
+        return w0
+    sigma = 1.0 if dtheta > 0 else -1.0
+    return sigma + (w0 - sigma) * float(np.exp(-rho * abs(dtheta)))

@@ -22,6 +22,8 @@ EXAMPLES = """examples:
   rig run --backend serial --emulate             # the serial protocol against an emulated rig on a pty
   rig run --backend can --emulate --json
   rig run --backend serial --port /dev/ttyACM0 --schedule "step:0@0,0.5@2" --duration 5
+  rig run --controller skyhook --torque drum:10,1.66 --theta0-deg 0 --duration 20
+  rig run --controller damping:3 --compensator dahl --plant dahl --torque drum:6,1.66
 """
 
 DEFAULT_SCHEDULE = "step:0@0,1@1"
@@ -34,6 +36,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=float, default=None, help="loop rate [Hz], 100 to 2000 (default 1000)")
     p.add_argument("--schedule", default=None,
                    help=f"current schedule, e.g. const:0.5, step:0@0,1@2, prbs:0,1,0.05 (default {DEFAULT_SCHEDULE})")
+    p.add_argument("--controller", default="schedule",
+                   help="schedule (open loop, --schedule), skyhook[:I_HIGH[,I_LOW]] (on-off), or damping:C "
+                        "(continuous damping c omega through --compensator)")
+    p.add_argument("--compensator", choices=("bouc-wen", "dahl", "static"), default="bouc-wen",
+                   help="inverse of the damper for torque-requesting laws (default bouc-wen)")
+    p.add_argument("--compensator-plant", default=None,
+                   help="damper parameters of the compensator: a plant preset (default: the sim plant)")
     p.add_argument("--clock", choices=("wall", "virtual"), default=None,
                    help="wall: real time; virtual: as fast as possible, deterministic (sim or --emulate only). "
                         "Default: virtual for sim, wall otherwise")
@@ -80,8 +89,8 @@ def _run_settings(args, cfg: dict) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     from control.errors import ConfigError
-    from control.schedules import ScheduleController, parse_schedule
     from control.supervisor import SafetyLimits
+    from rig.controllers import build_controller
     from rig.config_file import load_config
     from rig.options import options_from_mapping
     from rig.session import RunRequest, run_session
@@ -104,10 +113,12 @@ def run(args: argparse.Namespace) -> int:
         safety_table["theta_limit_rad"] = math.radians(args.theta_limit_deg)
     limits = options_from_mapping(SafetyLimits, safety_table, "safety limits")
     rt = {"auto": clock_name == "wall", "on": True, "off": False}[args.realtime]
+    controller, controller_spec = build_controller(
+        args.controller, schedule=settings["schedule"], compensator=args.compensator,
+        compensator_plant=args.compensator_plant or sim.plant, i_max_a=limits.i_max_a)
     req = RunRequest(
-        backend=backend_name, options=options, sim_options=sim,
-        controller=ScheduleController(parse_schedule(settings["schedule"])),
-        controller_spec=f"schedule {settings['schedule']}", limits=limits, duration_s=settings["duration"],
+        backend=backend_name, options=options, sim_options=sim, controller=controller,
+        controller_spec=controller_spec, limits=limits, duration_s=settings["duration"],
         rate_hz=settings["rate"], clock=clock_name, realtime=rt, name=args.name, log_dir=args.log_dir,
         emulate=args.emulate, faults=args.faults)
     outcome = run_session(req)
@@ -116,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
         "backend": backend_name + (" (emulated)" if args.emulate else ""),
         "clock": clock_name,
         "rate_hz": settings["rate"],
-        "schedule": settings["schedule"],
+        "controller": controller_spec,
         "stop_reason": result.reason.name.lower(),
         "detail": result.detail,
         "exit_code": result.exit_code,
@@ -138,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_summary(s: dict) -> None:
     t = s["timing"]
-    print(f"rig run: {s['backend']} backend, {s['clock']} clock, {s['rate_hz']:g} Hz, schedule {s['schedule']}")
+    print(f"rig run: {s['backend']} backend, {s['clock']} clock, {s['rate_hz']:g} Hz, {s['controller']}")
     ended = s["stop_reason"] if s["detail"] == "completed" else f"{s['stop_reason']} ({s['detail']})"
     print(f"  {s['ticks']} ticks, {s['duration_s']:.3f} s, ended: {ended}")
     print(f"  lateness p50 {t['lateness_p50_us']:.1f} us, p99 {t['lateness_p99_us']:.1f} us, "

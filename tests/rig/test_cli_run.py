@@ -24,7 +24,7 @@ def test_run_sim_with_no_flags_does_a_drop_test(capsys):
     code, s, _ = run_json(capsys)
     assert code == 0 and s["stop_reason"] == "completed"
     assert s["backend"] == "sim" and s["clock"] == "virtual" and s["ticks"] == 4001
-    assert s["schedule"] == "step:0@0,1@1"
+    assert s["controller"] == "schedule step:0@0,1@1"
 
 
 @pytest.mark.parametrize("backend", ["serial", "can"])
@@ -37,7 +37,7 @@ def test_config_file_sets_run_and_backend_options(capsys, tmp_path):
     cfg = tmp_path / "run.toml"
     cfg.write_text('[run]\nduration = 0.25\nschedule = "const:0.4"\n[sim]\ntheta0_deg = 3.0\n')
     code, s, _ = run_json(capsys, "--config", str(cfg))
-    assert code == 0 and s["ticks"] == 251 and s["schedule"] == "const:0.4"
+    assert code == 0 and s["ticks"] == 251 and s["controller"] == "schedule const:0.4"
     code, s, _ = run_json(capsys, "--config", str(cfg), "--duration", "0.1")  # flags override the file
     assert s["ticks"] == 101
 

@@ -41,3 +41,13 @@ def can_emulator(sim: SimOptions = SimOptions(), *, lockstep=True, faults=None, 
         runner.stop()
         assert runner.error is None, runner.error
 
+
+
+def wait_for_zero_current(runner: EmulatorRunner, timeout_s: float = 2.0) -> float:
+    """The bridge's last commanded current, once it has handled the host's final frames."""
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while runner.device.current_cmd_a != 0.0 and time.monotonic() < deadline:
+        time.sleep(0.005)
+    return runner.device.current_cmd_a

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from emulators import PERIOD, can_emulator, serial_emulator
+from emulators import PERIOD, can_emulator, serial_emulator, wait_for_zero_current
 
 from control.clock import VirtualClock
 from control.loop import run_loop
@@ -60,7 +60,7 @@ def test_lost_samples_in_lockstep_end_the_run_at_zero_current_with_a_timeout():
         result, rows = run(SerialBackend(SerialOptions(port=path, timeout_ms=30), PERIOD, clock), clock, duration=5)
         assert result.reason is StopReason.SENSOR_TIMEOUT and "no sample for 30 ms" in result.detail
         assert 0 < len(rows) < 5000
-        assert runner.device.current_cmd_a == 0.0  # the last thing the bridge heard was 0 A
+        assert wait_for_zero_current(runner) == 0.0  # the last thing the bridge heard was 0 A
 
 
 @pytest.mark.parametrize("emulator, make", [
@@ -75,4 +75,4 @@ def test_stuck_sensor_puts_the_loop_in_the_safe_state(emulator, make):
         result, rows = run(make(where, clock), clock)
         assert result.reason is StopReason.SENSOR_FAULT
         assert len(rows) == pytest.approx(300, abs=2)
-        assert runner.device.current_cmd_a == 0.0
+        assert wait_for_zero_current(runner) == 0.0
