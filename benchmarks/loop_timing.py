@@ -3,7 +3,8 @@
 For each of (no real-time privileges) and (SCHED_FIFO + locked memory + frozen gc), a wall-clock run of
 ``--seconds`` (default 60) measures lateness (wake-up minus deadline) after the first 100 ms, ticks later
 than one period, and the time the loop spends handing each row to the recorder (a struct pack and, every
-50 rows, a non-blocking pipe write). Baseline in the same run: a loop that only sleeps to each deadline
+50 rows, a non-blocking pipe write). A third run adds the live Rerun view (saved to a file) to the first, to show that the view does not
+change the loop's timing. Baseline in the same run: a loop that only sleeps to each deadline
 (time.sleep(deadline - now), no spin, no work), the usual way of writing such a loop.
 
 Run:  python benchmarks/loop_timing.py [--seconds 60]
@@ -27,6 +28,7 @@ from control.schedules import ScheduleController, parse_schedule
 from control.supervisor import SafetyLimits, Supervisor
 from rig.backends.sim import SimBackend, SimOptions
 from rig.recording.recorder import RecorderClient
+from rig.viewing.feed import ViewerClient
 
 PERIOD = 1e-3
 
@@ -44,14 +46,17 @@ def sleep_only_baseline(seconds: float) -> np.ndarray:
     return late
 
 
-def logged_run(seconds: float, rt: bool, folder: Path) -> dict:
+def logged_run(seconds: float, rt: bool, folder: Path, view: bool = False) -> dict:
     clock = WallClock()
-    rec = RecorderClient(folder / f"bench_rt{int(rt)}.mcap", virtual_time=False, start_unix_ns=time.time_ns())
+    rec = RecorderClient(folder / f"bench_rt{int(rt)}_view{int(view)}.mcap", virtual_time=False,
+                         start_unix_ns=time.time_ns())
+    feeds = [rec] + ([ViewerClient(f"save={folder / 'bench.rrd'}")] if view else [])
     cost = []
 
     def publish(row):
         t0 = time.perf_counter()
-        rec.row(row)
+        for feed in feeds:
+            feed.row(row)
         cost.append(time.perf_counter() - t0)
 
     backend = SimBackend(SimOptions(torque="sine:1,1.66"), PERIOD, clock)
@@ -61,7 +66,8 @@ def logged_run(seconds: float, rt: bool, folder: Path) -> dict:
         result = run_loop(backend, ScheduleController(parse_schedule("prbs:0,1,0.05")),
                           Supervisor(SafetyLimits(theta_limit_rad=0.5), PERIOD), pacer, seconds, publish=publish)
     cpu = time.process_time() - cpu0
-    rec.close()
+    for feed in feeds:
+        feed.close()
     late = pacer.lateness_s[100:]
     cost = np.array(cost)
     return {
@@ -88,10 +94,11 @@ def main() -> None:
           f"p99 {b99:.1f} us, max {base.max() * 1e6:.0f} us")
     figures = {"baseline_sleep_p99_us": b99}
     with tempfile.TemporaryDirectory() as tmp:
-        for rt in (False, True):
-            r = logged_run(seconds, rt, Path(tmp))
-            tag = "fifo" if rt else "plain"
-            print(f"{seconds:g} s at 1 kHz, sim backend, MCAP log on, real time: {r['realtime']}")
+        for rt, view in ((False, False), (False, True), (True, False)):
+            r = logged_run(seconds, rt, Path(tmp), view)
+            tag = ("fifo" if rt else "plain") + ("_view" if view else "")
+            print(f"{seconds:g} s at 1 kHz, sim backend, MCAP log on{', Rerun view on (save)' if view else ''}, "
+                  f"real time: {r['realtime']}")
             print(f"  lateness p50 {r['lateness_p50_us']:.2f} us, p99 {r['lateness_p99_us']:.2f} us, "
                   f"max {r['lateness_max_us']:.0f} us; ticks later than a period after 100 ms: "
                   f"{r['ticks_later_than_a_period']}; missed deadlines {r['missed_deadlines']}")
@@ -104,7 +111,8 @@ def main() -> None:
     print(f"targets: p99 < 100 us plain ({figures['plain_lateness_p99_us']:.1f}), < 20 us FIFO "
           f"({figures['fifo_lateness_p99_us']:.1f}), no tick a period late after 100 ms "
           f"({figures['plain_ticks_later_than_a_period']}, {figures['fifo_ticks_later_than_a_period']}), "
-          f"logging < 50 us per tick ({figures['fifo_log_us_per_tick_mean']:.1f})")
+          f"logging < 50 us per tick ({figures['fifo_log_us_per_tick_mean']:.1f}); with the view p99 "
+          f"{figures['plain_view_lateness_p99_us']:.1f} us against {figures['plain_lateness_p99_us']:.1f} us without")
     print(json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in figures.items()}))
 
 

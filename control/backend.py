@@ -54,6 +54,8 @@ class Sample:
         Status bits.
     fault : int
         Device fault code (0 = none), as in the wire protocol.
+    damper_torque_nm : float
+        The damper's true torque at the sample instant [N m]: known only to a simulation (NaN on a rig).
     """
 
     t_s: float
@@ -64,6 +66,7 @@ class Sample:
     drum_rad: float = math.nan
     flags: SampleFlag = SampleFlag.NONE
     fault: int = 0
+    damper_torque_nm: float = math.nan
 
     @property
     def faulty(self) -> bool:

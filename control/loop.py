@@ -32,6 +32,7 @@ class TickRow:
     current_cmd_a: float
     current_meas_a: float
     torque_request_nm: float
+    damper_torque_nm: float
     lateness_s: float
     compute_s: float
     flags: int
@@ -148,7 +149,8 @@ def run_loop(
                 if publish is not None:
                     try:
                         publish(TickRow(tick, t_run, sample.theta_rad, omega, current, sample.current_a,
-                                        out.torque_request_nm, lateness, compute, int(sample.flags), sample.seq))
+                                        out.torque_request_nm, sample.damper_torque_nm, lateness, compute,
+                                        int(sample.flags), sample.seq))
                     except Exception as exc:  # noqa: BLE001 - an unlogged run must not go on commanding current
                         reason, detail = StopReason.LOG_FAILED, f"{type(exc).__name__}: {exc}"
                         break

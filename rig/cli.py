@@ -19,6 +19,8 @@ COMMANDS = {
     "emulate": "rig.commands.emulate",
     "log": "rig.commands.log",
     "recover": "rig.commands.recover",
+    "replay": "rig.commands.replay",
+    "plot": "rig.commands.plot",
     "experiment": "rig.commands.experiment",
 }
 

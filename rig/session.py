@@ -28,6 +28,7 @@ from rig.backends.registry import create_backend
 from rig.log_naming import log_path
 from rig.recording.log_format import LOG_FORMAT_VERSION
 from rig.recording.recorder import RecorderClient
+from rig.viewing.feed import ViewerClient
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,7 @@ class RunRequest:
     log_dir: Path
     emulate: bool = False
     faults: str = ""
+    view: str | None = None  # spawn, connect[=URL] or save=FILE.rrd
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,7 @@ class RunOutcome:
     log: Path
     realtime: RealtimeStatus
     rows_logged: int
+    rows_not_viewed: int = 0
 
 
 def _jsonable(obj) -> str:
@@ -70,6 +73,18 @@ def run_session(req: RunRequest) -> RunOutcome:
     clock = VirtualClock() if req.clock == "virtual" else WallClock()
     path = log_path(req.log_dir, req.backend, req.name)
     recorder = RecorderClient(path, virtual_time=req.clock == "virtual", start_unix_ns=time.time_ns())
+    # In virtual time nothing is real time, so the view may as well see every row (lossless).
+    viewer = ViewerClient(req.view, lossy=req.clock == "wall") if req.view else None
+    feeds = [recorder] + ([viewer] if viewer else [])
+
+    def publish(row):
+        for feed in feeds:
+            feed.row(row)
+
+    def on_event(t_s, kind, detail):
+        for feed in feeds:
+            feed.event(t_s, kind, detail)
+
     rt_status = RealtimeStatus()
     emulator = None
     result = None
@@ -93,24 +108,25 @@ def run_session(req: RunRequest) -> RunOutcome:
         if req.emulate:
             emulator, options = _start_emulator(req, options, period)
         backend = create_backend(req.backend, options, period, clock)
-        recorder.event(0.0, "start", f"{req.backend} backend, {req.controller_spec}, {req.rate_hz:g} Hz, "
-                                     f"{req.clock} clock")
+        on_event(0.0, "start", f"{req.backend} backend, {req.controller_spec}, {req.rate_hz:g} Hz, {req.clock} clock")
         with backend:
             with realtime(req.realtime) as rt_status:
                 result = run_loop(backend, req.controller, Supervisor(req.limits, period), Pacer(period, clock),
-                                  req.duration_s, publish=recorder.row, on_event=recorder.event)
+                                  req.duration_s, publish=publish, on_event=on_event)
         recorder.metadata("result", {"stop_reason": result.reason.name.lower(), "detail": result.detail,
                                      "ticks": result.ticks, "timing": json.dumps(result.timing.to_dict()),
                                      "realtime": json.dumps(rt_status.to_dict())})
     except BaseException as exc:
         if result is None:
-            recorder.event(0.0, "fault", f"run failed to start: {exc}")
+            on_event(0.0, "fault", f"run failed to start: {exc}")
         raise
     finally:
         if emulator is not None:
             emulator.stop()
+        if viewer is not None:
+            viewer.close()
         recorder.close()
-    return RunOutcome(result, path, rt_status, recorder.rows_sent)
+    return RunOutcome(result, path, rt_status, recorder.rows_sent, viewer.rows_dropped if viewer else 0)
 
 
 def _start_emulator(req: RunRequest, options, period: float):

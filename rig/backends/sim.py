@@ -82,7 +82,7 @@ class SimBackend(BackendBase):
         t = self.clock.now() if self.clock is not None else r.t_s
         return Sample(t_s=t, theta_rad=r.arm_count * q, current_a=r.current_meas_a, seq=r.k,
                       device_time_s=r.t_s, drum_rad=2 * math.pi * r.drum_count / self._config.drum_counts_per_rev,
-                      flags=flags)
+                      flags=flags, damper_torque_nm=rig.damper_torque_nm)
 
     def command(self, current_a: float) -> None:
         self._require_open()

@@ -57,6 +57,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, default=None, help="TOML file with [run], [safety], [sim], [serial], "
                                                             "[can] tables; flags override it")
     p.add_argument("--json", action="store_true", help="print the summary (with the log's path) as one JSON object")
+    p.add_argument("--view", nargs="?", const="spawn", default=None, metavar="MODE",
+                   help="live view in Rerun: spawn (default: open a viewer), connect[=URL] (a running viewer) "
+                        "or save=FILE.rrd (no window)")
     p.add_argument("--name", default="run", help="name in the log file's name (default run)")
     p.add_argument("--log-dir", type=Path, default=Path("logs"), help="folder of the run logs (default logs)")
     p.add_argument("--realtime", choices=("auto", "on", "off"), default="auto",
@@ -120,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
         backend=backend_name, options=options, sim_options=sim, controller=controller,
         controller_spec=controller_spec, limits=limits, duration_s=settings["duration"],
         rate_hz=settings["rate"], clock=clock_name, realtime=rt, name=args.name, log_dir=args.log_dir,
-        emulate=args.emulate, faults=args.faults)
+        emulate=args.emulate, faults=args.faults, view=args.view)
     outcome = run_session(req)
     result = outcome.result
     summary = {
@@ -137,6 +140,8 @@ def run(args: argparse.Namespace) -> int:
         "timing": result.timing.to_dict(),
         "realtime": outcome.realtime.to_dict(),
         "log": str(outcome.log),
+        "view": args.view,
+        "rows_not_viewed": outcome.rows_not_viewed,
     }
     if args.json:
         print(json.dumps(summary))

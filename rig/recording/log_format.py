@@ -26,6 +26,7 @@ STATE_FIELDS = (
     ("current_cmd_a", "number", "coil current commanded this tick, after the clamp [A]"),
     ("current_meas_a", "number", "measured coil current [A] (null when the rig has no current sensor)"),
     ("torque_request_nm", "number", "damper torque the control law asked for [N m] (null for open loop)"),
+    ("damper_torque_nm", "number", "damper torque at the sample instant [N m], known in simulation (null on a rig)"),
     ("lateness_us", "number", "wake-up time minus deadline [us]"),
     ("compute_us", "number", "time from wake-up to command sent [us]"),
     ("flags", "integer", "sample status bits (protocol status byte; 256 stale, 512 missed samples)"),
@@ -55,18 +56,30 @@ EVENT_SCHEMA = {
     "required": ["t_s", "kind", "detail"],
 }
 
+#: Packed rows are also stored as MCAP attachments of this name prefix and media type, every
+#: ROWS_PER_ATTACHMENT rows, so a reader can load a whole log with one numpy call (see ROW_DTYPE).
+ROWS_ATTACHMENT_PREFIX = f"sas_rig.rows/v{LOG_FORMAT_VERSION}/"
+ROWS_MEDIA_TYPE = "application/x-sas-rig-rows"
+ROWS_PER_ATTACHMENT = 5000
+
 # Pipe records: a type byte and a length, then the payload.
 REC_ROWS, REC_EVENT, REC_METADATA, REC_FINISH = 1, 2, 3, 4
 RECORD_HEADER = struct.Struct("<BI")
-ROW = struct.Struct("<I8dII")  # tick, t, theta, omega, i_cmd, i_meas, torque_req, lateness, compute, flags, seq
+# tick, t, theta, omega, i_cmd, i_meas, torque_req, damper_torque, lateness, compute, flags, seq
+ROW = struct.Struct("<I9dII")
+ROW_DTYPE = [("tick", "<u4"), ("t_s", "<f8"), ("theta_rad", "<f8"), ("omega_est_rad_s", "<f8"),
+             ("current_cmd_a", "<f8"), ("current_meas_a", "<f8"), ("torque_request_nm", "<f8"),
+             ("damper_torque_nm", "<f8"), ("lateness_s", "<f8"), ("compute_s", "<f8"), ("flags", "<u4"),
+             ("seq", "<u4")]
 
 
 def row_to_json(values: tuple) -> bytes:
     """JSON bytes of one unpacked row (NaN becomes null, times in microseconds)."""
-    tick, t, th, om, ic, im, tq, late, comp, flags, seq = values
+    tick, t, th, om, ic, im, tq, td, late, comp, flags, seq = values
     return json.dumps({
         "tick": tick, "t_s": round(t, 9), "theta_rad": _num(th), "omega_est_rad_s": _num(om),
         "current_cmd_a": _num(ic), "current_meas_a": _num(im), "torque_request_nm": _num(tq),
+        "damper_torque_nm": _num(td),
         "lateness_us": round(late * 1e6, 3), "compute_us": round(comp * 1e6, 3), "flags": flags, "seq": seq,
     }, separators=(",", ":")).encode()
 

@@ -55,10 +55,47 @@ def iter_records(path: Path):
 
 
 def read_log(path: Path | str) -> RunLog:
-    """Read a run log; raises InputDataError naming the file when it is not an MCAP run log at all."""
+    """Read a run log; raises InputDataError naming the file when it is not an MCAP run log at all.
+
+    A complete log loads through its index: rows from the packed-row attachments (one numpy call),
+    events and configuration from metadata. A truncated one is walked record by record up to the cut.
+    """
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{str(path)!r}: no such file")
+    fast = _read_indexed(path)
+    return fast if fast is not None else _read_stream(path)
+
+
+def _read_indexed(path: Path) -> RunLog | None:
+    from mcap.reader import make_reader
+
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            if summary is None or not summary.attachment_indexes:
+                return None
+            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            if "events" not in metadata:
+                return None
+            blocks = sorted((a.name, a.data) for a in reader.iter_attachments()
+                            if a.name.startswith(lf.ROWS_ATTACHMENT_PREFIX))
+            counts = {c.topic: summary.statistics.channel_message_counts.get(c.id, 0)
+                      for c in summary.channels.values()} if summary.statistics else {}
+    except Exception:  # noqa: BLE001 - anything odd: the slow path reads what it can and says why
+        return None
+    rows = np.frombuffer(b"".join(d for _, d in blocks), dtype=lf.ROW_DTYPE)
+    state = {name: rows[name].astype(float) for name, _ in lf.ROW_DTYPE}
+    for name in ("tick", "flags", "seq"):
+        state[name] = rows[name].astype(np.int64)
+    state["lateness_us"] = state.pop("lateness_s") * 1e6
+    state["compute_us"] = state.pop("compute_s") * 1e6
+    events = json.loads(metadata.pop("events")["json"])
+    return RunLog(path, metadata, state, events, counts, truncated=False)
+
+
+def _read_stream(path: Path) -> RunLog:
     metadata: dict[str, dict[str, str]] = {}
     channels: dict[int, Channel] = {}
     schemas: dict[int, Schema] = {}
@@ -90,6 +127,7 @@ def read_log(path: Path | str) -> RunLog:
                 events.append(json.loads(record.data))
         elif isinstance(record, Footer):
             footer_seen = True
+    metadata.pop("events", None)  # the complete list is only there when the file is complete
     if n_records == 0:
         raise InputDataError(f"{str(path)!r}: not an MCAP file ({problem or 'empty'})")
     state = {name: np.array([np.nan if v is None else v for v in vals], dtype=float) for name, vals in rows.items()}

@@ -14,15 +14,14 @@ from __future__ import annotations
 import json
 import os
 import select
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 from rig.recording import log_format as lf
+from rig.recording.child_feed import ChildFeed, FeedError
 
 FLUSH_EVERY_S = 0.5
-BATCH_ROWS = 50  # rows per pipe write: 20 writes per second at 1 kHz
 CHUNK_BYTES = 64 * 1024  # small chunks: closing one costs about 2 ms instead of 25 ms for 1 MiB
 
 
@@ -30,95 +29,28 @@ class RecorderError(OSError):
     """The recorder process failed or went away."""
 
 
-# ---------------------------------------------------------------------------------- the loop's side
-class RecorderClient:
-    """Feeds a recorder child process; lives in the loop's process and never blocks it.
-
-    Bytes that the pipe does not take at once are kept and sent with the next batch (a slow disk delays
-    the log, it never loses it, as long as memory lasts).
-    """
+class RecorderClient(ChildFeed):
+    """Starts the recorder for ``path`` and feeds it (lossless: a slow disk delays the log, never cuts it)."""
 
     def __init__(self, path: Path, *, virtual_time: bool, start_unix_ns: int):
         self.path = Path(path)
         cmd = [sys.executable, "-m", "rig.recording.recorder", str(self.path), "--start-ns", str(start_unix_ns)]
         if virtual_time:
             cmd.append("--virtual-time")
-        # Its own session: a Ctrl-C at the terminal reaches the loop (which stops at 0 A and closes the pipe),
-        # not the recorder, which must stay to write the last rows and the index.
-        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
-        self._fd = self._proc.stdin.fileno()
-        os.set_blocking(self._fd, False)
-        self._rows = bytearray()
-        self._n_rows = 0
-        self._backlog = bytearray()
-        self.rows_sent = 0
-        self.max_backlog_bytes = 0
-
-    def metadata(self, name: str, data: dict[str, str]) -> None:
-        """A metadata record (written before the first message that follows)."""
-        self._queue(lf.REC_METADATA, json.dumps({"name": name, "data": data}).encode())
-        self._drain()
-
-    def event(self, t_s: float, kind: str, detail: str) -> None:
-        """An event on the events topic."""
-        self._flush_rows()
-        self._queue(lf.REC_EVENT, json.dumps({"t_s": t_s, "kind": kind, "detail": detail}).encode())
-        self._drain()
+        super().__init__(cmd, what=f"recorder for {self.path}", lossy=False)
 
     def row(self, row) -> None:
-        """One tick (a :class:`control.loop.TickRow`); cheap: a struct pack, and a pipe write every batch."""
-        self._rows += lf.ROW.pack(row.tick, row.t_s, row.theta_rad, row.omega_est_rad_s, row.current_cmd_a,
-                                  row.current_meas_a, row.torque_request_nm, row.lateness_s, row.compute_s,
-                                  row.flags, row.seq & 0xFFFFFFFF)
-        self._n_rows += 1
-        if self._n_rows >= BATCH_ROWS:
-            self._flush_rows()
-            self._drain()
-
-    def close(self, timeout_s: float = 30.0) -> None:
-        """Send what is left, tell the recorder to finish, and wait for a complete file."""
-        self._flush_rows()
-        self._queue(lf.REC_FINISH, b"")
-        os.set_blocking(self._fd, True)
         try:
-            if self._backlog:
-                os.write(self._fd, bytes(self._backlog))
-                self._backlog.clear()
-            self._proc.stdin.close()
-        except BrokenPipeError:
-            pass
-        try:
-            rc = self._proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            self._proc.kill()
-            raise RecorderError(f"recorder for {self.path} did not finish within {timeout_s:g} s") from None
-        err = self._proc.stderr.read().decode(errors="replace").strip()
-        if rc != 0:
-            raise RecorderError(f"recorder for {self.path} exited with {rc}: {err or 'no message'}")
-
-    # -------------------------------------------------------------- internals
-    def _flush_rows(self) -> None:
-        if self._n_rows:
-            self._queue(lf.REC_ROWS, bytes(self._rows))
-            self.rows_sent += self._n_rows
-            self._rows.clear()
-            self._n_rows = 0
-
-    def _queue(self, kind: int, payload: bytes) -> None:
-        self._backlog += lf.RECORD_HEADER.pack(kind, len(payload)) + payload
-
-    def _drain(self) -> None:
-        if not self._backlog:
-            return
-        try:
-            n = os.write(self._fd, self._backlog)
-        except BlockingIOError:
-            n = 0
-        except BrokenPipeError:
+            super().row(row)
+        except FeedError:
             raise RecorderError(f"recorder for {self.path} died; the log is incomplete "
                                 f"(try: rig recover {self.path})") from None
-        del self._backlog[:n]
-        self.max_backlog_bytes = max(self.max_backlog_bytes, len(self._backlog))
+
+    def close(self, timeout_s: float = 30.0) -> int:
+        rc = super().close(timeout_s)
+        if rc != 0:
+            raise RecorderError(f"recorder for {self.path} exited with {rc}: {self.stderr_text() or 'no message'}")
+        return rc
 
 
 # ---------------------------------------------------------------------------------- the child's side
@@ -161,9 +93,23 @@ def record(path: Path, stream_fd: int, *, virtual_time: bool, start_ns: int) -> 
         base_ns = 0 if virtual_time else start_ns
         count = 0
         last_flush = time.monotonic()
+        packed = bytearray()  # rows since the last attachment
+        all_events: list[dict] = []
+
+        def attach_rows():
+            if packed:
+                first_tick = lf.ROW.unpack_from(packed)[0]
+                t_ns = base_ns + round(lf.ROW.unpack_from(packed)[1] * 1e9)
+                writer.add_attachment(t_ns, t_ns, f"{lf.ROWS_ATTACHMENT_PREFIX}{first_tick:010d}", lf.ROWS_MEDIA_TYPE,
+                                      bytes(packed))
+                packed.clear()
+
         try:
             for kind, payload in _records(stream_fd):
                 if kind == lf.REC_ROWS:
+                    packed += payload
+                    if len(packed) >= lf.ROWS_PER_ATTACHMENT * lf.ROW.size:
+                        attach_rows()
                     for values in lf.ROW.iter_unpack(payload):
                         t_ns = base_ns + round(values[1] * 1e9)
                         writer.add_message(state, log_time=t_ns, data=lf.row_to_json(values), publish_time=t_ns,
@@ -171,6 +117,7 @@ def record(path: Path, stream_fd: int, *, virtual_time: bool, start_ns: int) -> 
                         count += 1
                 elif kind == lf.REC_EVENT:
                     ev = json.loads(payload)
+                    all_events.append(ev)
                     t_ns = base_ns + round(ev["t_s"] * 1e9)
                     writer.add_message(events, log_time=t_ns, data=payload, publish_time=t_ns)
                     count += 1
@@ -182,6 +129,9 @@ def record(path: Path, stream_fd: int, *, virtual_time: bool, start_ns: int) -> 
                     f.flush()
                     last_flush = time.monotonic()
         finally:
+            attach_rows()
+            # all events again in one metadata record, so a reader need not scan the chunks for them
+            writer.add_metadata("events", {"json": json.dumps(all_events)})
             writer.finish()
     return count
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.writer import CompressionType, Writer
 
 from rig.recording.reader import iter_records
@@ -41,6 +41,9 @@ def recover(source: Path, output: Path) -> Recovery:
             elif isinstance(record, Metadata):
                 writer.add_metadata(record.name, dict(record.metadata))
                 metadata += 1
+            elif isinstance(record, Attachment):
+                writer.add_attachment(record.create_time, record.log_time, record.name, record.media_type,
+                                      record.data)
             elif isinstance(record, Message) and record.channel_id in channel_ids:
                 writer.add_message(channel_ids[record.channel_id], record.log_time, record.data, record.publish_time,
                                    record.sequence)

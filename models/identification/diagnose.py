@@ -1,0 +1,228 @@
+"""Diagnosis: what the nominal simulation gets wrong, which mechanism explains it, and what that buys.
+
+1. Simulate with the nominal parameters, then refit them (drift is not a structural cause).
+2. Collect residual evidence: correlation with velocity, angle, current, current times velocity and the
+   current's rate of change; the per-test split; the residual's autocorrelation; the decay envelope.
+3. Screen every testable candidate cheaply (only its own parameters free, the baseline frozen,
+   multi-start for the multimodal ones), then fit the most promising ones nested on the baseline (all
+   baseline parameters free again) and compare held-out RMSE, each held-out initial angle estimated from
+   its first 200 ms.
+4. Accept the best candidate only if it lowers held-out RMSE clearly (relative and against the sensor
+   floor); repeat greedily, so two effects can be found together. Warn when the result still sits well
+   above the sensor floor: the cause may lie outside the library.
+"""
+
+from __future__ import annotations
+
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from models.elements import BoucWenDamper
+from models.identification.data import SystemTest
+from models.identification.effects import LIBRARY, Effect, untestable
+from models.identification.fit import DEFAULT_FREE, SystemFit
+from models.identification.model import SystemModel
+
+#: Acceptance rule: a candidate must lower held-out RMSE by this fraction ...
+MIN_RELATIVE_GAIN = 0.10
+#: ... and by at least this fraction of the sensor floor.
+MIN_FLOOR_GAIN = 0.15
+#: Warn when the final held-out RMSE exceeds this multiple of the floor.
+FLOOR_WARNING = 1.5
+
+
+@dataclass
+class Finding:
+    effect: str
+    params: dict[str, float]
+    rmse_before: float
+    rmse_after: float
+    evidence: str
+
+    def to_dict(self, floor: float) -> dict:
+        return {"effect": self.effect, "params": self.params, "rmse_before": self.rmse_before,
+                "rmse_after": self.rmse_after, "rmse_before_over_floor": self.rmse_before / floor,
+                "rmse_after_over_floor": self.rmse_after / floor, "evidence": self.evidence}
+
+
+@dataclass
+class Diagnosis:
+    floor_rad: float
+    nominal: dict
+    baseline: dict
+    findings: list[Finding]
+    extended: dict
+    candidates: list[dict]
+    evidence: dict
+    untestable: list[str]
+    warnings: list[str] = field(default_factory=list)
+    extended_model: SystemModel | None = None
+
+    def to_dict(self) -> dict:
+        return {"sensor_floor_rad": self.floor_rad, "nominal": self.nominal, "baseline": self.baseline,
+                "findings": [f.to_dict(self.floor_rad) for f in self.findings], "extended": self.extended,
+                "candidates": self.candidates, "evidence": self.evidence, "untestable": self.untestable,
+                "warnings": self.warnings}
+
+
+def _rms(d: dict[str, float]) -> float:
+    return float(np.sqrt(np.mean(np.square(list(d.values())))))
+
+
+def _free_for(model: SystemModel) -> tuple[str, ...]:
+    return DEFAULT_FREE.get(type(model.plant.damper), DEFAULT_FREE[BoucWenDamper])
+
+
+def residual_evidence(fit: SystemFit, tests: list[SystemTest]) -> dict:
+    """Correlations of the baseline's residual with the candidate regressors, and per-test figures."""
+    sims = fit.predict(tests, fit.theta0_)
+    out = {"per_test": {}, "correlation": {}}
+    r_all, regs = [], {"velocity": [], "angle": [], "current": [], "current_x_velocity": [], "current_rate": []}
+    for t, s in zip(tests, sims):
+        r = t.theta_rad - s
+        v = np.gradient(s, t.t_s)
+        di = np.gradient(t.current_a, t.t_s)
+        r_all.append(r)
+        regs["velocity"].append(v)
+        regs["angle"].append(s)
+        regs["current"].append(t.current_a)
+        regs["current_x_velocity"].append(t.current_a * v)
+        regs["current_rate"].append(di)
+        lag = max(1, int(round(0.02 / t.dt_s)))
+        ac = float(np.corrcoef(r[:-lag], r[lag:])[0, 1]) if np.std(r) > 0 else 0.0
+        out["per_test"][t.name] = {"rmse_rad": float(np.sqrt(np.mean(r**2))),
+                                   "switching": t.switches_while_moving, "autocorrelation_20ms": ac}
+    r = np.concatenate(r_all)
+    for k, v in regs.items():
+        v = np.concatenate(v)
+        out["correlation"][k] = float(np.corrcoef(r, v)[0, 1]) if np.std(v) > 0 and np.std(r) > 0 else 0.0
+    sw = [v["rmse_rad"] for v in out["per_test"].values() if v["switching"]]
+    const = [v["rmse_rad"] for v in out["per_test"].values() if not v["switching"]]
+    out["rmse_switching_rad"] = float(np.sqrt(np.mean(np.square(sw)))) if sw else None
+    out["rmse_constant_current_rad"] = float(np.sqrt(np.mean(np.square(const)))) if const else None
+    out["decay"] = {t.name: decay_envelope(t) for t in tests if not t.switches_while_moving}
+    return out
+
+
+def decay_envelope(test: SystemTest) -> str:
+    """"linear" (friction) or "exponential" (viscous) from the peaks of a free decay."""
+    th = test.theta_rad - np.median(test.theta_rad[-200:])
+    peaks = [abs(th[k]) for k in range(1, th.size - 1)
+             if abs(th[k]) >= abs(th[k - 1]) and abs(th[k]) > abs(th[k + 1]) and abs(th[k]) > 3e-3]
+    peaks = np.array(peaks[:8])
+    if peaks.size < 4:
+        return "too few swings"
+    k = np.arange(peaks.size)
+    lin = np.polyfit(k, peaks, 1)
+    exp = np.polyfit(k, np.log(peaks), 1)
+    res_lin = np.sum((np.polyval(lin, k) - peaks) ** 2)
+    res_exp = np.sum((np.exp(np.polyval(exp, k)) - peaks) ** 2)
+    return "linear (friction-like)" if res_lin < res_exp else "exponential (viscous-like)"
+
+
+#: How many screened candidates get the full nested fit in each round.
+SHORTLIST = 3
+
+
+def _screen(base: SystemFit, effect: Effect, train, progress) -> SystemFit | None:
+    """The effect's own parameters fitted with the baseline frozen, from each start; the best."""
+    best = None
+    for start in effect.starts:
+        model = base.model_.with_values(effect.params, start)
+        try:
+            f = SystemFit(model, effect.params, max_nfev=15, progress=progress).fit(train)
+        except Exception:  # noqa: BLE001 - a candidate that cannot be fitted is simply not chosen
+            continue
+        if best is None or f.rmse_train_ < best.rmse_train_:
+            best = f
+    return best
+
+
+def _fit_nested(screened: SystemFit, effect: Effect, train, free_base, progress) -> SystemFit:
+    return SystemFit(screened.model_, free_base + effect.params, max_nfev=30, progress=progress).fit(train)
+
+
+def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: SystemModel, floor_rad: float,
+             *, library: tuple[Effect, ...] = LIBRARY, max_effects: int = 2,
+             progress: Callable[[str], None] | None = None) -> Diagnosis:
+    """Run the whole diagnosis; see the module doc."""
+    say = progress or (lambda s: None)
+    all_tests = train + held_out
+    free = _free_for(nominal)
+    # 1. nominal and refitted baseline
+    nominal_fit = SystemFit(nominal, (), max_nfev=5).fit(train)  # only the initial angles move
+    nominal_held = nominal_fit.held_out_rmse(held_out)
+    say("refitting the baseline")
+    base = SystemFit(nominal, free, progress=progress).fit(train)
+    base_held = base.held_out_rmse(held_out)
+    evidence = residual_evidence(base, train)
+    skipped = [why for e in library if (why := untestable(e, all_tests))]
+    testable = [e for e in library if untestable(e, all_tests) is None]
+
+    current = base
+    current_held = _rms(base_held)
+    findings: list[Finding] = []
+    candidates = []
+    chosen_params: tuple[str, ...] = ()
+    for round_no in range(max_effects):
+        screened = []
+        for e in testable:
+            if any(f.effect == e.name for f in findings):
+                continue
+            say(f"round {round_no + 1}: screening {e.name}")
+            s = _screen(current, e, train, progress)
+            if s is not None:
+                screened.append((s.rmse_train_, e, s))
+        screened.sort(key=lambda x: x[0])
+        results = []
+        for rank, (train_rmse, e, s) in enumerate(screened):
+            entry = {"round": round_no + 1, "effect": e.name, "rmse_train_screened": train_rmse,
+                     "params_screened": {p: s.model_.get(p) for p in e.params}}
+            if rank < SHORTLIST:
+                say(f"round {round_no + 1}: fitting {e.name} nested on the baseline")
+                f = _fit_nested(s, e, train, free + chosen_params, progress)
+                held = _rms(f.held_out_rmse(held_out))
+                results.append((held, e, f))
+                entry.update({"rmse_train": f.rmse_train_, "rmse_held_out": held,
+                              "params": {p: f.model_.get(p) for p in e.params}})
+            candidates.append(entry)
+        if not results:
+            break
+        results.sort(key=lambda x: x[0])
+        held, e, f = results[0]
+        gain = current_held - held
+        if gain < MIN_RELATIVE_GAIN * current_held or gain < MIN_FLOOR_GAIN * floor_rad:
+            break
+        findings.append(Finding(e.name, {p: f.model_.get(p) for p in e.params}, current_held, held,
+                                _evidence_text(e, evidence)))
+        current, current_held = f, held
+        chosen_params += e.params
+    warnings = []
+    if current_held > FLOOR_WARNING * floor_rad:
+        warnings.append(f"the {'extended' if findings else 'baseline'} model's held-out RMSE is "
+                        f"{current_held / floor_rad:.1f}x the sensor floor: a cause may lie outside the library")
+    return Diagnosis(
+        floor_rad=floor_rad,
+        nominal={"rmse_held_out": _rms(nominal_held), "rmse_train": nominal_fit.rmse_train_},
+        baseline={"params": base.report().params, "stderr": base.report().stderr,
+                  "largest_correlations": base.report().largest_correlations,
+                  "identifiable": base.report().identifiable,
+                  "rmse_train": base.rmse_train_, "rmse_held_out": _rms(base_held)},
+        findings=findings,
+        extended={"params": current.report().params, "rmse_train": current.rmse_train_,
+                  "rmse_held_out": current_held, "rmse_held_out_over_floor": current_held / floor_rad},
+        candidates=candidates, evidence=evidence, untestable=skipped, warnings=warnings,
+        extended_model=current.model_)
+
+
+def _evidence_text(e: Effect, ev: dict) -> str:
+    c = ev["correlation"]
+    strongest = max(c, key=lambda k: abs(c[k]))
+    return (f"{e.description}; baseline residual correlates most with {strongest} ({c[strongest]:+.2f}); "
+            f"chosen by held-out RMSE")
+
+
+

@@ -1,0 +1,293 @@
+"""Output-error (simulation-error) least squares for the SAS plant, scikit-learn style.
+
+The residual is simulated minus measured angle over all tests; the initial angle of each test is a
+nuisance parameter (the first sample is off by up to half an encoder count plus noise, enough to make a
+pipeline see effects that are not there). Jacobians are finite differences, every perturbed simulation of
+every test in one batched, parallel call. Positive parameters are fitted in log space. A parameter set
+whose simulation diverges (stiff values) is answered with a large residual instead of an exception.
+
+Bouc-Wen's exact scale redundancy (z -> s z with alpha/s, s delta, beta and gamma unchanged for n = 1)
+is handled by leaving delta (and gamma, the weakest) fixed; the identifiable combinations alpha z_max
+(the friction level at each current) and alpha delta (the pre-sliding stiffness) are reported.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from models.elements import BoucWenDamper, DahlDamper
+from models.errors import ParameterError
+from models.identification.data import SystemTest
+from models.identification.model import ACTUATOR_DELAY, SENSOR_DELAY, SystemModel, simulate_rows
+
+#: Parameters freed by default, per damper model (delta and gamma of Bouc-Wen stay fixed: see module doc).
+DEFAULT_FREE = {
+    BoucWenDamper: ("k1_nm_per_rad", "damper.c1", "damper.c2", "damper.alpha1", "damper.alpha2", "damper.beta"),
+    DahlDamper: ("k1_nm_per_rad", "damper.k_x", "damper.k_wa", "damper.k_wb", "damper.rho"),
+}
+
+#: name -> (transform, lower, upper) in natural units; "log" parameters must stay positive.
+BOUNDS = {
+    "k1_nm_per_rad": ("log", 1.0, 1e6),
+    "damper.c1": ("log", 1e-4, 1e3), "damper.c2": ("log", 1e-4, 1e3),
+    "damper.alpha1": ("log", 1e-4, 1e3), "damper.alpha2": ("log", 1e-4, 1e3),
+    "damper.beta": ("lin", -5e3, 2e4), "damper.gamma": ("lin", -5e3, 2e4), "damper.delta": ("log", 1.0, 1e6),
+    "damper.k_x": ("log", 1e-4, 1e3), "damper.k_wa": ("log", 1e-4, 1e3), "damper.k_wb": ("log", 1e-4, 1e3),
+    "damper.rho": ("log", 1e-2, 1e5),
+    "extensions.coulomb_friction_nm": ("lin", 0.0, 5.0),
+    "extensions.torque_offset_nm": ("lin", -5.0, 5.0),
+    "extensions.cubic_stiffness_nm_per_rad3": ("lin", -2e5, 2e5),
+    "extensions.current_lag_s": ("lin", 0.0, 0.3),
+    "extensions.alpha_quadratic": ("lin", -5.0, 5.0),
+    "extensions.c_quadratic": ("lin", -10.0, 10.0),
+    ACTUATOR_DELAY: ("lin", 0.0, 0.2),
+    SENSOR_DELAY: ("lin", 0.0, 0.1),
+}
+
+#: Scale of the linear parameters in the optimiser, so all steps are of similar size.
+_LIN_SCALE = {
+    "damper.beta": 100.0, "damper.gamma": 100.0, "extensions.coulomb_friction_nm": 0.1,
+    "extensions.torque_offset_nm": 0.1, "extensions.cubic_stiffness_nm_per_rad3": 1000.0,
+    "extensions.current_lag_s": 0.01, "extensions.alpha_quadratic": 0.1, "extensions.c_quadratic": 0.1,
+    ACTUATOR_DELAY: 0.01, SENSOR_DELAY: 0.005,
+}
+
+_DIVERGED = 1.0  # rad: residual given to every sample of a diverged simulation
+
+
+def _to_z(name: str, value: float) -> float:
+    kind, lo, hi = BOUNDS[name]
+    if kind == "log":
+        return math.log(min(max(value, lo), hi))
+    return min(max(value, lo), hi) / _LIN_SCALE.get(name, 1.0)
+
+
+def _from_z(name: str, z: float) -> float:
+    kind, _, _ = BOUNDS[name]
+    return math.exp(z) if kind == "log" else z * _LIN_SCALE.get(name, 1.0)
+
+
+def _z_bounds(name: str) -> tuple[float, float]:
+    kind, lo, hi = BOUNDS[name]
+    if kind == "log":
+        return math.log(lo), math.log(hi)
+    s = _LIN_SCALE.get(name, 1.0)
+    return lo / s, hi / s
+
+
+@dataclass(frozen=True)
+class FitReport:
+    """Numbers of a fit, JSON-ready."""
+
+    params: dict[str, float]
+    stderr: dict[str, float]
+    largest_correlations: list[tuple[str, str, float]]
+    rmse_train_rad: float
+    rmse_per_test_rad: dict[str, float]
+    theta0_rad: dict[str, float]
+    identifiable: dict[str, float]
+    nfev: int
+    success: bool
+
+
+class SystemFit:
+    """Output-error fit of a :class:`SystemModel` to system-level tests.
+
+    Parameters
+    ----------
+    start : SystemModel
+        Starting values (and all parameters that stay fixed).
+    free : sequence of str
+        Names of the fitted parameters (plant paths, ``actuator_delay_s``, ``sensor_delay_s``).
+    substeps : int
+        Integrator substeps per sample: 2 keeps stiff trial values stable.
+    fit_theta0 : bool
+        Fit the initial angle of every test (recommended; see module doc).
+    max_nfev : int
+        Limit of residual evaluations.
+    """
+
+    def __init__(self, start: SystemModel, free: Sequence[str], *, substeps: int = 2, fit_theta0: bool = True,
+                 max_nfev: int = 60, progress: Callable[[str], None] | None = None):
+        unknown = [n for n in free if n not in BOUNDS]
+        if unknown:
+            raise ParameterError(f"cannot fit {unknown[0]!r}; fittable: {', '.join(sorted(BOUNDS))}")
+        self.start = start
+        self.free = tuple(free)
+        self.substeps = substeps
+        self.fit_theta0 = fit_theta0
+        self.max_nfev = max_nfev
+        self.progress = progress
+
+    # ------------------------------------------------------------------ fitting
+    def fit(self, tests: Sequence[SystemTest]) -> SystemFit:
+        """Fit to ``tests``; learned results end in ``_``."""
+        if not tests:
+            raise ParameterError("fit: no tests given")
+        self.tests_ = list(tests)
+        p0 = np.array([_to_z(n, self.start.get(n)) for n in self.free])
+        th0 = np.array([t.theta_rad[0] for t in tests]) if self.fit_theta0 else np.zeros(0)
+        z0 = np.concatenate([p0, th0 * 100.0])  # initial angles in 10 mrad units
+        lo = [_z_bounds(n)[0] for n in self.free] + [-np.inf] * th0.size
+        hi = [_z_bounds(n)[1] for n in self.free] + [np.inf] * th0.size
+        z0 = np.clip(z0, np.array(lo) + 1e-9, np.array(hi) - 1e-9)
+        self._n_eval = 0
+        res = least_squares(self._residuals, z0, jac=self._jacobian, bounds=(lo, hi), method="trf",
+                            x_scale="jac", max_nfev=self.max_nfev, xtol=1e-8, ftol=1e-10)
+        self.z_ = res.x
+        self.model_ = self._model(res.x)
+        self.theta0_ = self._theta0(res.x)
+        r = res.fun
+        self.residuals_ = r
+        self.rmse_train_ = float(np.sqrt(np.mean(r**2)))
+        self.nfev_ = int(res.nfev)
+        self.success_ = bool(res.success) and np.all(np.isfinite(r))
+        self._covariance(res)
+        return self
+
+    def _model(self, z: np.ndarray) -> SystemModel:
+        vals = [_from_z(n, zi) for n, zi in zip(self.free, z[: len(self.free)])]
+        return self.start.with_values(self.free, vals)
+
+    def _theta0(self, z: np.ndarray) -> np.ndarray:
+        if self.fit_theta0:
+            return z[len(self.free):] / 100.0
+        return np.array([t.theta_rad[0] for t in self.tests_])
+
+    def _simulate_z(self, zs: list[np.ndarray]) -> list[list[np.ndarray]]:
+        rows = []
+        for z in zs:
+            model = self._model(z)
+            rows.extend((model, t, th) for t, th in zip(self.tests_, self._theta0(z)))
+        sims = simulate_rows(rows, self.substeps)
+        nt = len(self.tests_)
+        return [sims[k * nt:(k + 1) * nt] for k in range(len(zs))]
+
+    def _stack(self, sims: list[np.ndarray]) -> np.ndarray:
+        parts = []
+        for sim, test in zip(sims, self.tests_):
+            r = sim - test.theta_rad
+            parts.append(np.where(np.isfinite(r), r, _DIVERGED))
+        return np.concatenate(parts)
+
+    def _residuals(self, z: np.ndarray) -> np.ndarray:
+        self._n_eval += 1
+        if self.progress and self._n_eval % 5 == 0:
+            self.progress(f"fit: {self._n_eval} evaluations")
+        return self._stack(self._simulate_z([z])[0])
+
+    def _jacobian(self, z: np.ndarray) -> np.ndarray:
+        n_p = len(self.free)
+        steps = np.full(z.size, 1e-5)
+        steps[n_p:] = 1e-4  # initial angles: 1e-6 rad
+        pert = [z]
+        for j in range(n_p):
+            zj = z.copy()
+            zj[j] += steps[j]
+            pert.append(zj)
+        base_and_params = self._simulate_z(pert)
+        r0 = self._stack(base_and_params[0])
+        cols = [(self._stack(s) - r0) / steps[j] for j, s in enumerate(base_and_params[1:])]
+        if self.fit_theta0:
+            # the initial angle of test k only moves test k: one batched run of all of them
+            rows = []
+            th = self._theta0(z)
+            model = self._model(z)
+            for k, t in enumerate(self.tests_):
+                rows.append((model, t, th[k] + steps[n_p + k] / 100.0))
+            moved = simulate_rows(rows, self.substeps)
+            offsets = np.cumsum([0] + [t.n for t in self.tests_])
+            for k, t in enumerate(self.tests_):
+                col = np.zeros_like(r0)
+                d = np.where(np.isfinite(moved[k]), moved[k], _DIVERGED + t.theta_rad) - t.theta_rad
+                col[offsets[k]:offsets[k + 1]] = (d - r0[offsets[k]:offsets[k + 1]]) / steps[n_p + k]
+                cols.append(col)
+        return np.column_stack(cols)
+
+    def _covariance(self, res) -> None:
+        n_p = len(self.free)
+        dof = max(res.fun.size - res.x.size, 1)
+        sigma2 = float(np.sum(res.fun**2) / dof)
+        try:
+            cov_z = np.linalg.pinv(res.jac.T @ res.jac) * sigma2
+        except np.linalg.LinAlgError:
+            cov_z = np.full((res.x.size, res.x.size), np.nan)
+        # natural units: d p / d z is p for log parameters, the scale for linear ones
+        scale = np.array([(_from_z(n, z) if BOUNDS[n][0] == "log" else _LIN_SCALE.get(n, 1.0))
+                          for n, z in zip(self.free, res.x[:n_p])])
+        cov = cov_z[:n_p, :n_p] * np.outer(scale, scale)
+        sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+        self.stderr_ = dict(zip(self.free, sd))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            self.corr_ = cov / np.outer(sd, sd)
+
+    # ------------------------------------------------------------------ using the fit
+    def predict(self, tests: Sequence[SystemTest], theta0: Sequence[float] | None = None) -> list[np.ndarray]:
+        th = [t.theta_rad[0] for t in tests] if theta0 is None else theta0
+        return simulate_rows([(self.model_, t, a) for t, a in zip(tests, th)], self.substeps)
+
+    def held_out_rmse(self, tests: Sequence[SystemTest], head_s: float = 0.2) -> dict[str, float]:
+        """RMSE on tests the fit did not see, each initial angle estimated with the model frozen from the
+        first ``head_s`` seconds only."""
+        out = {}
+        for t in tests:
+            th0 = estimate_theta0(self.model_, t, head_s, self.substeps)
+            sim = self.predict([t], [th0])[0]
+            r = sim - t.theta_rad
+            out[t.name] = float(np.sqrt(np.mean(np.where(np.isfinite(r), r, _DIVERGED) ** 2)))
+        return out
+
+    def report(self) -> FitReport:
+        names = list(self.free)
+        corr = []
+        for i in range(len(names)):
+            for j in range(i + 1, len(names)):
+                c = self.corr_[i, j]
+                if np.isfinite(c):
+                    corr.append((names[i], names[j], float(c)))
+        corr.sort(key=lambda x: -abs(x[2]))
+        per_test = {}
+        offsets = np.cumsum([0] + [t.n for t in self.tests_])
+        for k, t in enumerate(self.tests_):
+            r = self.residuals_[offsets[k]:offsets[k + 1]]
+            per_test[t.name] = float(np.sqrt(np.mean(r**2)))
+        return FitReport(
+            params={n: self.model_.get(n) for n in names}, stderr={n: float(v) for n, v in self.stderr_.items()},
+            largest_correlations=corr[:5], rmse_train_rad=self.rmse_train_, rmse_per_test_rad=per_test,
+            theta0_rad={t.name: float(a) for t, a in zip(self.tests_, self.theta0_)},
+            identifiable=identifiable_combinations(self.model_), nfev=self.nfev_, success=self.success_)
+
+
+def estimate_theta0(model: SystemModel, test: SystemTest, head_s: float = 0.2, substeps: int = 2) -> float:
+    """The initial angle that best explains the first ``head_s`` of ``test`` with ``model`` frozen."""
+    from dataclasses import replace as dc_replace
+
+    n = max(10, min(test.n, int(round(head_s / test.dt_s)) + 1))
+    head = dc_replace(test, t_s=test.t_s[:n], theta_rad=test.theta_rad[:n], current_a=test.current_a[:n],
+                      torque_in_nm=None if test.torque_in_nm is None else test.torque_in_nm[:n])
+
+    def r(a):
+        sim = simulate_rows([(model, head, float(a[0]))], substeps)[0]
+        return np.where(np.isfinite(sim), sim - head.theta_rad, _DIVERGED)
+
+    sol = least_squares(r, [test.theta_rad[0]], x_scale=[1e-3], diff_step=[1e-6])
+    return float(sol.x[0])
+
+
+def identifiable_combinations(model: SystemModel) -> dict[str, float]:
+    """Combinations the data pin even when single parameters trade off."""
+    d = model.plant.damper
+    out = {"natural_frequency_hz": model.plant.natural_frequency_hz}
+    if isinstance(d, BoucWenDamper):
+        out["friction_0A_nm"] = d.friction_level_nm(0.0)
+        out["friction_1A_nm"] = d.friction_level_nm(1.0)
+        out["presliding_stiffness_0A_nm_per_rad"] = d.alpha1 * d.delta
+    elif isinstance(d, DahlDamper):
+        out["friction_0A_nm"] = d.friction_level_nm(0.0)
+        out["friction_1A_nm"] = d.friction_level_nm(1.0)
+    return out

@@ -1,0 +1,45 @@
+"""``rig plot LOG -o DIR``: PNG figures of a run log."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+NAME = "plot"
+HELP = "write PNG figures of a run log: traces, hysteresis loops per current, lateness, residuals"
+EXAMPLES = """examples:
+  rig plot logs/20261213T101500Z_sim_run.mcap -o figures/
+  rig plot logs/a.mcap -o figures/ --resimulate --params dahl    # adds the residual plots
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("log", type=Path, help="a run log (.mcap)")
+    p.add_argument("-o", "--out-dir", type=Path, default=Path("logs/figures"), help="folder (default logs/figures)")
+    p.add_argument("--resimulate", action="store_true", help="also re-simulate and plot the residuals")
+    p.add_argument("--params", default=None, help="plant for --resimulate (default: the log's own model)")
+    p.add_argument("--json", action="store_true", help="print the written paths as one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    from rig.figures import run_plots
+    from rig.recording.reader import read_log
+    from rig.resimulate import resimulate
+
+    log = read_log(args.log)
+    stem = args.log.stem
+    out = {"traces": run_plots.traces(log, args.out_dir / f"{stem}_traces.png"),
+           "hysteresis": run_plots.hysteresis(log, args.out_dir / f"{stem}_hysteresis.png"),
+           "lateness": run_plots.lateness(log, args.out_dir / f"{stem}_lateness.png")}
+    if args.resimulate:
+        sim = resimulate(log, args.params)
+        out["residuals"] = run_plots.residuals(log, sim, args.out_dir / f"{stem}_residuals.png")
+        out["residual_rmse_deg"] = sim.rmse_deg
+    written = {k: (str(v) if isinstance(v, Path) else v) for k, v in out.items() if v is not None}
+    if args.json:
+        print(json.dumps(written))
+    else:
+        for k, v in written.items():
+            print(f"rig plot: {k}: {v}")
+    return 0

@@ -1,0 +1,99 @@
+"""``rig replay LOG...``: play run logs into Rerun, side by side, optionally with the model re-simulated."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+NAME = "replay"
+HELP = "replay MCAP run logs into Rerun (live viewer or .rrd), optionally re-simulated through the model"
+EXAMPLES = """examples:
+  rig replay logs/20261213T101500Z_sim_run.mcap                    # opens a viewer, recorded speed
+  rig replay logs/a.mcap logs/b.mcap --speed max --save both.rrd   # side by side, no window
+  rig replay logs/a.mcap --resimulate --params dahl --speed 10     # measured against simulated
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("logs", nargs="+", type=Path, help="run logs (.mcap)")
+    p.add_argument("--speed", default="1", help="playback speed factor, or max (all at once); default 1")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--save", type=Path, default=None, help="write a .rrd file instead of opening a viewer")
+    out.add_argument("--connect", default=None, metavar="URL", help="stream to a running viewer")
+    p.add_argument("--resimulate", action="store_true",
+                   help="re-run the logged current through the plant model and show the residual")
+    p.add_argument("--params", default=None, help="plant for --resimulate: a preset or a parameter file "
+                                                   "(default: the log's own model)")
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from control.errors import ConfigError
+    from rig.recording.reader import read_log
+    from rig.resimulate import resimulate
+    from rig.viewing import dashboard
+
+    if args.speed == "max":
+        speed = None
+    else:
+        try:
+            speed = float(args.speed)
+        except ValueError:
+            raise ConfigError(f"--speed {args.speed!r}: expected a positive number or max") from None
+        if not speed > 0:
+            raise ConfigError(f"--speed {args.speed!r}: expected a positive number or max")
+    logs = [read_log(p) for p in args.logs]
+    for log in logs:
+        if log.truncated:
+            print(f"rig replay: {log.path} is truncated ({log.problem or 'no summary'}); replaying its "
+                  f"{log.ticks} readable ticks")
+    multi = len(logs) > 1
+    prefixes = [f"log{k}_{log.path.stem.split('_')[-1]}" if multi else "" for k, log in enumerate(logs)]
+    mode = f"save={args.save}" if args.save else (f"connect={args.connect}" if args.connect else "spawn")
+    rec = dashboard.open_recording(mode, application="sas_rig_replay")
+    rec.send_blueprint(dashboard.blueprint([p for p in prefixes]) if multi else dashboard.blueprint())
+    for log, prefix in zip(logs, prefixes):
+        dashboard.log_static(rec, prefix, label=prefix)
+    sims = {}
+    if args.resimulate:
+        for log, prefix in zip(logs, prefixes):
+            sims[prefix] = resimulate(log, args.params)
+            print(f"rig replay: {log.path.name}: measured against simulated angle, RMS residual "
+                  f"{sims[prefix].rmse_deg:.4f} deg")
+
+    # Play in slices of 50 ms of log time; at --speed max everything goes at once.
+    t_end = max(float(log.state["t_s"][-1]) if log.ticks else 0.0 for log in logs)
+    step = t_end + 1.0 if speed is None else 0.05
+    t0_wall = time.monotonic()
+    sent_events = [0] * len(logs)
+    t = 0.0
+    while t <= t_end:
+        for k, (log, prefix) in enumerate(zip(logs, prefixes)):
+            ts = log.state["t_s"]
+            sl = (ts >= t) & (ts < t + step)
+            if sl.any():
+                cols = {name: col[sl] for name, col in log.state.items()}
+                dashboard.send_rows(rec, cols, prefix)
+                if prefix in sims:
+                    sim = sims[prefix]
+                    base = f"{prefix}/" if prefix else ""
+                    tt = ts[sl]
+                    rec.send_columns(f"{base}angle/simulated_deg", indexes=[dashboard.time_column(tt)], columns=dashboard.rr.Scalars.columns(
+                        scalars=np.degrees(sim.theta_sim_rad[sl])))
+                    rec.send_columns(f"{base}residual/theta_deg", indexes=[dashboard.time_column(tt)], columns=dashboard.rr.Scalars.columns(
+                        scalars=np.degrees(sim.residual_rad[sl])))
+            while sent_events[k] < len(log.events) and log.events[sent_events[k]]["t_s"] < t + step:
+                ev = log.events[sent_events[k]]
+                dashboard.send_event(rec, ev["t_s"], ev["kind"], ev["detail"], prefix)
+                sent_events[k] += 1
+        t += step
+        if speed is not None:
+            wait = t0_wall + t / speed - time.monotonic()
+            if wait > 0:
+                time.sleep(wait)
+    rec.flush()
+    where = f"written to {args.save}" if args.save else "sent to the viewer"
+    print(f"rig replay: {sum(log.ticks for log in logs)} ticks from {len(logs)} log(s) {where}")
+    return 0

@@ -1,0 +1,130 @@
+"""A one-way pipe from the loop's process to a helper process (the recorder, the viewer feed).
+
+The loop packs each row with ``struct`` (about a microsecond) and writes a batch of rows every 50 ticks
+with a non-blocking write; it never waits for the helper. Whatever the pipe does not take at once stays
+queued as whole records and goes with the next batch. A lossless feed (the recorder) keeps everything; a
+lossy one (the live viewer) drops new records while its queue is over ``max_queued_bytes`` and counts
+them, so a slow or absent viewer can never hold the loop or its memory.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from collections import deque
+
+from rig.recording import log_format as lf
+
+BATCH_ROWS = 50  # rows per pipe write: 20 writes per second at 1 kHz
+
+
+class FeedError(OSError):
+    """The helper process failed or went away."""
+
+
+class ChildFeed:
+    """Feeds packed rows, events and metadata to the child process started with ``cmd``."""
+
+    def __init__(self, cmd: list[str], *, what: str, lossy: bool, max_queued_bytes: int = 1 << 20):
+        self.what = what
+        self.lossy = lossy
+        self.max_queued = max_queued_bytes
+        # Its own session: a Ctrl-C at the terminal reaches the loop (which stops at 0 A and closes the
+        # pipe), not the helper, which must stay to handle the last rows.
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+        self._fd = self._proc.stdin.fileno()
+        os.set_blocking(self._fd, False)
+        self._rows = bytearray()
+        self._n_rows = 0
+        self._queue: deque[memoryview] = deque()
+        self._queued = 0
+        self.rows_sent = 0
+        self.rows_dropped = 0
+        self.max_queued_seen = 0
+        self.failed = False
+
+    @property
+    def pid(self) -> int:
+        return self._proc.pid
+
+    # ---------------------------------------------------------------- what the loop calls
+    def row(self, row) -> None:
+        """One tick (a :class:`control.loop.TickRow`)."""
+        self._rows += lf.ROW.pack(row.tick, row.t_s, row.theta_rad, row.omega_est_rad_s, row.current_cmd_a,
+                                  row.current_meas_a, row.torque_request_nm, row.damper_torque_nm,
+                                  row.lateness_s, row.compute_s, row.flags, row.seq & 0xFFFFFFFF)
+        self._n_rows += 1
+        if self._n_rows >= BATCH_ROWS:
+            self._flush_rows()
+            self._drain()
+
+    def event(self, t_s: float, kind: str, detail: str) -> None:
+        """An event (start, stop, fault, controller note)."""
+        self._flush_rows()
+        self._enqueue(lf.REC_EVENT, json.dumps({"t_s": t_s, "kind": kind, "detail": detail}).encode())
+        self._drain()
+
+    def metadata(self, name: str, data: dict) -> None:
+        """A named set of key-value strings (the run's configuration and the like)."""
+        self._enqueue(lf.REC_METADATA, json.dumps({"name": name, "data": data}).encode(), always=True)
+        self._drain()
+
+    def close(self, timeout_s: float = 30.0) -> int:
+        """Send what is left and the finish record, then wait for the child; returns its exit code."""
+        self._flush_rows()
+        self._enqueue(lf.REC_FINISH, b"", always=True)
+        os.set_blocking(self._fd, True)
+        try:
+            while self._queue:
+                os.write(self._fd, self._queue.popleft())
+            self._proc.stdin.close()
+        except (BrokenPipeError, OSError):
+            self.failed = True
+        try:
+            return self._proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            raise FeedError(f"{self.what} did not finish within {timeout_s:g} s") from None
+
+    def stderr_text(self) -> str:
+        return self._proc.stderr.read().decode(errors="replace").strip() if self._proc.stderr else ""
+
+    # ---------------------------------------------------------------- internals
+    def _flush_rows(self) -> None:
+        if self._n_rows:
+            if self._enqueue(lf.REC_ROWS, bytes(self._rows)):
+                self.rows_sent += self._n_rows
+            else:
+                self.rows_dropped += self._n_rows
+            self._rows.clear()
+            self._n_rows = 0
+
+    def _enqueue(self, kind: int, payload: bytes, always: bool = False) -> bool:
+        if self.lossy and not always and self._queued > self.max_queued:
+            return False
+        record = memoryview(lf.RECORD_HEADER.pack(kind, len(payload)) + payload)
+        self._queue.append(record)
+        self._queued += len(record)
+        self.max_queued_seen = max(self.max_queued_seen, self._queued)
+        return True
+
+    def _drain(self) -> None:
+        while self._queue:
+            head = self._queue[0]
+            try:
+                n = os.write(self._fd, head)
+            except BlockingIOError:
+                return
+            except BrokenPipeError:
+                self.failed = True
+                if self.lossy:  # a closed viewer is not a reason to stop the rig
+                    self._queue.clear()
+                    self._queued = 0
+                    return
+                raise FeedError(f"{self.what} died; its output is incomplete") from None
+            self._queued -= n
+            if n < len(head):
+                self._queue[0] = head[n:]  # the rest of a partly written record goes first next time
+                return
+            self._queue.popleft()

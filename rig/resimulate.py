@@ -1,0 +1,61 @@
+"""Re-running a logged run through the plant model: the first view of what the simulation gets wrong."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from control.errors import ConfigError
+from models.excitation import NoTorque, parse_profile
+from models.plant import SASPlant
+from models.simulation import simulate
+from rig.plants import load_plant, plant_from_dict
+from rig.recording.reader import RunLog
+
+
+@dataclass(frozen=True)
+class Resimulation:
+    plant: SASPlant
+    t_s: np.ndarray
+    theta_sim_rad: np.ndarray
+    residual_rad: np.ndarray  # measured - simulated
+
+    @property
+    def rmse_deg(self) -> float:
+        return float(np.degrees(np.sqrt(np.mean(self.residual_rad**2))))
+
+
+def plant_of(log: RunLog, params: str | None) -> SASPlant:
+    """The plant to re-run: ``params`` (preset or file) if given, else the one the log was made with."""
+    if params:
+        return load_plant(params)
+    model = log.metadata.get("model")
+    if not model or "plant" not in model:
+        raise ConfigError(f"{log.path}: the log holds no model (a rig run): give --params PLANT")
+    return plant_from_dict(json.loads(model["plant"]), f"{log.path} model metadata")
+
+
+def torque_of(log: RunLog):
+    """The drum torque the log was made with (simulated runs), else none."""
+    model = log.metadata.get("model", {})
+    try:
+        return parse_profile(json.loads(model["sim_options"])["torque"])
+    except (KeyError, ValueError):
+        return NoTorque()
+
+
+def resimulate(log: RunLog, params: str | None = None) -> Resimulation:
+    """Simulate the logged current (held per tick) from the logged initial angle, at rest."""
+    st = log.state
+    n = log.ticks
+    if n < 2:
+        raise ConfigError(f"{log.path}: {n} ticks; nothing to re-simulate")
+    t = st["t_s"]
+    dt = float(np.median(np.diff(t)))
+    plant = plant_of(log, params)
+    cur = np.nan_to_num(st["current_cmd_a"], nan=0.0)
+    x0 = plant.initial_state(float(st["theta_rad"][0]), current_a=float(cur[0]))
+    tr = simulate(plant, n_samples=n, dt_s=dt, current_a=cur, torque_in_nm=torque_of(log), x0=x0, check=False)
+    return Resimulation(plant, t, tr.theta_rad, st["theta_rad"] - tr.theta_rad)

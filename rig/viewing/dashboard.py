@@ -1,0 +1,123 @@
+"""The Rerun dashboard of a run: entity paths, series names and units, the blueprint, columnar sends.
+
+Everything goes through ``send_columns`` in batches (about 150 ns per sample, against 30 to 40 us for one
+``rr.log`` call), on a duration timeline ``time`` that starts at the run's start.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+TIMELINE = "time"
+
+#: entity path -> (row column, display name, scale from SI to the shown unit)
+SERIES = {
+    "angle/theta_deg": ("theta_rad", "arm angle [deg]", 180.0 / np.pi),
+    "angle/omega_deg_s": ("omega_est_rad_s", "velocity estimate [deg/s]", 180.0 / np.pi),
+    "current/commanded_a": ("current_cmd_a", "commanded current [A]", 1.0),
+    "current/measured_a": ("current_meas_a", "measured current [A]", 1.0),
+    "torque/requested_nm": ("torque_request_nm", "requested damper torque [N m]", 1.0),
+    "torque/damper_nm": ("damper_torque_nm", "damper torque [N m]", 1.0),
+    "loop/lateness_us": ("lateness_us", "wake-up lateness [us]", 1.0),
+    "loop/compute_us": ("compute_us", "compute time [us]", 1.0),
+}
+EVENTS = "events"
+HYSTERESIS = "hysteresis/torque_vs_velocity"
+
+
+def blueprint(prefixes: list[str] | None = None) -> rrb.Blueprint:
+    """The dashboard: angle, current, torque and loop timing over time, events, and the hysteresis plot
+    (damper torque against angle rate). With several ``prefixes`` (replayed logs side by side) each view
+    shows the same series of every log."""
+    prefixes = prefixes or [""]
+
+    def origin(p, group):
+        return f"/{p}/{group}" if p else f"/{group}"
+
+    def contents(group):
+        return [f"{origin(p, group)}/**" for p in prefixes]
+
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.TimeSeriesView(name="Arm angle", origin="/", contents=contents("angle")),
+                rrb.TimeSeriesView(name="Coil current", origin="/", contents=contents("current")),
+                rrb.TimeSeriesView(name="Damper torque", origin="/", contents=contents("torque")),
+                rrb.TimeSeriesView(name="Loop timing", origin="/", contents=contents("loop")),
+            ),
+            rrb.Vertical(
+                rrb.Spatial2DView(name="Hysteresis: torque [N m] against velocity [rad/s]", origin="/",
+                                  contents=[f"{origin(p, HYSTERESIS)}" for p in prefixes]),
+                rrb.TextLogView(name="Events", origin="/", contents=[f"{origin(p, EVENTS)}" for p in prefixes]),
+                row_shares=[3, 1],
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+def log_static(rec: rr.RecordingStream, prefix: str = "", label: str = "") -> None:
+    """Names and styles of the series (once per recording)."""
+    for path, (_, name, _) in SERIES.items():
+        full = f"{prefix}/{path}" if prefix else path
+        rec.log(full, rr.SeriesLines(names=f"{label} {name}".strip()), static=True)
+
+
+def time_column(t_s: np.ndarray) -> rr.TimeColumn:
+    """The duration timeline at whole nanoseconds (seconds as floats would land 1 ns off)."""
+    return rr.TimeColumn(TIMELINE, duration=np.round(np.asarray(t_s) * 1e9).astype("timedelta64[ns]"))
+
+
+def send_rows(rec: rr.RecordingStream, cols: dict[str, np.ndarray], prefix: str = "",
+              time_offset_s: float = 0.0) -> None:
+    """Send a batch of rows (columns as in the log) as columns; NaN samples are left out per series."""
+    t = cols["t_s"] + time_offset_s
+    for path, (key, _, scale) in SERIES.items():
+        if key not in cols:
+            continue
+        v = cols[key]
+        ok = np.isfinite(v)
+        if not ok.any():
+            continue
+        full = f"{prefix}/{path}" if prefix else path
+        rec.send_columns(full, indexes=[time_column(t[ok])],
+                         columns=rr.Scalars.columns(scalars=v[ok] * scale))
+    # The hysteresis plot: damper torque where known (simulation), else the requested torque.
+    torque = cols.get("damper_torque_nm")
+    if torque is None or not np.isfinite(torque).any():
+        torque = cols.get("torque_request_nm")
+    if torque is not None:
+        ok = np.isfinite(torque) & np.isfinite(cols["omega_est_rad_s"])
+        if ok.any():
+            full = f"{prefix}/{HYSTERESIS}" if prefix else HYSTERESIS
+            pts = np.c_[cols["omega_est_rad_s"][ok], -torque[ok]]  # image y points down: flip for a plot
+            rec.send_columns(full, indexes=[time_column(t[ok])],
+                             columns=rr.Points2D.columns(positions=pts))
+
+
+def send_event(rec: rr.RecordingStream, t_s: float, kind: str, detail: str, prefix: str = "") -> None:
+    """One event as a text log line (faults as warnings)."""
+    level = rr.TextLogLevel.WARN if kind == "fault" else rr.TextLogLevel.INFO
+    rec.set_time(TIMELINE, duration=t_s)
+    rec.log(f"{prefix}/{EVENTS}" if prefix else EVENTS, rr.TextLog(f"{kind}: {detail}", level=level))
+
+
+def open_recording(mode: str, application: str = "sas_rig", recording_id: str | None = None,
+                   memory_limit: str = "25%") -> rr.RecordingStream:
+    """A recording stream for ``mode``: ``spawn`` (a viewer window), ``connect=URL`` or ``save=FILE.rrd``."""
+    rec = rr.RecordingStream(application, recording_id=recording_id)
+    if mode == "spawn":
+        rec.spawn(memory_limit=memory_limit)
+    elif mode.startswith("connect"):
+        _, _, url = mode.partition("=")
+        rec.connect_grpc(url or None)
+    elif mode.startswith("save="):
+        rec.save(mode.partition("=")[2])
+    else:
+        from control.errors import ConfigError
+
+        raise ConfigError(f"--view {mode!r}: expected spawn, connect[=URL] or save=FILE.rrd")
+    return rec

@@ -1,0 +1,76 @@
+"""The live view: a child process that turns the loop's packed rows into Rerun columns, 20 times a second.
+
+The loop's process only writes packed rows to a pipe through a lossy :class:`ChildFeed`: if this process
+or the viewer is slow, rows are dropped before they can hold the loop up. Run as
+``python -m rig.viewing.feed MODE`` with MODE spawn, connect[=URL] or save=FILE.rrd.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+import numpy as np
+
+from rig.recording import log_format as lf
+from rig.recording.child_feed import ChildFeed
+from rig.recording.recorder import _records
+
+SEND_EVERY_S = 0.05
+
+
+class ViewerClient(ChildFeed):
+    """Starts the viewer feed process. Lossy by default: it drops rows rather than block the loop."""
+
+    def __init__(self, mode: str, *, lossy: bool = True):
+        super().__init__([sys.executable, "-m", "rig.viewing.feed", mode], what=f"viewer feed ({mode})",
+                         lossy=lossy, max_queued_bytes=256 * 1024)
+
+
+def _columns(packed: bytes) -> dict[str, np.ndarray]:
+    rows = np.frombuffer(packed, dtype=lf.ROW_DTYPE)
+    cols = {name: rows[name].astype(float) for name, _ in lf.ROW_DTYPE}
+    cols["lateness_us"] = cols.pop("lateness_s") * 1e6
+    cols["compute_us"] = cols.pop("compute_s") * 1e6
+    return cols
+
+
+def serve(mode: str, stream_fd: int) -> None:
+    from rig.viewing import dashboard
+
+    rec = dashboard.open_recording(mode)
+    rec.send_blueprint(dashboard.blueprint())
+    dashboard.log_static(rec)
+    pending = bytearray()
+    last = time.monotonic()
+    for kind, payload in _records(stream_fd):
+        if kind == lf.REC_ROWS:
+            pending += payload
+        elif kind == lf.REC_EVENT:
+            ev = json.loads(payload)
+            dashboard.send_event(rec, ev["t_s"], ev["kind"], ev["detail"])
+        if pending and (time.monotonic() - last >= SEND_EVERY_S or kind in (None, lf.REC_FINISH)):
+            dashboard.send_rows(rec, _columns(bytes(pending)))
+            pending.clear()
+            last = time.monotonic()
+    if pending:
+        dashboard.send_rows(rec, _columns(bytes(pending)))
+    try:
+        rec.flush()
+        rec.disconnect()
+    except Exception as exc:  # noqa: BLE001 - no viewer listening: nothing more to do
+        print(f"viewer feed: {exc}", file=sys.stderr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 1:
+        print("usage: python -m rig.viewing.feed spawn|connect[=URL]|save=FILE.rrd", file=sys.stderr)
+        return 2
+    serve(argv[0], sys.stdin.fileno())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
