@@ -21,6 +21,8 @@ COMMANDS = {
     "recover": "rig.commands.recover",
     "replay": "rig.commands.replay",
     "plot": "rig.commands.plot",
+    "fit": "rig.commands.fit",
+    "diagnose": "rig.commands.diagnose",
     "experiment": "rig.commands.experiment",
 }
 

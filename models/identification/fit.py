@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from models.elements import BoucWenDamper, DahlDamper
+from models.elements import BoucWenDamper, DahlDamper, LuGreDamper
 from models.errors import ParameterError
 from models.identification.data import SystemTest
 from models.identification.model import ACTUATOR_DELAY, SENSOR_DELAY, SystemModel, simulate_rows
@@ -29,6 +29,7 @@ from models.identification.model import ACTUATOR_DELAY, SENSOR_DELAY, SystemMode
 DEFAULT_FREE = {
     BoucWenDamper: ("k1_nm_per_rad", "damper.c1", "damper.c2", "damper.alpha1", "damper.alpha2", "damper.beta"),
     DahlDamper: ("k1_nm_per_rad", "damper.k_x", "damper.k_wa", "damper.k_wb", "damper.rho"),
+    LuGreDamper: ("k1_nm_per_rad", "damper.sigma0", "damper.f_coulomb", "damper.c1", "damper.c2", "damper.alpha2"),
 }
 
 #: name -> (transform, lower, upper) in natural units; "log" parameters must stay positive.
@@ -39,6 +40,8 @@ BOUNDS = {
     "damper.beta": ("lin", -5e3, 2e4), "damper.gamma": ("lin", -5e3, 2e4), "damper.delta": ("log", 1.0, 1e6),
     "damper.k_x": ("log", 1e-4, 1e3), "damper.k_wa": ("log", 1e-4, 1e3), "damper.k_wb": ("log", 1e-4, 1e3),
     "damper.rho": ("log", 1e-2, 1e5),
+    "damper.sigma0": ("log", 1.0, 1e6), "damper.sigma1": ("log", 1e-4, 1e3), "damper.f_coulomb": ("log", 1e-4, 1e3),
+    "damper.v_stribeck": ("log", 1e-4, 10.0),
     "extensions.coulomb_friction_nm": ("lin", 0.0, 5.0),
     "extensions.torque_offset_nm": ("lin", -5.0, 5.0),
     "extensions.cubic_stiffness_nm_per_rad3": ("lin", -2e5, 2e5),

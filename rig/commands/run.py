@@ -35,7 +35,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, help="run length [s] (default 4)")
     p.add_argument("--rate", type=float, default=None, help="loop rate [Hz], 100 to 2000 (default 1000)")
     p.add_argument("--schedule", default=None,
-                   help=f"current schedule, e.g. const:0.5, step:0@0,1@2, prbs:0,1,0.05 (default {DEFAULT_SCHEDULE})")
+                   help=f"current schedule, e.g. const:0.5, step:0@0,1@2, prbs:0,1,0.05, or ident (the standard "
+                        f"identification experiment, one log per test) (default {DEFAULT_SCHEDULE})")
     p.add_argument("--controller", default="schedule",
                    help="schedule (open loop, --schedule), skyhook[:I_HIGH[,I_LOW]] (on-off), or damping:C "
                         "(continuous damping c omega through --compensator)")
@@ -116,14 +117,17 @@ def run(args: argparse.Namespace) -> int:
         safety_table["theta_limit_rad"] = math.radians(args.theta_limit_deg)
     limits = options_from_mapping(SafetyLimits, safety_table, "safety limits")
     rt = {"auto": clock_name == "wall", "on": True, "off": False}[args.realtime]
+    ident = settings["schedule"] == "ident"  # the standard experiment: each test brings its own schedule
     controller, controller_spec = build_controller(
-        args.controller, schedule=settings["schedule"], compensator=args.compensator,
+        args.controller, schedule="const:0" if ident else settings["schedule"], compensator=args.compensator,
         compensator_plant=args.compensator_plant or sim.plant, i_max_a=limits.i_max_a)
     req = RunRequest(
         backend=backend_name, options=options, sim_options=sim, controller=controller,
         controller_spec=controller_spec, limits=limits, duration_s=settings["duration"],
         rate_hz=settings["rate"], clock=clock_name, realtime=rt, name=args.name, log_dir=args.log_dir,
         emulate=args.emulate, faults=args.faults, view=args.view)
+    if ident:
+        return _run_ident(req, args)
     outcome = run_session(req)
     result = outcome.result
     summary = {
@@ -150,6 +154,56 @@ def run(args: argparse.Namespace) -> int:
     if result.exit_code:
         print(f"rig run: stopped at 0 A: {result.detail}", file=sys.stderr)
     return result.exit_code
+
+
+class _SpecSchedule:
+    """The current of one test of the standard experiment, as a schedule."""
+
+    def __init__(self, spec):
+        import numpy as np
+
+        self.spec = spec
+        self._np = np
+
+    def __call__(self, t: float) -> float:
+        return float(self.spec.current(self._np.array([t]))[0])
+
+
+def _run_ident(req, args) -> int:
+    """The standard identification experiment: one run and one log per test."""
+    import dataclasses
+
+    from control.errors import ConfigError
+    from control.schedules import ScheduleController
+    from models.experiments.ident import standard_experiment
+    from rig.session import run_session
+
+    if req.backend != "sim" and not req.emulate:
+        if not sys.stdin.isatty():
+            raise ConfigError("--schedule ident on a real rig needs a terminal: each test starts with the arm "
+                              "held at its angle")
+    results = []
+    for spec in standard_experiment():
+        if req.backend != "sim" and not req.emulate:
+            input(f"press the arm to {spec.theta0_deg:g} deg, hold it, and press Enter to release ")
+        sim = dataclasses.replace(req.sim_options, theta0_deg=spec.theta0_deg)
+        r = dataclasses.replace(req, sim_options=sim, options=sim if req.backend == "sim" else req.options,
+                                controller=ScheduleController(_SpecSchedule(spec)),
+                                controller_spec=f"ident test {spec.name}", duration_s=spec.duration_s,
+                                name=f"{args.name}-{spec.name}")
+        out = run_session(r)
+        results.append({"test": spec.name, "held_out": spec.held_out, "log": str(out.log),
+                        "stop_reason": out.result.reason.name.lower(), "ticks": out.result.ticks})
+        if out.result.exit_code:
+            break
+    if args.json:
+        print(json.dumps({"experiment": "ident", "runs": results}))
+    else:
+        print(f"rig run: standard identification experiment, {len(results)} tests")
+        for x in results:
+            print(f"  {x['test']:28s} {'held out' if x['held_out'] else 'training':9s} {x['stop_reason']:10s} {x['log']}")
+        print(f"  next: rig diagnose {Path(results[0]['log']).parent}/*{args.name}-*.mcap")
+    return max((0,) + tuple(20 if x["stop_reason"] != "completed" else 0 for x in results))
 
 
 def _print_summary(s: dict) -> None:

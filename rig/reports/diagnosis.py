@@ -1,0 +1,72 @@
+"""The ``rig diagnose --report DIR`` output: residual plots and a markdown summary."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from models.identification.model import simulate_rows  # noqa: E402
+
+
+def write_report(folder: Path, d, train, held) -> Path:
+    """Residuals of the baseline and extended models on every test, and ``diagnosis.md``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    from models.identification.fit import estimate_theta0
+    from models.identification.model import SystemModel
+    from rig.plants import plant_from_dict
+
+    base = SystemModel(plant_from_dict(_plant_dict(d.baseline["params"], d.extended_model)))
+    models = {"baseline": base, "extended": d.extended_model}
+    tests = train + held
+    fig, axes = plt.subplots(len(tests), 1, figsize=(9, 1.8 * len(tests)), sharex=True, squeeze=False)
+    for ax, t in zip(axes[:, 0], tests):
+        for name, m in models.items():
+            th0 = estimate_theta0(m, t)
+            sim = simulate_rows([(m, t, th0)], 2)[0]
+            ax.plot(t.t_s, np.degrees(t.theta_rad - sim), lw=0.8, label=name)
+        ax.axhline(math.degrees(d.floor_rad), color="k", ls=":", lw=0.6)
+        ax.axhline(-math.degrees(d.floor_rad), color="k", ls=":", lw=0.6)
+        ax.set_ylabel("deg", fontsize=8)
+        ax.set_title(f"{t.name} ({'held out' if t in held else 'training'})", fontsize=8)
+    axes[0, 0].legend(fontsize=7)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.tight_layout()
+    fig.savefig(folder / "residuals.png", dpi=100)
+    plt.close(fig)
+    md = ["# Diagnosis", "", f"Sensor floor: {math.degrees(d.floor_rad):.4f} deg RMS.", "",
+          "| model | held-out RMSE [deg] | over floor |", "|---|---|---|"]
+    for name, rmse in (("nominal", d.nominal["rmse_held_out"]), ("baseline (refitted)", d.baseline["rmse_held_out"]),
+                       ("extended", d.extended["rmse_held_out"])):
+        md.append(f"| {name} | {math.degrees(rmse):.4f} | {rmse / d.floor_rad:.2f} |")
+    md += ["", "## Findings", ""]
+    md += [f"- **{f.effect}** {f.params}: {math.degrees(f.rmse_before):.4f} -> {math.degrees(f.rmse_after):.4f} deg. "
+           f"{f.evidence}" for f in d.findings] or ["- none: no candidate lowers the held-out error significantly"]
+    md += ["", "## Candidates tried", "", "| round | effect | screened train RMSE [deg] | held-out RMSE [deg] |",
+           "|---|---|---|---|"]
+    for c in d.candidates:
+        held_rmse = f"{math.degrees(c['rmse_held_out']):.4f}" if "rmse_held_out" in c else "(not shortlisted)"
+        md.append(f"| {c['round']} | {c['effect']} | {math.degrees(c['rmse_train_screened']):.4f} | {held_rmse} |")
+    md += ["", "## Not testable with these data", ""] + [f"- {u}" for u in d.untestable] + [""]
+    md += [f"**Warning:** {w}" for w in d.warnings]
+    md += ["", "![residuals](residuals.png)", ""]
+    path = folder / "diagnosis.md"
+    path.write_text("\n".join(md))
+    return path
+
+
+def _plant_dict(base_params: dict, extended) -> dict:
+    """The baseline plant: the extended model's plant with the baseline's fitted values and no effects."""
+    import dataclasses
+
+    from models.plant import PlantExtensions
+
+    plant = dataclasses.replace(extended.plant, extensions=PlantExtensions())
+    plant = plant.from_vector(list(base_params), list(base_params.values()))
+    return dataclasses.asdict(plant)
