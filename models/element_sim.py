@@ -15,7 +15,7 @@ import numpy as np
 from models import kernel
 from models.elements import DamperModel
 from models.errors import InputDataError, SimulationError
-from models.plant import SASPlant
+from models.plant import PlantExtensions, SASPlant
 from models.simulation import InputLike, default_substeps, prepare_input, stage_times
 
 
@@ -41,6 +41,7 @@ def simulate_element(
     substeps: int | None = None,
     velocity_interp: str = "bandlimited",
     check: bool = True,
+    extensions: PlantExtensions | None = None,
 ) -> ElementTrace:
     """Damper torque under an imposed velocity.
 
@@ -72,7 +73,7 @@ def simulate_element(
     if not np.all(np.isfinite(vel)):
         raise InputDataError("velocity: non-finite values")
     cur, cur_mode = prepare_input("current_a", current_a, n_samples, dt_s, substeps, "hold")
-    p = SASPlant(damper=damper).kernel_vector()
+    p = SASPlant(damper=damper, extensions=extensions or PlantExtensions()).kernel_vector()
     out_h = np.empty(n_samples)
     out_td = np.empty(n_samples)
     status = kernel.element_one(p, float(h0), np.ascontiguousarray(vel), cur, cur_mode, n_samples, substeps,

@@ -23,6 +23,7 @@ COMMANDS = {
     "plot": "rig.commands.plot",
     "fit": "rig.commands.fit",
     "diagnose": "rig.commands.diagnose",
+    "simulate": "rig.commands.simulate",
     "experiment": "rig.commands.experiment",
 }
 

@@ -54,12 +54,12 @@ def _columns_from_csv(path: Path) -> dict[str, np.ndarray]:
     data = {h: [] for h in header}
     for r, row in enumerate(rows, start=2):
         if len(row) != len(header):
-            raise InputDataError(f"{path}: row {r} has {len(row)} fields, the header has {len(header)}")
+            raise InputDataError(f"{path}: row {r - 1} has {len(row)} fields, the header has {len(header)}")
         for h, v in zip(header, row):
             try:
                 data[h].append(float(v))
             except ValueError:
-                raise InputDataError(f"{path}: column {h!r}, row {r}: {v!r} is not a number") from None
+                raise InputDataError(f"{path}: column {h!r}, row {r - 1}: {v!r} is not a number") from None
     return {h: np.array(v) for h, v in data.items()}
 
 
@@ -132,7 +132,7 @@ def load_system_test(path: Path, mapping: dict | None = None) -> SystemTest:
     mapping = mapping or {}
     t = _pick(path, cols, mapping, "t", True)
     omega = _pick(path, cols, mapping, "omega", False)
-    return SystemTest(path.stem, t - t[0], _pick(path, cols, mapping, "theta", True),
+    return SystemTest(path.name, t - t[0], _pick(path, cols, mapping, "theta", True),
                       _pick(path, cols, mapping, "current", True),
                       torque_in_nm=_pick(path, cols, mapping, "torque_in", False),
                       omega0_rad_s=float(omega[0]) if omega is not None else 0.0,

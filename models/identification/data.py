@@ -1,5 +1,6 @@
 """Measured tests as arrays: one drop or run of the rig (system level), or one damper bench test
-(element level). Checks name the test, the column and the row of anything malformed."""
+(element level). Checks name the test, the column and the row of anything malformed; rows count the
+data from 1 (a CSV header line is not a row)."""
 
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ def _check_column(test: str, name: str, values: np.ndarray, n: int) -> np.ndarra
         raise InputDataError(f"{test}: column {name!r} has {values.size} rows, expected {n}")
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size:
-        raise InputDataError(f"{test}: column {name!r}, row {bad[0] + 1}: not a finite number ({values[bad[0]]})")
+        raise InputDataError(f"{test}: column {name!r}, row {bad[0] + 1}: not a finite number "
+                             f"({float(values[bad[0]])})")
     return values
 
 
@@ -32,8 +34,8 @@ def _check_time(test: str, t: np.ndarray) -> float:
     nonmono = np.flatnonzero(d <= 0)
     if nonmono.size:
         k = nonmono[0]
-        raise InputDataError(f"{test}: column 't', row {k + 2}: time {t[k + 1]!r} does not increase "
-                             f"(previous {t[k]!r})")
+        raise InputDataError(f"{test}: column 't', row {k + 2}: time {float(t[k + 1])!r} does not increase "
+                             f"(previous {float(t[k])!r})")
     dt = float(np.median(d))
     if np.max(np.abs(d - dt)) > 0.01 * dt + 1e-12:
         k = int(np.argmax(np.abs(d - dt)))

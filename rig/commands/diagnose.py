@@ -28,6 +28,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--encoder-counts", type=int, default=4096, help="encoder counts per revolution (default 4096)")
     p.add_argument("--report", type=Path, default=None, help="write residual plots and a markdown summary here")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--model", choices=("bouc-wen", "dahl", "lugre", "bingham"), default="bouc-wen",
+                   help="element level (bench files): the damper model to diagnose (default bouc-wen)")
 
 
 def _split(args, tests):
@@ -49,7 +51,42 @@ def _split(args, tests):
     return train, held
 
 
+def run_element(args) -> int:
+    from models.identification.element_fit import diagnose_element
+    from rig.commands.fit_element import split_element_files
+    from rig.data_import import load_element_test, parse_column_map
+
+    mapping = parse_column_map(args.columns)
+    train_f, held_f = split_element_files(args)
+    train = [load_element_test(f, mapping) for f in train_f]
+    held = [load_element_test(f, mapping) for f in held_f]
+    d = diagnose_element(args.model, train, held)
+    out = {"level": "element", "model": args.model, "baseline": d.baseline, "findings": d.findings,
+           "extended": d.extended, "candidates": d.candidates, "untestable": [],
+           "train": [t.name for t in train], "held_out": [t.name for t in held]}
+    if args.json:
+        print(json.dumps(out, default=float))
+        return 0
+    print(f"rig diagnose: {args.model} element, {len(train)} training and {len(held)} held-out bench tests")
+    print(f"  baseline held-out NRMSE {d.baseline['nrmse_held_out_rms']:.4f}")
+    for f in d.findings:
+        params = ", ".join(f"{k} = {v:.4g}" for k, v in f["params"].items())
+        print(f"  FOUND {f['effect']}: {params}; held-out NRMSE {f['nrmse_before']:.4f} -> {f['nrmse_after']:.4f}")
+    if not d.findings:
+        print("  nothing found: no candidate lowers the held-out error significantly")
+    print(f"  extended model: held-out NRMSE {d.extended['nrmse_held_out_rms']:.4f}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    from rig.commands.fit import is_element
+
+    if is_element(args.files):
+        return run_element(args)
+    return run_system(args)
+
+
+def run_system(args: argparse.Namespace) -> int:
     from models.identification.diagnose import diagnose
     from models.identification.model import SystemModel
     from rig.commands.fit import sensor_floor
