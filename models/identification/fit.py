@@ -108,14 +108,16 @@ class SystemFit:
     free : sequence of str
         Names of the fitted parameters (plant paths, ``actuator_delay_s``, ``sensor_delay_s``).
     substeps : int
-        Integrator substeps per sample: 2 keeps stiff trial values stable.
+        Integrator substeps per sample. One (1 ms) integrates the paper's plant to 1e-4 deg, far below
+        the sensor floor; a stiff trial value that diverges comes back as a rejected point (a large
+        residual), so the optimiser steps back instead of failing.
     fit_theta0 : bool
         Fit the initial angle of every test (recommended; see module doc).
     max_nfev : int
         Limit of residual evaluations.
     """
 
-    def __init__(self, start: SystemModel, free: Sequence[str], *, substeps: int = 2, fit_theta0: bool = True,
+    def __init__(self, start: SystemModel, free: Sequence[str], *, substeps: int = 1, fit_theta0: bool = True,
                  max_nfev: int = 60, progress: Callable[[str], None] | None = None):
         unknown = [n for n in free if n not in BOUNDS]
         if unknown:
