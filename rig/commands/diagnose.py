@@ -53,13 +53,9 @@ def _split(args, tests):
 
 def run_element(args) -> int:
     from models.identification.element_fit import diagnose_element
-    from rig.commands.fit_element import split_element_files
-    from rig.data_import import load_element_test, parse_column_map
+    from rig.commands.fit_element import load_element_split
 
-    mapping = parse_column_map(args.columns)
-    train_f, held_f = split_element_files(args)
-    train = [load_element_test(f, mapping) for f in train_f]
-    held = [load_element_test(f, mapping) for f in held_f]
+    _, _, train, held = load_element_split(args)
     d = diagnose_element(args.model, train, held)
     out = {"level": "element", "model": args.model, "baseline": d.baseline, "findings": d.findings,
            "extended": d.extended, "candidates": d.candidates, "untestable": [],

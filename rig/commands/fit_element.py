@@ -26,15 +26,21 @@ def split_element_files(args):
     return train, held
 
 
-def run_element(args) -> int:
-    from models.identification.element_fit import ElementFit
+def load_element_split(args):
+    """(training files, held-out files, training tests, held-out tests) for the element branch."""
     from rig.data_import import load_element_test, parse_column_map
-    from rig.params_file import write_params
 
     mapping = parse_column_map(args.columns)
     train_f, held_f = split_element_files(args)
-    train = [load_element_test(f, mapping) for f in train_f]
-    held = [load_element_test(f, mapping) for f in held_f]
+    return (train_f, held_f, [load_element_test(f, mapping) for f in train_f],
+            [load_element_test(f, mapping) for f in held_f])
+
+
+def run_element(args) -> int:
+    from models.identification.element_fit import ElementFit
+    from rig.params_file import write_params
+
+    train_f, held_f, train, held = load_element_split(args)
     fit = ElementFit(args.model).fit(train)
     held_scores = {t.name: fit.score(t) for t in held}
     result = {"level": "element", "model": args.model, "params": fit.params(), "nrmse_train": fit.nrmse_train_,
