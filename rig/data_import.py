@@ -1,9 +1,9 @@
 """Reading measured tests: the project's MCAP run logs, CSV files, MATLAB .mat files, and the UTFSM damper
 bench files. One file is one test. Errors name the file, the column and the row.
 
-System level (the rig): columns ``t`` [s], ``theta`` [rad], ``current`` [A] (commanded), optional
-``current_meas`` and ``torque_in`` [N m], optional ``omega`` [rad/s] (the first sample is taken at rest
-otherwise). Element level (a damper on a bench): ``t``, ``x``, optional ``v``, ``force``, ``current``.
+System level (the rig): columns ``t`` [s], ``theta`` [rad], ``current`` [A] (commanded; 0 A when the
+file has none, as for a torque-driven benchmark), optional ``current_meas`` and ``torque_in`` [N m],
+optional ``omega`` [rad/s] (the first sample is taken at rest otherwise). Element level (a damper on a bench): ``t``, ``x``, optional ``v``, ``force``, ``current``.
 Other names and units map with ``--columns theta=angle_deg:deg,current=I_mA:mA``.
 """
 
@@ -132,8 +132,9 @@ def load_system_test(path: Path, mapping: dict | None = None) -> SystemTest:
     mapping = mapping or {}
     t = _pick(path, cols, mapping, "t", True)
     omega = _pick(path, cols, mapping, "omega", False)
-    return SystemTest(path.name, t - t[0], _pick(path, cols, mapping, "theta", True),
-                      _pick(path, cols, mapping, "current", True),
+    theta = _pick(path, cols, mapping, "theta", True)
+    current = _pick(path, cols, mapping, "current", False)
+    return SystemTest(path.name, t - t[0], theta, np.zeros_like(theta) if current is None else current,
                       torque_in_nm=_pick(path, cols, mapping, "torque_in", False),
                       omega0_rad_s=float(omega[0]) if omega is not None else 0.0,
                       meta={"source": str(path)})

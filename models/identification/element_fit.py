@@ -94,7 +94,7 @@ class ElementFit:
     """Fit an element model (with optional extensions) to bench tests; learned results end in ``_``."""
 
     def __init__(self, model: str, extras: Sequence[str] = (), *, start: ElementModel | None = None,
-                 burn_in: float = 0.15, max_nfev: int = 200):
+                 burn_in: float = 0.15, max_nfev: int = 200, progress=None):
         if model not in FREE and model != "bingham":
             raise ParameterError(f"element model {model!r}: expected {', '.join(FREE)} or bingham")
         unknown = [e for e in extras if e not in EXTRA]
@@ -105,6 +105,7 @@ class ElementFit:
         self.start = start
         self.burn_in = burn_in
         self.max_nfev = max_nfev
+        self.progress = progress
 
     def _substeps(self, test: ElementTest) -> int:
         return max(2, int(math.ceil(test.dt_s / 2.5e-4)))
@@ -181,7 +182,13 @@ class ElementFit:
                 return None
             return ElementModel(damper, **{n: vals.get(n, getattr(base, n)) for n in EXTRA})
 
+        count = [0]
+
         def residuals(z):
+            count[0] += 1
+            if self.progress and count[0] % 20 == 0:
+                self.progress(f"{self.model} element fit: {count[0]} evaluations (at most about "
+                              f"{self.max_nfev * (len(z) + 1)})")
             m = build(z)
             parts = []
             for t in tests:
@@ -231,9 +238,9 @@ def _rms(values) -> float:
     return float(np.sqrt(np.mean(np.square(list(values)))))
 
 
-def diagnose_element(model: str, train, held, *, min_gain: float = 0.10) -> ElementDiagnosis:
+def diagnose_element(model: str, train, held, *, min_gain: float = 0.10, progress=None) -> ElementDiagnosis:
     """Baseline fit, then the element library greedily, each candidate judged on held-out NRMSE."""
-    base = ElementFit(model).fit(train)
+    base = ElementFit(model, progress=progress).fit(train)
     base_held = {t.name: base.score(t) for t in held}
     current, current_held, extras = base, _rms(base_held.values()), ()
     findings, candidates = [], []
@@ -246,7 +253,9 @@ def diagnose_element(model: str, train, held, *, min_gain: float = 0.10) -> Elem
             if name == "current_nonlinearity" and len(levels) < 3:
                 continue
             start = None if model == "bingham" else current.model_
-            f = ElementFit(model, extras + params, start=start, max_nfev=120).fit(train)
+            if progress:
+                progress(f"trying {name}")
+            f = ElementFit(model, extras + params, start=start, max_nfev=120, progress=progress).fit(train)
             h = _rms(f.score(t) for t in held)
             results.append((h, name, f))
             candidates.append({"round": _round + 1, "effect": name, "nrmse_held_out": h,

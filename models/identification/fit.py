@@ -115,10 +115,12 @@ class SystemFit:
         Fit the initial angle of every test (recommended; see module doc).
     max_nfev : int
         Limit of residual evaluations.
+    torque_interp : str
+        How the external torque is read between samples: "linear", or "bandlimited" for multisines.
     """
 
     def __init__(self, start: SystemModel, free: Sequence[str], *, substeps: int = 1, fit_theta0: bool = True,
-                 max_nfev: int = 60, progress: Callable[[str], None] | None = None):
+                 max_nfev: int = 60, progress: Callable[[str], None] | None = None, torque_interp: str = "linear"):
         unknown = [n for n in free if n not in BOUNDS]
         if unknown:
             raise ParameterError(f"cannot fit {unknown[0]!r}; fittable: {', '.join(sorted(BOUNDS))}")
@@ -128,6 +130,7 @@ class SystemFit:
         self.fit_theta0 = fit_theta0
         self.max_nfev = max_nfev
         self.progress = progress
+        self.torque_interp = torque_interp
 
     # ------------------------------------------------------------------ fitting
     def fit(self, tests: Sequence[SystemTest]) -> SystemFit:
@@ -169,7 +172,7 @@ class SystemFit:
         for z in zs:
             model = self._model(z)
             rows.extend((model, t, th) for t, th in zip(self.tests_, self._theta0(z)))
-        sims = simulate_rows(rows, self.substeps)
+        sims = simulate_rows(rows, self.substeps, self.torque_interp)
         nt = len(self.tests_)
         return [sims[k * nt:(k + 1) * nt] for k in range(len(zs))]
 
@@ -205,7 +208,7 @@ class SystemFit:
             model = self._model(z)
             for k, t in enumerate(self.tests_):
                 rows.append((model, t, th[k] + steps[n_p + k] / 100.0))
-            moved = simulate_rows(rows, self.substeps)
+            moved = simulate_rows(rows, self.substeps, self.torque_interp)
             offsets = np.cumsum([0] + [t.n for t in self.tests_])
             for k, t in enumerate(self.tests_):
                 col = np.zeros_like(r0)
@@ -234,7 +237,7 @@ class SystemFit:
     # ------------------------------------------------------------------ using the fit
     def predict(self, tests: Sequence[SystemTest], theta0: Sequence[float] | None = None) -> list[np.ndarray]:
         th = [t.theta_rad[0] for t in tests] if theta0 is None else theta0
-        return simulate_rows([(self.model_, t, a) for t, a in zip(tests, th)], self.substeps)
+        return simulate_rows([(self.model_, t, a) for t, a in zip(tests, th)], self.substeps, self.torque_interp)
 
     def held_out_rmse(self, tests: Sequence[SystemTest], head_s: float = 0.2) -> dict[str, float]:
         """RMSE on tests the fit did not see, each initial angle estimated with the model frozen from the

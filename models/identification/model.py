@@ -66,7 +66,8 @@ def _torque_input(test: SystemTest):
     return 0.0 if test.torque_in_nm is None else test.torque_in_nm
 
 
-def simulate_rows(rows: list[tuple[SystemModel, SystemTest, float]], substeps: int) -> list[np.ndarray]:
+def simulate_rows(rows: list[tuple[SystemModel, SystemTest, float]], substeps: int,
+                  torque_interp: str = "linear") -> list[np.ndarray]:
     """Simulated angle of each (model, test, initial angle) row, as the sensor would read it.
 
     Rows are batched by test length and input form; a diverged row comes back as NaN.
@@ -86,7 +87,7 @@ def simulate_rows(rows: list[tuple[SystemModel, SystemTest, float]], substeps: i
         tq = [_torque_input(rows[k][1]) for k in idx]
         tq_arg = np.stack(tq) if rows[idx[0]][1].torque_in_nm is not None else 0.0
         tr = simulate_batch(params, n_samples=n, dt_s=dt, current_a=cur, torque_in_nm=tq_arg, x0=x0,
-                            substeps=substeps, torque_interp="linear")
+                            substeps=substeps, torque_interp=torque_interp)
         for j, k in enumerate(idx):
             th = tr.theta_rad[j]
             d = rows[k][0].sensor_delay_s

@@ -56,7 +56,14 @@ def run_element(args) -> int:
     from rig.commands.fit_element import load_element_split
 
     _, _, train, held = load_element_split(args)
-    d = diagnose_element(args.model, train, held)
+
+    def progress(msg):
+        if not args.json:
+            print(f"\r{msg:70s}", end="", file=sys.stderr, flush=True)
+
+    d = diagnose_element(args.model, train, held, progress=progress)
+    if not args.json:
+        print("\r" + " " * 72 + "\r", end="", file=sys.stderr)
     out = {"level": "element", "model": args.model, "baseline": d.baseline, "findings": d.findings,
            "extended": d.extended, "candidates": d.candidates, "untestable": [],
            "train": [t.name for t in train], "held_out": [t.name for t in held]}

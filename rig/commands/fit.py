@@ -30,6 +30,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise-deg", type=float, default=None, help="sensor noise for the floor (default 0.02, or the "
                                                                  "log's own sim setting)")
     p.add_argument("--encoder-counts", type=int, default=4096, help="encoder counts per revolution (default 4096)")
+    p.add_argument("--start", default=None, help="system level: starting plant, a preset or a parameter file "
+                                                 "(default: the paper preset of --model)")
+    p.add_argument("--free", default=None, help="system level: comma-separated parameters to fit (default: the "
+                                                "model's usual set; delta and gamma stay fixed)")
+    p.add_argument("--interp", choices=("linear", "bandlimited", "hold"), default="linear",
+                   help="system level: how a torque_in column is read between samples")
+    p.add_argument("--substeps", type=int, default=1, help="system level: integrator substeps per sample")
     p.add_argument("-o", "--output", type=Path, default=None, help="write the parameter file here (JSON)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
@@ -94,8 +101,10 @@ def _run_system(args: argparse.Namespace) -> int:
     train_f, held_f = split_files(args)
     train = [load_system_test(f, mapping) for f in train_f]
     held = [load_system_test(f, mapping) for f in held_f]
-    start = SystemModel(load_plant(args.model))
-    fit = SystemFit(start, DEFAULT_FREE[type(start.plant.damper)], progress=None if args.json else _progress)
+    start = SystemModel(load_plant(args.start or args.model))
+    free = tuple(f.strip() for f in args.free.split(",")) if args.free else DEFAULT_FREE[type(start.plant.damper)]
+    fit = SystemFit(start, free, progress=None if args.json else _progress, substeps=args.substeps,
+                    torque_interp=args.interp)
     fit.fit(train)
     if not args.json:
         print(file=sys.stderr)

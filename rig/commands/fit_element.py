@@ -40,8 +40,16 @@ def run_element(args) -> int:
     from models.identification.element_fit import ElementFit
     from rig.params_file import write_params
 
+    import sys
+
     train_f, held_f, train, held = load_element_split(args)
-    fit = ElementFit(args.model).fit(train)
+
+    def progress(msg):
+        print(f"\r{msg:70s}", end="", file=sys.stderr, flush=True)
+
+    fit = ElementFit(args.model, progress=None if args.json else progress).fit(train)
+    if not args.json:
+        print("\r" + " " * 72 + "\r", end="", file=sys.stderr)
     held_scores = {t.name: fit.score(t) for t in held}
     result = {"level": "element", "model": args.model, "params": fit.params(), "nrmse_train": fit.nrmse_train_,
               "nrmse_held_out": held_scores, "train_files": [str(f) for f in train_f],

@@ -1,0 +1,65 @@
+"""The Noel-Schoukens Bouc-Wen benchmark through the command line: fit on the training multisine from
+starting values 10 to 30 % off, then predict both test inputs with rig simulate (shared data)."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+import scipy.io
+
+from models import SASPlant, simulate
+from rig.cli import main
+
+
+def _csv(path, cols):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(list(cols))
+        for row in zip(*cols.values()):
+            w.writerow([repr(float(v)) for v in row])
+    return path
+
+
+def test_fit_the_benchmark_and_predict_its_test_inputs(shared_data, tmp_path, capsys):
+    folder = shared_data / "boucwen-benchmark"
+    u = scipy.io.loadmat(folder / "uest_multisine.mat")["u"].ravel()
+    y = scipy.io.loadmat(folder / "yest_multisine.mat")["y"].ravel()
+    t = np.arange(u.size) / 750.0
+    train = _csv(tmp_path / "train.csv", {"t": t, "theta": y, "torque_in": u})
+    true = SASPlant.noel_schoukens_benchmark()
+    names = ["k1_nm_per_rad", "damper.c1", "damper.beta", "damper.gamma"]
+    start = true.from_vector(names, [5.5e4, 13.0, -900.0, 700.0])
+    start_file = tmp_path / "start.json"
+    start_file.write_text(json.dumps({"plant": dataclasses.asdict(start)}))
+    out = tmp_path / "fitted.json"
+    assert main(["fit", str(train), "--held-out", "--start", str(start_file), "--free", ",".join(names),
+                 "--interp", "bandlimited", "--substeps", "20", "--json", "-o", str(out)]) == 0
+    r = json.loads(capsys.readouterr().out)
+    p = r["params"]
+    assert p["k1_nm_per_rad"] == pytest.approx(5e4, rel=0.01)
+    assert p["damper.c1"] == pytest.approx(10.0, rel=0.05)
+    assert p["damper.beta"] == pytest.approx(-1100.0, rel=0.02)
+    assert p["damper.gamma"] == pytest.approx(800.0, rel=0.02)
+    # training RMSE after the first period's transient sits at the output noise (8e-6 m)
+    fitted = json.loads(out.read_text())
+    from rig.plants import plant_from_dict
+
+    plant = plant_from_dict(fitted["plant"])
+    tr = simulate(plant, n_samples=u.size, dt_s=1 / 750, torque_in_nm=u, torque_interp="bandlimited", substeps=20)
+    assert np.sqrt(np.mean((tr.theta_rad[8192:] - y[8192:]) ** 2)) < 8.5e-6
+    # predictions for both test inputs, from the parameter file
+    for name, var in (("uval_multisine", "uval_multisine"), ("uval_sinesweep", "uval_sinesweep")):
+        uv = scipy.io.loadmat(folder / f"{name}.mat")[var].ravel()
+        inp = _csv(tmp_path / f"{name}.csv", {"t": np.arange(uv.size) / 750.0, "torque_in": uv})
+        pred = tmp_path / f"{name}_pred.csv"
+        assert main(["simulate", "--params", str(out), "--input", str(inp), "-o", str(pred), "--interp",
+                     "bandlimited", "--substeps", "20"]) == 0
+        theta = np.array([float(row["theta"]) for row in csv.DictReader(open(pred))])
+        ref = simulate(true, n_samples=uv.size, dt_s=1 / 750, torque_in_nm=uv, torque_interp="bandlimited",
+                       substeps=20).theta_rad
+        assert theta.size == uv.size and np.all(np.isfinite(theta))
+        assert np.sqrt(np.mean((theta - ref) ** 2)) < 0.05 * np.std(ref)  # the fitted model predicts like the true one
