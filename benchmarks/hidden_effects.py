@@ -25,6 +25,8 @@ CASES = {
     "torque_offset 0.15 N m": dict(extensions={"torque_offset_nm": 0.15}),
     "cubic_stiffness 1500 N m/rad^3": dict(extensions={"cubic_stiffness_nm_per_rad3": 1500.0}),
     "current_nonlinearity alpha_q -0.5": dict(extensions={"alpha_quadratic": -0.5}),
+    "stribeck_friction 0.2 N m at 0.05 rad/s": dict(extensions={"stribeck_friction_nm": 0.2,
+                                                                 "stribeck_velocity_rad_s": 0.05}),
     "none (drift only)": dict(),
 }
 

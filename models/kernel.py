@@ -26,8 +26,8 @@ HOLD, LINEAR, FINE = 0, 1, 2
 KIND_BOUC_WEN, KIND_LUGRE = 0, 1
 
 (P_J, P_K1, P_C1, P_C2, P_A1, P_A2, P_KIND, P_GAMMA, P_BETA, P_DELTA, P_N, P_SIG0, P_SIG1, P_FC, P_FS,
- P_VS, P_SEXP, P_K3, P_T0, P_FCOUL, P_VEPS, P_TAU, P_CQ, P_AQ) = range(24)
-N_PARAMS = 24
+ P_VS, P_SEXP, P_K3, P_T0, P_FCOUL, P_VEPS, P_TAU, P_CQ, P_AQ, P_FSTR, P_VSTR) = range(26)
+N_PARAMS = 26
 
 # A state beyond these magnitudes has diverged; comparisons are also False for NaN.
 _THETA_LIMIT = 1e6
@@ -69,6 +69,8 @@ def pack_plant(plant) -> np.ndarray:
     p[P_TAU] = e.current_lag_s
     p[P_CQ] = e.c_quadratic
     p[P_AQ] = e.alpha_quadratic
+    p[P_FSTR] = e.stribeck_friction_nm
+    p[P_VSTR] = e.stribeck_velocity_rad_s
     return p
 
 
@@ -78,7 +80,7 @@ def _unpack(p):
     dependency chain, multiplications are several times shorter. Scalars (not array loads) also let the
     compiler keep them in registers, since stores to the output arrays could alias ``p``."""
     return (1.0 / p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14],
-            p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23])
+            p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24], p[25])
 
 
 @njit(inline="always", fastmath=_FAST)
@@ -120,6 +122,8 @@ def _rates(p, th, om, h, ie, i_cmd, tin):
     fric = 0.0
     if p[P_FCOUL] != 0.0:
         fric = p[P_FCOUL] * np.tanh(om / p[P_VEPS])
+    if p[P_FSTR] != 0.0:  # Stribeck: extra friction at low speed, fading with (v / v_s)^2
+        fric += p[P_FSTR] * np.exp(-(om / p[P_VSTR]) ** 2) * np.tanh(om / p[P_VEPS])
     dom = (tin + p[P_T0] - spring - td - fric) * p[P_J]  # p[P_J] holds 1/J, see _unpack
     return om, dom, dh, die, td
 

@@ -47,6 +47,8 @@ class PlantExtensions:
         Adds c_q i^2 to c(i) (N m s/(rad A^2)).
     alpha_quadratic : float
         Adds alpha_q i^2 to alpha(i) (1/A^2).
+    stribeck_friction_nm, stribeck_velocity_rad_s : float
+        Bearing friction above the Coulomb level at low speed: F_s exp(-(v / v_s)^2) tanh(v / v_eps).
     """
 
     cubic_stiffness_nm_per_rad3: float = 0.0
@@ -56,6 +58,8 @@ class PlantExtensions:
     current_lag_s: float = 0.0
     c_quadratic: float = 0.0
     alpha_quadratic: float = 0.0
+    stribeck_friction_nm: float = 0.0
+    stribeck_velocity_rad_s: float = 0.05
 
     def __post_init__(self) -> None:
         name = type(self).__name__
@@ -63,6 +67,8 @@ class PlantExtensions:
         require_range(name, "coulomb_friction_nm", self.coulomb_friction_nm, 0.0)
         require_range(name, "coulomb_velocity_eps_rad_s", self.coulomb_velocity_eps_rad_s, 0.0, math.inf, low_open=True)
         require_range(name, "current_lag_s", self.current_lag_s, 0.0, 10.0)
+        require_range(name, "stribeck_friction_nm", self.stribeck_friction_nm, 0.0)
+        require_range(name, "stribeck_velocity_rad_s", self.stribeck_velocity_rad_s, 0.0, math.inf, low_open=True)
 
 
 @dataclass(frozen=True)

@@ -44,6 +44,9 @@ def plant_rates(t: float, x: np.ndarray, current_a: float, torque_in_nm: float, 
         raise TypeError(type(d))
     spring = plant.k1_nm_per_rad * th + e.cubic_stiffness_nm_per_rad3 * th**3
     fric = e.coulomb_friction_nm * np.tanh(om / e.coulomb_velocity_eps_rad_s) if e.coulomb_friction_nm else 0.0
+    if e.stribeck_friction_nm:
+        fric += (e.stribeck_friction_nm * np.exp(-((om / e.stribeck_velocity_rad_s) ** 2))
+                 * np.tanh(om / e.coulomb_velocity_eps_rad_s))
     dom = (torque_in_nm + e.torque_offset_nm - spring - td - fric) / plant.J_kgm2
     return np.array([om, dom, dh, die])
 

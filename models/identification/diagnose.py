@@ -124,7 +124,7 @@ def decay_envelope(test: SystemTest) -> str:
 
 
 #: How many screened candidates get the full nested fit in each round.
-SHORTLIST = 3
+SHORTLIST = 4
 
 
 def _screen(base: SystemFit, effect: Effect, train, progress) -> SystemFit | None:

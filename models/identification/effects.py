@@ -27,6 +27,9 @@ class Effect:
 LIBRARY: tuple[Effect, ...] = (
     Effect("coulomb_friction", ("extensions.coulomb_friction_nm",), ((0.05,), (0.2,)), None,
            "dry bearing friction beside the damper (its own pre-sliding, unlike the Bouc-Wen term)"),
+    Effect("stribeck_friction", ("extensions.stribeck_friction_nm", "extensions.stribeck_velocity_rad_s"),
+           ((0.1, 0.03), (0.1, 0.1)), None,
+           "bearing friction that is higher at low speed (breakaway), fading above the Stribeck velocity"),
     Effect("torque_offset", ("extensions.torque_offset_nm",), ((0.05,), (-0.05,)), None,
            "a constant torque (gravity imbalance or spring preload): the arm rests off zero"),
     Effect("cubic_stiffness", ("extensions.cubic_stiffness_nm_per_rad3",), ((2000.0,), (-2000.0,)), "amplitudes",

@@ -43,6 +43,9 @@ BOUNDS = {
     "damper.sigma0": ("log", 1.0, 1e6), "damper.sigma1": ("log", 1e-4, 1e3), "damper.f_coulomb": ("log", 1e-4, 1e3),
     "damper.v_stribeck": ("log", 1e-4, 10.0),
     "extensions.coulomb_friction_nm": ("lin", 0.0, 5.0),
+    "extensions.stribeck_friction_nm": ("lin", 0.0, 5.0),
+    # below arm speeds (0.5 to 1 rad/s): a larger v_s would make it a second Coulomb term
+    "extensions.stribeck_velocity_rad_s": ("log", 1e-3, 0.15),
     "extensions.torque_offset_nm": ("lin", -5.0, 5.0),
     "extensions.cubic_stiffness_nm_per_rad3": ("lin", -2e5, 2e5),
     "extensions.current_lag_s": ("lin", 0.0, 0.3),
@@ -55,6 +58,7 @@ BOUNDS = {
 #: Scale of the linear parameters in the optimiser, so all steps are of similar size.
 _LIN_SCALE = {
     "damper.beta": 100.0, "damper.gamma": 100.0, "extensions.coulomb_friction_nm": 0.1,
+    "extensions.stribeck_friction_nm": 0.1,
     "extensions.torque_offset_nm": 0.1, "extensions.cubic_stiffness_nm_per_rad3": 1000.0,
     "extensions.current_lag_s": 0.01, "extensions.alpha_quadratic": 0.1, "extensions.c_quadratic": 0.1,
     ACTUATOR_DELAY: 0.01, SENSOR_DELAY: 0.005,

@@ -49,6 +49,8 @@ CASES = [
     ("cubic_stiffness", dict(extensions={"cubic_stiffness_nm_per_rad3": 1500.0}),
      "extensions.cubic_stiffness_nm_per_rad3", 1500.0, 0.25, 16),
     ("current_nonlinearity", dict(extensions={"alpha_quadratic": -0.5}), "extensions.alpha_quadratic", -0.5, 0.3, 17),
+    ("stribeck_friction", dict(extensions={"stribeck_friction_nm": 0.2, "stribeck_velocity_rad_s": 0.05}),
+     "extensions.stribeck_friction_nm", 0.2, 0.2, 18),
 ]
 
 
