@@ -25,11 +25,13 @@ def write_report(folder: Path, d, train, held) -> Path:
     base = SystemModel(plant_from_dict(_plant_dict(d.baseline["params"], d.extended_model)))
     models = {"baseline": base, "extended": d.extended_model}
     tests = train + held
+    residual = {name: [] for name in models}
     fig, axes = plt.subplots(len(tests), 1, figsize=(9, 1.8 * len(tests)), sharex=True, squeeze=False)
     for ax, t in zip(axes[:, 0], tests):
         for name, m in models.items():
             th0 = estimate_theta0(m, t)
             sim = simulate_rows([(m, t, th0)], 2)[0]
+            residual[name].append((t, sim, t.theta_rad - sim))
             ax.plot(t.t_s, np.degrees(t.theta_rad - sim), lw=0.8, label=name)
         ax.axhline(math.degrees(d.floor_rad), color="k", ls=":", lw=0.6)
         ax.axhline(-math.degrees(d.floor_rad), color="k", ls=":", lw=0.6)
@@ -40,6 +42,7 @@ def write_report(folder: Path, d, train, held) -> Path:
     fig.tight_layout()
     fig.savefig(folder / "residuals.png", dpi=100)
     plt.close(fig)
+    _restoring_plots(folder / "residual_vs_state.png", residual)
     md = ["# Diagnosis", "", f"Sensor floor: {math.degrees(d.floor_rad):.4f} deg RMS.", "",
           "| model | held-out RMSE [deg] | over floor |", "|---|---|---|"]
     for name, rmse in (("nominal", d.nominal["rmse_held_out"]), ("baseline (refitted)", d.baseline["rmse_held_out"]),
@@ -55,10 +58,28 @@ def write_report(folder: Path, d, train, held) -> Path:
         md.append(f"| {c['round']} | {c['effect']} | {math.degrees(c['rmse_train_screened']):.4f} | {held_rmse} |")
     md += ["", "## Not testable with these data", ""] + [f"- {u}" for u in d.untestable] + [""]
     md += [f"**Warning:** {w}" for w in d.warnings]
-    md += ["", "![residuals](residuals.png)", ""]
+    md += ["", "![residuals](residuals.png)", "", "![residual against the state](residual_vs_state.png)", ""]
     path = folder / "diagnosis.md"
     path.write_text("\n".join(md))
     return path
+
+
+def _restoring_plots(path: Path, residual: dict) -> None:
+    """Residual against velocity, angle and current (where a missing force lives), both models."""
+    fig, axes = plt.subplots(len(residual), 3, figsize=(12, 3.2 * len(residual)), squeeze=False)
+    for row, (name, items) in zip(axes, residual.items()):
+        v = np.concatenate([np.gradient(sim, t.t_s) for t, sim, _ in items])
+        a = np.concatenate([sim for _, sim, _ in items])
+        i = np.concatenate([t.current_a for t, _, _ in items])
+        r = np.degrees(np.concatenate([res for _, _, res in items]))
+        for ax, x, label in zip(row, (v, np.degrees(a), i), ("velocity [rad/s]", "angle [deg]", "current [A]")):
+            ax.plot(x, r, ".", ms=0.8, alpha=0.5)
+            ax.set_xlabel(label)
+            ax.set_ylabel(f"{name} residual [deg]")
+            ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
 
 
 def _plant_dict(base_params: dict, extended) -> dict:
