@@ -45,7 +45,7 @@ def main() -> None:
     print(f"  one simulation of all 8 tests: {1e3 * one:.1f} ms")
     print(f"  baseline fit (6 parameters + 4 initial angles): {t_fit:.2f} s, {fit.nfev_} evaluations, "
           f"training RMSE {fit.rmse_train_ / floor:.2f}x the sensor floor")
-    print(f"  full diagnosis (7 candidates, greedy): {t_diag:.1f} s; found "
+    print(f"  full diagnosis (8 candidates, greedy): {t_diag:.1f} s; found "
           f"{[f.effect for f in d.findings]}, held-out RMSE {d.extended['rmse_held_out'] / floor:.2f}x the floor")
     print(f"targets: fit < 2 s ({t_fit:.2f}), diagnosis < 60 s ({t_diag:.1f})")
     print(json.dumps({"simulate_8_tests_ms": round(1e3 * one, 2), "baseline_fit_s": round(t_fit, 3),

@@ -224,6 +224,8 @@ class ElementDiagnosis:
     findings: list[dict]
     candidates: list[dict]
     extended: dict
+    baseline_model: ElementModel | None = None
+    extended_model: ElementModel | None = None
 
 
 #: Candidate extensions at element level: name -> extension parameters.
@@ -273,4 +275,5 @@ def diagnose_element(model: str, train, held, *, min_gain: float = 0.10, progres
                   "nrmse_held_out_rms": _rms(base_held.values())},
         findings=findings, candidates=candidates,
         extended={"params": current.params(), "nrmse_train": current.nrmse_train_,
-                  "nrmse_held_out_rms": current_held})
+                  "nrmse_held_out_rms": current_held},
+        baseline_model=base.model_, extended_model=current.model_)

@@ -67,6 +67,10 @@ def run_element(args) -> int:
     out = {"level": "element", "model": args.model, "baseline": d.baseline, "findings": d.findings,
            "extended": d.extended, "candidates": d.candidates, "untestable": [],
            "train": [t.name for t in train], "held_out": [t.name for t in held]}
+    if args.report:
+        from rig.reports.element_diagnosis import write_element_report
+
+        out["report"] = str(write_element_report(args.report, args.model, d, train, held))
     if args.json:
         print(json.dumps(out, default=float))
         return 0
@@ -78,6 +82,8 @@ def run_element(args) -> int:
     if not d.findings:
         print("  nothing found: no candidate lowers the held-out error significantly")
     print(f"  extended model: held-out NRMSE {d.extended['nrmse_held_out_rms']:.4f}")
+    if "report" in out:
+        print(f"  report: {out['report']}")
     return 0
 
 

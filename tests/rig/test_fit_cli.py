@@ -129,3 +129,16 @@ def test_element_fit_on_the_utfsm_bench_data(shared_data, tmp_path, capsys):
                  str(tmp_path / "force.csv")]) == 0
     force = np.array([float(r["force"]) for r in csv.DictReader(open(tmp_path / "force.csv"))])
     assert 100 < np.abs(force).max() < 3000
+
+
+def test_element_diagnosis_on_the_utfsm_data_writes_its_report(shared_data, tmp_path, capsys):
+    files = sorted((shared_data / "mr-damper-utfsm").glob("*.txt"))
+    report = tmp_path / "report"
+    assert main(["diagnose", *map(str, files), "--model", "dahl", "--json", "--report", str(report)]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["level"] == "element" and len(d["held_out"]) == 7
+    # the Dahl model's affine current dependence is what it misses most on this damper
+    assert [f["effect"] for f in d["findings"]][:1] == ["current_nonlinearity"]
+    assert d["extended"]["nrmse_held_out_rms"] < 0.9 * d["baseline"]["nrmse_held_out_rms"]
+    assert "current_nonlinearity" in (report / "diagnosis.md").read_text()
+    assert (report / "element_residuals.png").stat().st_size > 20_000
