@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 
 from models.errors import RigError
@@ -58,8 +59,17 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "_run", None):
         parser.print_help()
         return 2
+    from control.loop import Terminated
+
+    def on_term(signum, frame):  # before and after the loop (the loop installs its own while it runs)
+        raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, on_term)
     try:
         return int(args._run(args))
+    except Terminated:
+        print(f"rig {args.command}: terminated (SIGTERM)", file=sys.stderr)
+        return 143
     except RigError as exc:
         print(f"rig {args.command}: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -71,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

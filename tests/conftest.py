@@ -30,3 +30,9 @@ def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.skip(f"shared data folder {SHARED_DATA} is missing (tests on measured data need it)")
     return SHARED_DATA
+
+
+@pytest.fixture(autouse=True)
+def _run_in_a_temporary_folder(tmp_path, monkeypatch):
+    """Commands that write ``logs/`` by default write it under the test's own temporary folder."""
+    monkeypatch.chdir(tmp_path)

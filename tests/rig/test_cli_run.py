@@ -65,10 +65,13 @@ def test_unknown_config_keys_are_named(capsys, tmp_path):
     assert code == 3 and "unknown option 'theta0'" in err and "theta0_deg" in err
 
 
-def test_sigterm_ends_a_wall_clock_run_at_zero_current_with_its_exit_code():
-    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "run", "--clock", "wall", "--duration", "30"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.0)  # imports and the first ticks
+def test_sigterm_ends_a_wall_clock_run_at_zero_current_with_its_exit_code(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "run", "--clock", "wall", "--duration", "30",
+                             "--log-dir", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 30
+    while not any(p.stat().st_size > 2000 for p in tmp_path.glob("*.mcap")) and time.monotonic() < deadline:
+        time.sleep(0.05)  # until the loop runs and rows reach the log
+    time.sleep(0.3)
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=10)
     assert proc.returncode == 143, err

@@ -107,10 +107,34 @@ def _wait_for_log(tmp_path, seconds=10.0) -> Path:
     raise AssertionError("no log appeared")
 
 
+def _last_state_time_ns(path: Path) -> int:
+    """Wall-clock time of the last state message (wall-clock runs log UTC nanoseconds)."""
+    from rig.recording.reader import iter_records
+    from mcap.records import Channel, Message
+
+    state_ids, last = set(), 0
+    for record, error in iter_records(path):
+        if error is not None:
+            break
+        if isinstance(record, Channel) and record.topic == "/sas/state":
+            state_ids.add(record.id)
+        elif isinstance(record, Message) and record.channel_id in state_ids:
+            last = max(last, record.log_time)
+    return last
+
+
+def _wait_for_rows(log: Path, seconds: float = 30.0) -> None:
+    deadline = time.monotonic() + seconds
+    while log.stat().st_size < 20_000 and time.monotonic() < deadline:
+        time.sleep(0.05)  # until the loop runs and chunks reach the file
+
+
 def test_sigkill_of_the_loop_leaves_a_finished_log(tmp_path):
     proc = _start_wall_run(tmp_path)
     log = _wait_for_log(tmp_path)
-    time.sleep(2.5)
+    _wait_for_rows(log)
+    time.sleep(1.0)
+    killed_ns = time.time_ns()
     proc.kill()  # SIGKILL: no handler, no cleanup in the loop's process
     proc.wait(10)
     # the recorder sees the pipe close, finishes the file and exits by itself
@@ -121,14 +145,18 @@ def test_sigkill_of_the_loop_leaves_a_finished_log(tmp_path):
             break
         time.sleep(0.1)
     assert not run.truncated, run.problem
-    assert 1.3 < run.duration_s < 3.0  # what was sent before the kill, at most about a second lost
+    assert run.duration_s > 0.5
+    # what the loop sent before the kill is all there: at most a batch of rows (50 ms) is lost
+    assert killed_ns - _last_state_time_ns(log) < 0.3e9
     rerun_check(log)
 
 
 def test_sigkill_of_loop_and_recorder_then_rig_recover(tmp_path, capsys):
     proc = _start_wall_run(tmp_path)
     log = _wait_for_log(tmp_path)
-    time.sleep(3.0)
+    _wait_for_rows(log)
+    time.sleep(1.5)
+    killed_ns = time.time_ns()
     recorder = _children(proc.pid)
     assert recorder, "recorder child not found"
     for pid in recorder:
@@ -148,8 +176,9 @@ def test_sigkill_of_loop_and_recorder_then_rig_recover(tmp_path, capsys):
         summary = make_reader(f).get_summary()
     n_state = next(summary.statistics.channel_message_counts[c.id] for c in summary.channels.values()
                    if c.topic == "/sas/state")
-    # flushed at least every 0.5 s: the kill after 3 s loses about a second at most
-    assert n_state >= 1800
+    # flushed at least every 0.5 s: the kill loses about a second at most
+    assert killed_ns - _last_state_time_ns(fixed) < 1.0e9
+    assert n_state > 500
     assert read_log(fixed).ticks == n_state
 
 
