@@ -40,7 +40,8 @@ class SimBackend(BackendBase):
 
     The first ``read()`` returns the initial state; each later ``read()`` first advances the rig by one
     period with the current last commanded, so read, compute, command, read ... is a sampled control loop.
-    Paced by a wall clock it is the same simulation, only slower.
+    Paced by a wall clock it is the same simulation in real time: after a missed deadline the rig advances
+    by every period that passed.
     """
 
     name = "sim"
@@ -71,9 +72,16 @@ class SimBackend(BackendBase):
 
     def read(self) -> Sample:
         rig = self._require_open()
-        if self._started:
-            rig.step(self._current)
-        self._started = True
+        now = self.clock.now() if self.clock is not None else None
+        if not self._started:
+            self._t0 = now
+            self._started = True
+        else:
+            # One period per read; on a clock, as many as have passed, so that a loop that missed a
+            # deadline finds the plant where a real rig would be (with the current held meanwhile).
+            steps = 1 if now is None else max(1, int(round((now - self._t0) / self.period_s)) - rig.k)
+            for _ in range(steps):
+                rig.step(self._current)
         r = rig.read()
         flags = SampleFlag.OUTPUT_ENABLED if self._current > 0 else SampleFlag.NONE
         if r.current_limited:

@@ -160,6 +160,24 @@ def test_sigterm_stops_at_zero_current():
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # handler restored
 
 
+def test_a_missed_deadline_does_not_slow_the_simulated_rig():
+    # the controller stalls for 20 ms once; the rig must have moved on by 20 periods meanwhile
+    import time as _time
+
+    def fn(s, t):
+        if abs(t - 0.1) < 0.5e-3:
+            _time.sleep(0.02)
+        return ControlOutput(0.0)
+
+    clock = WallClock()
+    backend = RecordingSim(SimOptions(), PERIOD, clock)
+    with backend:
+        result = run_loop(backend, FnController(fn), Supervisor(SafetyLimits(), PERIOD), Pacer(PERIOD, clock), 0.3)
+        rig_ticks = backend.rig.k
+    assert result.timing.missed >= 15
+    assert abs(rig_ticks - 300) <= 2  # plant time kept with the wall clock, not with the number of reads
+
+
 def test_wall_clock_run_keeps_the_rate():
     result, rows, _ = run(ScheduleController(parse_schedule("const:0")), duration=0.3, clock=WallClock())
     assert result.reason is StopReason.COMPLETED
