@@ -136,7 +136,13 @@ def _start_emulator(req: RunRequest, options, period: float):
 
     faults = FaultInjection.parse(req.faults)
     lockstep = req.clock == "virtual"
-    if req.backend == "serial":
+    if req.backend == "serial" and not lockstep:
+        # real time: the bridge in its own process, as a real one would be (a thread would share the GIL)
+        from rig.emulator.launch import EmulatorProcess
+
+        emulator = EmulatorProcess(req.sim_options, period, faults=req.faults)
+        options = dataclasses.replace(options, port=emulator.path)
+    elif req.backend == "serial":
         path, emulator = start_serial_emulator(req.sim_options, period, lockstep=lockstep, faults=faults)
         options = dataclasses.replace(options, port=path)
     elif req.backend == "can":

@@ -51,6 +51,7 @@ class CanBackend(BackendBase):
         self.status: cf.StatusFrame | None = None
         self.rejected = 0
         self.missed = 0
+        self._armed = False
         self._pending_sample: cf.SampleFrame | None = None
         self._early: list = []  # sample pairs that arrived with the handshake
 
@@ -102,6 +103,19 @@ class CanBackend(BackendBase):
         self._send(cf.encode_heartbeat(self._next_counter()))
 
     def read(self) -> Sample:
+        sample = self._read_newest()
+        if not self._armed:
+            # A bridge whose watchdog tripped while the host was starting up reports it in its first
+            # samples; one command re-arms it (in lockstep nothing trips and no extra command is sent).
+            self._armed = True
+            for _ in range(5):
+                if not sample.flags & SampleFlag.WATCHDOG_TRIPPED:
+                    break
+                self.command(0.0)
+                sample = self._read_newest()
+        return sample
+
+    def _read_newest(self) -> Sample:
         deadline = time.perf_counter() + self.options.timeout_ms * 1e-3
         newest = None
         skipped = 0

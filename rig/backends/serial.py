@@ -54,6 +54,7 @@ class SerialBackend(BackendBase):
         self.info: sf.HelloReplyPayload | None = None
         self.fault = 0
         self.missed = 0
+        self._armed = False
 
     # ------------------------------------------------------------------ lifecycle
     def open(self) -> None:
@@ -113,6 +114,19 @@ class SerialBackend(BackendBase):
         self._send(sf.heartbeat_frame(self._next_seq()))
 
     def read(self) -> Sample:
+        sample = self._read_newest()
+        if not self._armed:
+            # A bridge whose watchdog tripped while the host was starting up reports it in its first
+            # samples; one command re-arms it (in lockstep nothing trips and no extra command is sent).
+            self._armed = True
+            for _ in range(5):
+                if not sample.flags & SampleFlag.WATCHDOG_TRIPPED:
+                    break
+                self.command(0.0)
+                sample = self._read_newest()
+        return sample
+
+    def _read_newest(self) -> Sample:
         deadline = time.perf_counter() + self.options.timeout_ms * 1e-3
         newest = None
         skipped = 0

@@ -29,3 +29,38 @@ def start_can_emulator(sim: SimOptions, period_s: float, *, interface: str, chan
         raise PortError(f"CAN {interface}:{channel}: cannot open ({exc})") from None
     device = BridgeDevice(sim.rig_config(period_s), watchdog_timeout_s=watchdog_s, faults=faults)
     return EmulatorRunner(device, CanBusTransport(bus), lockstep=lockstep, period_s=period_s).start()
+
+
+class EmulatorProcess:
+    """``rig emulate --serial`` in a child process: a real-time bridge that does not share the loop's GIL."""
+
+    def __init__(self, sim: SimOptions, period_s: float, *, faults: str, watchdog_s: float = 0.05):
+        import dataclasses
+        import subprocess
+        import sys
+
+        cmd = [sys.executable, "-m", "rig.cli", "emulate", "--serial", "--rate", repr(1.0 / period_s),
+               "--watchdog-ms", repr(watchdog_s * 1e3)]
+        if faults:
+            cmd += ["--faults", faults]
+        for f in dataclasses.fields(sim):
+            cmd += ["--" + f.name.replace("_", "-"), str(getattr(sim, f.name))]
+        self._proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        line = self._proc.stdout.readline()
+        if "serial rig bridge on" not in line:
+            err = self._proc.stderr.read() if self._proc.poll() is not None else ""
+            self.stop()
+            raise PortError(f"the serial emulator did not start: {(line + err).strip() or 'no output'}")
+        self.path = line.rsplit(" ", 1)[-1].strip()
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        import signal
+        import subprocess
+
+        if self._proc.poll() is None:
+            self._proc.send_signal(signal.SIGINT)
+            try:
+                self._proc.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                self._proc.kill()
+                self._proc.wait()
