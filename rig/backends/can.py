@@ -8,9 +8,10 @@ from dataclasses import dataclass
 
 import can
 
-from control.backend import BackendBase, Sample, SampleFlag
+from control.backend import Sample, SampleFlag
 from control.clock import Clock
-from control.errors import BackendError, PortError, SensorTimeout
+from control.errors import BackendError, PortError
+from rig.backends.bridge import BridgeBackend
 from rig.options import option
 from rig.protocol import can_frames as cf
 
@@ -27,7 +28,7 @@ class CanOptions:
     timeout_ms: float = option(20.0, "how long a read waits for a sample before a sensor timeout [ms]")
 
 
-class CanBackend(BackendBase):
+class CanBackend(BridgeBackend):
     """Host side of the CAN protocol.
 
     ``open()`` sends a heartbeat and waits for SAS_STATUS, which carries the encoder resolution.
@@ -51,7 +52,6 @@ class CanBackend(BackendBase):
         self.status: cf.StatusFrame | None = None
         self.rejected = 0
         self.missed = 0
-        self._armed = False
         self._pending_sample: cf.SampleFrame | None = None
         self._early: list = []  # sample pairs that arrived with the handshake
 
@@ -102,38 +102,14 @@ class CanBackend(BackendBase):
         """Keep the bridge's watchdog alive without changing the current."""
         self._send(cf.encode_heartbeat(self._next_counter()))
 
-    def read(self) -> Sample:
-        sample = self._read_newest()
-        if not self._armed:
-            # A bridge whose watchdog tripped while the host was starting up reports it in its first
-            # samples; one command re-arms it (in lockstep nothing trips and no extra command is sent).
-            self._armed = True
-            for _ in range(5):
-                if not sample.flags & SampleFlag.WATCHDOG_TRIPPED:
-                    break
-                self.command(0.0)
-                sample = self._read_newest()
-        return sample
+    def _receive_samples(self, timeout_s: float):
+        if self._early:
+            early, self._early = self._early, []
+            return early
+        return self._receive(timeout_s)
 
-    def _read_newest(self) -> Sample:
-        deadline = time.perf_counter() + self.options.timeout_ms * 1e-3
-        newest = None
-        skipped = 0
-        while True:
-            if self._early:
-                pairs, self._early = self._early, []
-            else:
-                pairs = self._receive(0.0 if newest is not None else max(deadline - time.perf_counter(), 0.0))
-            for pair in pairs:
-                if newest is not None:
-                    skipped += 1
-                newest = pair
-            if newest is not None and not pairs:
-                return self._to_sample(*newest, skipped)
-            if newest is None and time.perf_counter() >= deadline:
-                raise SensorTimeout(f"{self.where}: no sample for {self.options.timeout_ms:g} ms")
-
-    def _to_sample(self, s: cf.SampleFrame, aux: cf.SampleAuxFrame, skipped: int) -> Sample:
+    def _to_sample(self, pair: tuple[cf.SampleFrame, cf.SampleAuxFrame], skipped: int) -> Sample:
+        s, aux = pair
         step = self._tracker.update(s.counter)
         self._seq += 1 + step.missed
         flags = SampleFlag(int(s.status))

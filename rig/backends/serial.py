@@ -10,9 +10,10 @@ from dataclasses import dataclass
 
 import serial
 
-from control.backend import BackendBase, Sample, SampleFlag
+from control.backend import Sample, SampleFlag
 from control.clock import Clock
-from control.errors import BackendError, PortError, SensorTimeout
+from control.errors import BackendError, PortError
+from rig.backends.bridge import BridgeBackend
 from rig.options import option
 from rig.protocol import serial_frames as sf
 
@@ -28,7 +29,7 @@ class SerialOptions:
     timeout_ms: float = option(20.0, "how long a read waits for a sample before a sensor timeout [ms]")
 
 
-class SerialBackend(BackendBase):
+class SerialBackend(BridgeBackend):
     """Host side of the serial protocol.
 
     ``open()`` opens the port exclusively (two processes must never drive one amplifier), says HELLO and
@@ -54,7 +55,6 @@ class SerialBackend(BackendBase):
         self.info: sf.HelloReplyPayload | None = None
         self.fault = 0
         self.missed = 0
-        self._armed = False
 
     # ------------------------------------------------------------------ lifecycle
     def open(self) -> None:
@@ -113,41 +113,18 @@ class SerialBackend(BackendBase):
         """Keep the bridge's watchdog alive without changing the current."""
         self._send(sf.heartbeat_frame(self._next_seq()))
 
-    def read(self) -> Sample:
-        sample = self._read_newest()
-        if not self._armed:
-            # A bridge whose watchdog tripped while the host was starting up reports it in its first
-            # samples; one command re-arms it (in lockstep nothing trips and no extra command is sent).
-            self._armed = True
-            for _ in range(5):
-                if not sample.flags & SampleFlag.WATCHDOG_TRIPPED:
-                    break
-                self.command(0.0)
-                sample = self._read_newest()
-        return sample
+    @property
+    def where(self) -> str:
+        return f"serial port {self.options.port!r}"
 
-    def _read_newest(self) -> Sample:
-        deadline = time.perf_counter() + self.options.timeout_ms * 1e-3
-        newest = None
-        skipped = 0
-        while True:
-            remaining = deadline - time.perf_counter()
-            # once a sample is in hand, only drain what is already there
-            frames = self._receive(0.0 if newest is not None else max(remaining, 0.0))
-            for frame in frames:
-                if frame.type == sf.FrameType.SAMPLE:
-                    if newest is not None:
-                        skipped += 1
-                    newest = frame
-                elif frame.type == sf.FrameType.FAULT:
-                    self.fault = int(frame.payload.fault)
-                elif frame.type == sf.FrameType.STATUS:
-                    self.fault = int(frame.payload.fault)
-            if newest is not None and not frames:
-                return self._to_sample(newest, skipped)
-            if newest is None and time.perf_counter() >= deadline:
-                raise SensorTimeout(f"serial port {self.options.port!r}: no sample for "
-                                    f"{self.options.timeout_ms:g} ms")
+    def _receive_samples(self, timeout_s: float) -> list[sf.Frame]:
+        samples = []
+        for frame in self._receive(timeout_s):
+            if frame.type == sf.FrameType.SAMPLE:
+                samples.append(frame)
+            elif frame.type in (sf.FrameType.FAULT, sf.FrameType.STATUS):
+                self.fault = int(frame.payload.fault)
+        return samples
 
     @property
     def decoder(self) -> sf.FrameDecoder:
