@@ -1,0 +1,204 @@
+"""Is a candidate model's held-out error significantly lower than the current model's? A paired test
+over segments of the held-out tests, which needs no sensor floor.
+
+Both models are simulated on the same held-out tests; each test's residual is cut into blocks of
+about ``block_s`` seconds and the per-block mean squared errors of the two models are paired. The test
+works on the log ratio of each pair, so its decision does not depend on the unit or the scale of the
+signal, and a few blocks with large errors (the start of a drop) cannot dominate it.
+
+Blocks must be much longer than the residual's correlation time: a wrong model's residual is strongly
+coloured (a missed mechanism leaves a smooth, oscillating error), and blocks shorter than its
+correlation time are not independent, which makes the test see more evidence than there is and raises
+its false-alarm rate. 0.5 s suits residuals that decorrelate within about 50 ms; choose ``block_s``
+several times the lag at which the residual's autocorrelation falls below about 0.1.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.stats import wilcoxon
+
+from models.errors import InputDataError, ParameterError
+
+#: Fewest blocks for which the test is run at all.
+MIN_BLOCKS = 3
+
+
+@dataclass(frozen=True)
+class PairedGain:
+    """The outcome of a paired comparison of two models' held-out errors.
+
+    Attributes
+    ----------
+    relative_gain : float
+        1 - sum(after) / sum(before): the fraction of the held-out mean squared error removed.
+    n_blocks : int
+        Number of paired blocks.
+    statistic : float
+        Wilcoxon signed-rank statistic: the sum of the ranks of the blocks whose error rose (small when
+        the candidate is better); NaN when the test was not run.
+    p_value : float
+        One-sided p-value for "the candidate's error is lower"; 1.0 when the test was not run.
+    significant : bool
+        p_value < alpha and relative_gain >= min_relative_gain.
+    text : str
+        One sentence for a report.
+    """
+
+    relative_gain: float
+    n_blocks: int
+    statistic: float
+    p_value: float
+    significant: bool
+    text: str
+
+    def to_dict(self) -> dict:
+        """The fields as a JSON-ready dict."""
+        return asdict(self)
+
+
+def segment_errors(residuals_by_test: Sequence[np.ndarray], dt_by_test: Sequence[float] | float,
+                   block_s: float = 0.5) -> np.ndarray:
+    """Per-block mean squared errors of held-out residuals.
+
+    Parameters
+    ----------
+    residuals_by_test : sequence of 1-D arrays
+        Residual (model minus measurement) of each held-out test.
+    dt_by_test : sequence of float, or float
+        Sample period of each test [s] (one number for all tests).
+    block_s : float
+        Block length [s]; several times the residual's correlation time (see the module notes).
+
+    Returns
+    -------
+    (n_blocks,) array
+        Mean squared error of each block, test by test and in time order within a test, so two models'
+        residuals on the same tests give paired blocks. A test is cut into blocks of
+        round(block_s / dt) samples and a shorter last block is merged into the one before it; a test
+        shorter than one block is one block.
+
+    Examples
+    --------
+    >>> segment_errors([np.ones(1100), 2 * np.ones(300)], [1e-3, 1e-3], block_s=0.5)
+    array([1., 1., 4.])
+    """
+    if not (math.isfinite(block_s) and block_s > 0):
+        raise ParameterError(f"block_s must be a positive number of seconds, got {block_s!r}")
+    n_tests = len(residuals_by_test)
+    dts = [dt_by_test] * n_tests if np.isscalar(dt_by_test) else list(dt_by_test)
+    if len(dts) != n_tests:
+        raise InputDataError(f"{n_tests} residuals but {len(dts)} sample periods")
+    if n_tests == 0:
+        raise InputDataError("no residuals given: need at least one held-out test")
+    out = []
+    for i, (r, dt) in enumerate(zip(residuals_by_test, dts)):
+        r = np.asarray(r, dtype=float)
+        if r.ndim != 1 or r.size == 0:
+            raise InputDataError(f"test {i}: the residual must be a non-empty 1-D array, got shape {r.shape}")
+        bad = np.flatnonzero(~np.isfinite(r))
+        if bad.size:
+            raise InputDataError(f"test {i}, sample {bad[0]}: residual is not a finite number ({r[bad[0]]})")
+        if not (math.isfinite(dt) and dt > 0):
+            raise InputDataError(f"test {i}: sample period must be positive, got {dt!r}")
+        per_block = max(1, round(block_s / dt))
+        n_blocks = max(1, r.size // per_block)
+        edges = [k * per_block for k in range(n_blocks)] + [r.size]
+        out.extend(float(np.mean(r[a:b] ** 2)) for a, b in zip(edges[:-1], edges[1:]))
+    return np.array(out)
+
+
+def paired_gain(mse_before: np.ndarray, mse_after: np.ndarray, *, alpha: float = 0.01,
+                min_relative_gain: float = 0.05) -> PairedGain:
+    """Decide whether the candidate's per-block errors are significantly lower than the baseline's.
+
+    Parameters
+    ----------
+    mse_before, mse_after : (n_blocks,) arrays
+        Per-block mean squared errors of the current model and the candidate, from
+        :func:`segment_errors` on the same tests and block length.
+    alpha : float
+        Significance level of the one-sided Wilcoxon signed-rank test on log(after / before).
+    min_relative_gain : float
+        Smallest relative gain (1 - sum(after) / sum(before)) worth accepting, however significant.
+
+    Returns
+    -------
+    PairedGain
+
+    Notes
+    -----
+    Fewer than ``MIN_BLOCKS`` blocks are never significant. With n blocks the smallest p-value the test
+    can reach is 2^-n (7 blocks for alpha = 0.01). Blocks where both errors are zero carry no
+    information and are dropped by the test; a single zero is replaced by a number far below the
+    others, so that block counts fully as a win or a loss.
+
+    Examples
+    --------
+    >>> before = np.array([4.0, 2.0, 3.0, 5.0, 1.0, 2.5, 3.5, 4.5])
+    >>> g = paired_gain(before, 0.8 * before)
+    >>> round(g.relative_gain, 3), g.significant
+    (0.2, True)
+    >>> paired_gain(before[:2], 0.8 * before[:2]).significant
+    False
+    """
+    before, after = (_check_mse(name, v) for name, v in (("mse_before", mse_before), ("mse_after", mse_after)))
+    if before.shape != after.shape:
+        raise InputDataError(f"mse_before has {before.size} blocks, mse_after {after.size}: they must be paired")
+    if not 0 < alpha < 1:
+        raise ParameterError(f"alpha must be in (0, 1), got {alpha!r}")
+    n = before.size
+    total_before, total_after = float(before.sum()), float(after.sum())
+    if total_before > 0:
+        gain = 1.0 - total_after / total_before
+    else:
+        gain = 0.0 if total_after == 0 else -math.inf
+
+    def result(statistic, p, why):
+        return PairedGain(relative_gain=gain, n_blocks=n, statistic=statistic, p_value=p,
+                          significant=False, text=why)
+
+    if n < MIN_BLOCKS:
+        return result(math.nan, 1.0, f"Not significant: {n} block{'s' if n != 1 else ''} is too few for a paired "
+                                     f"test (need at least {MIN_BLOCKS}); use longer held-out tests or shorter "
+                                     f"blocks.")
+    if total_before == 0 and total_after == 0:
+        return result(math.nan, 1.0, "Not significant: both models have zero error on every block.")
+    # Zeros would make the log ratio infinite; a floor far below every nonzero error keeps their sign.
+    tiny = 1e-12 * max(total_before, total_after) / n
+    log_ratio = np.log(np.maximum(after, tiny) / np.maximum(before, tiny))
+    if np.count_nonzero(log_ratio) < MIN_BLOCKS:
+        return result(math.nan, 1.0, f"Not significant: fewer than {MIN_BLOCKS} of {n} blocks differ between "
+                                     f"the models.")
+    test = wilcoxon(log_ratio, alternative="less")
+    statistic, p = float(test.statistic), float(test.pvalue)
+    significant = bool(p < alpha and gain >= min_relative_gain)
+    change = (f"held-out error {100 * gain:.1f} % lower" if gain >= 0
+              else f"held-out error {-100 * gain:.1f} % higher")
+    if significant:
+        verdict = f"significant (p = {p:.2g} < {alpha:g})"
+    elif p >= alpha:
+        verdict = f"not significant (p = {p:.2g} >= {alpha:g}"
+        verdict += f"; {n} blocks cannot reach p below {2.0 ** -n:.2g})" if 2.0 ** -n >= alpha else ")"
+    else:
+        verdict = (f"not accepted: p = {p:.2g} but the gain is below the required "
+                   f"{100 * min_relative_gain:.0f} %")
+    return PairedGain(relative_gain=gain, n_blocks=n, statistic=statistic, p_value=p, significant=significant,
+                      text=f"{change[0].upper()}{change[1:]} over {n} paired blocks: {verdict}.")
+
+
+def _check_mse(name: str, values) -> np.ndarray:
+    v = np.asarray(values, dtype=float)
+    if v.ndim != 1:
+        raise InputDataError(f"{name} must be a 1-D array of per-block errors, got shape {v.shape}")
+    bad = np.flatnonzero(~np.isfinite(v))
+    if bad.size:
+        raise InputDataError(f"{name}, block {bad[0]}: not a finite number ({v[bad[0]]})")
+    neg = np.flatnonzero(v < 0)
+    if neg.size:
+        raise InputDataError(f"{name}, block {neg[0]}: a mean squared error cannot be negative ({v[neg[0]]})")
+    return v
