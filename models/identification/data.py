@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.errors import InputDataError
+from models.time_grid import TimeGrid
 
 
 def _check_column(test: str, name: str, values: np.ndarray, n: int) -> np.ndarray:
@@ -23,25 +24,11 @@ def _check_column(test: str, name: str, values: np.ndarray, n: int) -> np.ndarra
     return values
 
 
-def _check_time(test: str, t: np.ndarray) -> float:
+def _grid(test: str, t: np.ndarray) -> TimeGrid:
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 10:
         raise InputDataError(f"{test}: column 't' needs at least 10 rows, has {t.size}")
-    bad = np.flatnonzero(~np.isfinite(t))
-    if bad.size:
-        raise InputDataError(f"{test}: column 't', row {bad[0] + 1}: not a finite number")
-    d = np.diff(t)
-    nonmono = np.flatnonzero(d <= 0)
-    if nonmono.size:
-        k = nonmono[0]
-        raise InputDataError(f"{test}: column 't', row {k + 2}: time {float(t[k + 1])!r} does not increase "
-                             f"(previous {float(t[k])!r})")
-    dt = float(np.median(d))
-    if np.max(np.abs(d - dt)) > 0.01 * dt + 1e-12:
-        k = int(np.argmax(np.abs(d - dt)))
-        raise InputDataError(f"{test}: column 't', row {k + 2}: step {d[k]:.6g} s, expected a uniform {dt:.6g} s "
-                             f"(resample the data first)")
-    return dt
+    return TimeGrid.from_times(t, test)
 
 
 @dataclass(frozen=True)
@@ -62,7 +49,7 @@ class SystemTest:
 
     def __post_init__(self):
         n = np.asarray(self.t_s).size
-        dt = _check_time(self.name, self.t_s)
+        grid = _grid(self.name, self.t_s)
         object.__setattr__(self, "t_s", np.asarray(self.t_s, dtype=float))
         object.__setattr__(self, "theta_rad", _check_column(self.name, "theta", self.theta_rad, n))
         object.__setattr__(self, "current_a", _check_column(self.name, "current", self.current_a, n))
@@ -72,11 +59,17 @@ class SystemTest:
             k = int(np.flatnonzero(np.abs(self.theta_rad) > math.pi)[0])
             raise InputDataError(f"{self.name}: column 'theta', row {k + 1}: {self.theta_rad[k]:.4g} rad is beyond "
                                  f"pi; is the column in degrees? (map it with theta=NAME:deg)")
-        object.__setattr__(self, "_dt", dt)
+        object.__setattr__(self, "_grid", grid)
+
+    @property
+    def grid(self) -> TimeGrid:
+        """The uniform grid the test is simulated on (missed samples and rounded stamps handled there)."""
+        return self._grid
 
     @property
     def dt_s(self) -> float:
-        return self._dt
+        """The simulation grid's step."""
+        return self._grid.dt_s
 
     @property
     def n(self) -> int:
@@ -106,10 +99,11 @@ class ElementTest:
     force: np.ndarray
     current_a: np.ndarray
     v: np.ndarray | None = None
+    meta: dict = field(default_factory=dict)
 
     def __post_init__(self):
         n = np.asarray(self.t_s).size
-        _check_time(self.name, self.t_s)
+        object.__setattr__(self, "_grid", _grid(self.name, self.t_s))
         object.__setattr__(self, "t_s", np.asarray(self.t_s, dtype=float))
         object.__setattr__(self, "x", _check_column(self.name, "x", self.x, n))
         object.__setattr__(self, "force", _check_column(self.name, "force", self.force, n))
@@ -118,8 +112,14 @@ class ElementTest:
             object.__setattr__(self, "v", _check_column(self.name, "v", self.v, n))
 
     @property
+    def grid(self) -> TimeGrid:
+        """The uniform grid the test is simulated on."""
+        return self._grid
+
+    @property
     def dt_s(self) -> float:
-        return float(np.median(np.diff(self.t_s)))
+        """The simulation grid's step."""
+        return self._grid.dt_s
 
     @property
     def velocity(self) -> np.ndarray:

@@ -4,11 +4,12 @@ simulated with it (all tests, and all finite-difference perturbations, in one ba
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from models.identification.data import SystemTest
+from models.time_grid import TimeGrid
 from models.plant import SASPlant
 from models.simulation import simulate_batch
 
@@ -40,17 +41,32 @@ class SystemModel:
         return out
 
 
+@dataclass(frozen=True)
+class Drive:
+    """The inputs of a rig test without a measured angle: what ``rig simulate`` predicts from."""
+
+    name: str
+    t_s: np.ndarray
+    current_a: np.ndarray
+    torque_in_nm: np.ndarray | None = None
+    omega0_rad_s: float = 0.0
+    grid: TimeGrid = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "grid", TimeGrid.from_times(self.t_s, self.name))
+
+
 def _current_input(test: SystemTest, delay_s: float, substeps: int):
-    """The held current, delayed, as a function of time evaluated at every RK4 stage.
+    """The held current on the test's grid, delayed, as a function of time evaluated at every RK4 stage.
 
     Each step of the held signal becomes a ramp one stage interval wide, so the simulated output changes
     smoothly with the delay (a plain floor() would make it piecewise constant in the delay, with a zero
     finite-difference gradient almost everywhere).
     """
-    cur = test.current_a
+    cur = test.grid.hold(test.current_a)
     if delay_s <= 0:
         return cur
-    dt = test.dt_s
+    dt = test.grid.dt_s
     w = dt / (2 * substeps)
     edges = np.arange(cur.size) * dt
     x = np.column_stack([edges - w / 2, edges + w / 2]).ravel()
@@ -63,19 +79,20 @@ def _current_input(test: SystemTest, delay_s: float, substeps: int):
 
 
 def _torque_input(test: SystemTest):
-    return 0.0 if test.torque_in_nm is None else test.torque_in_nm
+    return 0.0 if test.torque_in_nm is None else test.grid.interp(test.torque_in_nm)
 
 
 def simulate_rows(rows: list[tuple[SystemModel, SystemTest, float]], substeps: int,
                   torque_interp: str = "linear") -> list[np.ndarray]:
-    """Simulated angle of each (model, test, initial angle) row, as the sensor would read it.
+    """Simulated angle of each (model, test, initial angle) row at the test's samples, as the sensor reads it.
 
-    Rows are batched by test length and input form; a diverged row comes back as NaN.
+    Each test is simulated on its own uniform grid (the logged command held through missed samples) and
+    read back at its samples. Rows are batched by grid and input form; a diverged row comes back as NaN.
     """
     out: list[np.ndarray | None] = [None] * len(rows)
     groups: dict[tuple, list[int]] = {}
     for k, (model, test, _) in enumerate(rows):
-        key = (test.n, test.dt_s, model.actuator_delay_s > 0, test.torque_in_nm is not None)
+        key = (test.grid.n, test.grid.dt_s, model.actuator_delay_s > 0, test.torque_in_nm is not None)
         groups.setdefault(key, []).append(k)
     for (n, dt, delayed, _), idx in groups.items():
         params = np.stack([rows[k][0].plant.kernel_vector() for k in idx])
@@ -94,7 +111,7 @@ def simulate_rows(rows: list[tuple[SystemModel, SystemTest, float]], substeps: i
             if d > 0 and np.all(np.isfinite(th)):
                 t = np.arange(n) * dt
                 th = np.interp(t - d, t, th, left=th[0])
-            out[k] = th
+            out[k] = rows[k][1].grid.sample(th)
     return out  # type: ignore[return-value]
 
 
