@@ -120,11 +120,15 @@ def _read_stream(path: Path) -> RunLog:
             topic = channels[record.channel_id].topic if record.channel_id in channels else "?"
             counts[topic] = counts.get(topic, 0) + 1
             if topic == lf.STATE_TOPIC:
-                msg = json.loads(record.data)
+                msg = _json_message(path, topic, counts[topic], record.data)
                 for name in rows:
-                    rows[name].append(msg.get(name))
+                    v = msg.get(name)
+                    if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                        raise InputDataError(f"{str(path)!r}: {topic} message {counts[topic]}: field {name!r} is "
+                                             f"{v!r}, not a number; not a sas-rig run log")
+                    rows[name].append(v)
             elif topic == lf.EVENT_TOPIC:
-                events.append(json.loads(record.data))
+                events.append(_json_message(path, topic, counts[topic], record.data))
         elif isinstance(record, Footer):
             footer_seen = True
     metadata.pop("events", None)  # the complete list is only there when the file is complete
@@ -135,3 +139,14 @@ def _read_stream(path: Path) -> RunLog:
         state[name] = state[name].astype(np.int64) if state[name].size else state[name].astype(np.int64)
     return RunLog(path, metadata, state, events, counts, truncated=not footer_seen or problem is not None,
                   problem=problem, schemas=schemas)
+
+
+def _json_message(path: Path, topic: str, number: int, data: bytes) -> dict:
+    try:
+        msg = json.loads(data)
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise InputDataError(f"{str(path)!r}: {topic} message {number} is not JSON; not a sas-rig run log") from None
+    if not isinstance(msg, dict):
+        raise InputDataError(f"{str(path)!r}: {topic} message {number} is a JSON {type(msg).__name__}, not an "
+                             f"object; not a sas-rig run log")
+    return msg

@@ -1,0 +1,206 @@
+"""One file, one measured test: the level (rig or bench) told by its columns, SI units, nothing assumed.
+
+System level (the rig): ``t`` [s], ``theta`` [rad], ``current`` [A] (commanded), optional ``torque_in``
+[N m] and ``omega`` [rad/s] (the first sample is taken at rest otherwise). Element level (a damper on a
+bench): ``t``, ``force`` [N], ``x`` [m] and/or ``v`` [m/s], ``current``. Other names and units map with
+``--columns``; a file without a time column takes ``--rate``; a file without a current column takes
+``--current-a`` (a missing current is never taken as 0 A). The project's MCAP run logs and the UTFSM bench
+files (``<amp>mm<freq>Hz<current>A.txt``) are read in their own formats.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from models.errors import InputDataError
+from models.identification.data import ElementTest, SystemTest
+from rig.importing.columns import check_magnitude
+from rig.importing.tables import Table, read_table
+
+LEVELS = ("system", "element")
+_UTFSM = re.compile(r"(\d+(?:x\d+)?)mm(\d+(?:x\d+)?)Hz(\d+(?:x\d+)?)A\.txt$")
+
+
+@dataclass(frozen=True)
+class ImportOptions:
+    """How to read measured files: column map, level, and what the files do not say themselves."""
+
+    columns: dict[str, tuple[str, float]] = field(default_factory=dict)
+    level: str = "auto"
+    rate_hz: float | None = None
+    current_a: float | None = None
+
+    def __post_init__(self):
+        if self.level not in ("auto", *LEVELS):
+            raise InputDataError(f"level {self.level!r}: expected auto, system or element")
+        if self.rate_hz is not None and not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise InputDataError(f"--rate {self.rate_hz!r}: expected a positive sample rate in Hz")
+        if self.current_a is not None and not (np.isfinite(self.current_a) and 0 <= self.current_a <= 10):
+            raise InputDataError(f"--current-a {self.current_a!r}: expected a current in [0, 10] A")
+
+
+def is_utfsm(path: Path) -> bool:
+    return Path(path).suffix == ".txt" and _UTFSM.search(Path(path).name) is not None
+
+
+def load_tests(paths, options: ImportOptions = ImportOptions()) -> list[SystemTest] | list[ElementTest]:
+    """Load every file as a test; all must be of one level."""
+    tests = [load_test(p, options) for p in paths]
+    first = level_of(tests[0]) if tests else None
+    for p, t in zip(paths, tests):
+        if level_of(t) != first:
+            raise InputDataError(f"{p}: a {level_of(t)}-level test among {first}-level ones ({paths[0]}); "
+                                 f"fit one level at a time")
+    return tests
+
+
+def level_of(test) -> str:
+    return "system" if isinstance(test, SystemTest) else "element"
+
+
+def load_test(path, options: ImportOptions = ImportOptions()) -> SystemTest | ElementTest:
+    """One test from an MCAP run log, a UTFSM bench file, a text table or a .mat file."""
+    path = Path(path)
+    if path.suffix.lower() == ".mcap":
+        if options.level == "element":
+            raise InputDataError(f"{path}: a run log holds rig (system-level) tests, not bench tests")
+        _refuse_extras(path, options, "a run log has its own time, current and column names")
+        from rig.importing.run_logs import load_run_log
+
+        return load_run_log(path)
+    if is_utfsm(path) and options.level != "system":
+        return _load_utfsm(path, options)
+    table = read_table(path)
+    cols = _Columns(table, options)
+    level = options.level if options.level != "auto" else cols.level()
+    return _system(cols) if level == "system" else _element(cols)
+
+
+def _refuse_extras(path, options: ImportOptions, why: str) -> None:
+    given = [flag for flag, v in (("--columns", options.columns), ("--rate", options.rate_hz),
+                                  ("--current-a", options.current_a)) if v]
+    if given:
+        raise InputDataError(f"{path}: {given[0]} does not apply ({why})")
+
+
+class _Columns:
+    """The table's columns under their signal names, in SI units, with the file named in every error."""
+
+    def __init__(self, table: Table, options: ImportOptions):
+        self.table, self.options, self.path = table, options, table.path
+        for signal, (source, _) in options.columns.items():
+            if source not in table.columns:
+                raise InputDataError(f"{self.path}: --columns {signal}={source}: no column {source!r}; columns are "
+                                     f"{', '.join(table.columns)}")
+
+    def source(self, signal: str) -> str:
+        return self.options.columns.get(signal, (signal, 1.0))[0]
+
+    def has(self, signal: str) -> bool:
+        return self.source(signal) in self.table.columns
+
+    def get(self, signal: str) -> np.ndarray | None:
+        if not self.has(signal):
+            return None
+        source, scale = self.options.columns.get(signal, (signal, 1.0))
+        values = self.table.columns[source] * scale
+        check_magnitude(self.path, signal, values, source)
+        return values
+
+    def require(self, signal: str, needed_for: str) -> np.ndarray:
+        v = self.get(signal)
+        if v is None:
+            header = "" if self.table.has_header else " (the file has no header: columns are numbered from 1)"
+            raise InputDataError(f"{self.path}: no column {self.source(signal)!r} ({signal}, needed for "
+                                 f"{needed_for}); columns are {', '.join(self.table.columns)}{header}; map one with "
+                                 f"--columns {signal}=COLUMN[:UNIT]")
+        return v
+
+    def level(self) -> str:
+        if self.has("theta"):
+            return "system"
+        if self.has("force") and (self.has("x") or self.has("v")):
+            return "element"
+        header = "" if self.table.has_header else " (no header: columns are numbered from 1)"
+        raise InputDataError(f"{self.path}: cannot tell the level from the columns {', '.join(self.table.columns)}"
+                             f"{header}: a rig test has t, theta, current; a bench test has t, x and/or v, force, "
+                             f"current; map names with --columns or give --level")
+
+    def time(self) -> np.ndarray:
+        rate = self.options.rate_hz
+        if self.has("t"):
+            if rate is not None:
+                raise InputDataError(f"{self.path}: has a time column {self.source('t')!r}; --rate is for files "
+                                     f"without one")
+            t = self.get("t")
+            return t - t[0]
+        if rate is None:
+            raise InputDataError(f"{self.path}: no time column {self.source('t')!r} (columns are "
+                                 f"{', '.join(self.table.columns)}); map one with --columns t=COLUMN[:ms] or give "
+                                 f"the sample rate with --rate HZ")
+        return np.arange(self.table.n_rows) / rate
+
+    def current(self, n: int) -> np.ndarray:
+        given = self.options.current_a
+        if self.has("current"):
+            if given is not None:
+                raise InputDataError(f"{self.path}: has a current column {self.source('current')!r}; --current-a "
+                                     f"is for files without one")
+            return self.get("current")
+        if given is None:
+            raise InputDataError(f"{self.path}: no current column {self.source('current')!r} (columns are "
+                                 f"{', '.join(self.table.columns)}); map it with --columns current=COLUMN[:mA], or "
+                                 f"say what it was with --current-a A (it is never assumed to be 0 A)")
+        return np.full(n, float(given))
+
+    def same_length(self, arrays: dict[str, np.ndarray | None]) -> None:
+        sizes = {k: v.size for k, v in arrays.items() if v is not None}
+        if len(set(sizes.values())) > 1:
+            raise InputDataError(f"{self.path}: columns of different lengths: "
+                                 f"{', '.join(f'{self.source(k)} {n}' for k, n in sizes.items())}")
+
+
+def _system(c: _Columns) -> SystemTest:
+    theta = c.require("theta", "a rig test")
+    t = c.time()
+    omega = c.get("omega")
+    torque = c.get("torque_in")
+    current = c.current(theta.size)
+    c.same_length({"t": t, "theta": theta, "current": current, "omega": omega, "torque_in": torque})
+    return SystemTest(c.path.name, t, theta, current, torque_in_nm=torque,
+                      omega0_rad_s=float(omega[0]) if omega is not None else 0.0,
+                      meta={"source": str(c.path), "notes": []})
+
+
+def _element(c: _Columns) -> ElementTest:
+    force = c.require("force", "a bench test")
+    x, v = c.get("x"), c.get("v")
+    if x is None and v is None:
+        c.require("x", "a bench test (or give v)")
+    t = c.time()
+    current = c.current(force.size)
+    c.same_length({"t": t, "force": force, "x": x, "v": v, "current": current})
+    notes = []
+    if v is None:
+        notes.append("v differentiated from x (central differences)")
+    if x is None:
+        x = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+        notes.append("x integrated from v (trapezoid, starting at 0)")
+    return ElementTest(c.path.stem, t, x, force, current, v=v, meta={"source": str(c.path), "notes": notes})
+
+
+def _load_utfsm(path: Path, options: ImportOptions) -> ElementTest:
+    """The UTFSM bench format: no header, t [s], x [mm], dx [mm/s], F [N]; the current is in the name."""
+    _refuse_extras(path, options, "a UTFSM file's columns and current are fixed by its format and name")
+    table = read_table(path)
+    if table.has_header or len(table.columns) != 4:
+        raise InputDataError(f"{path}: a UTFSM bench file has 4 unnamed columns (t, x, dx, F); found "
+                             f"{len(table.columns)}{' and a header' if table.has_header else ''}")
+    t, x, dx, f = (table.columns[str(k)] for k in range(1, 5))
+    current = float(_UTFSM.search(path.name).group(3).replace("x", "."))
+    return ElementTest(path.stem, t, x * 1e-3, f, np.full(t.size, current), v=dx * 1e-3,
+                       meta={"source": str(path), "notes": [], "current_from": "file name"})
