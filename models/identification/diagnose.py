@@ -91,7 +91,7 @@ def residual_evidence(fit: SystemFit, tests: list[SystemTest]) -> dict:
         regs["current"].append(t.current_a)
         regs["current_x_velocity"].append(t.current_a * v)
         regs["current_rate"].append(di)
-        lag = max(1, int(round(0.02 / t.dt_s)))
+        lag = max(1, int(round(0.02 / float(np.median(np.diff(t.t_s))))))
         ac = float(np.corrcoef(r[:-lag], r[lag:])[0, 1]) if np.std(r) > 0 else 0.0
         out["per_test"][t.name] = {"rmse_rad": float(np.sqrt(np.mean(r**2))),
                                    "switching": t.switches_while_moving, "autocorrelation_20ms": ac}

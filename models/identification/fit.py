@@ -32,8 +32,25 @@ DEFAULT_FREE = {
     LuGreDamper: ("k1_nm_per_rad", "damper.sigma0", "damper.f_coulomb", "damper.c1", "damper.c2", "damper.alpha2"),
 }
 
+#: Coefficients of the current, which tests at 0 A cannot pin.
+CURRENT_COEFFICIENTS = ("damper.c2", "damper.alpha2", "damper.k_wb")
+#: With an input torque the inertia and the loop's gamma are identifiable too (drops pin neither).
+FORCED_EXTRA_FREE = {BoucWenDamper: ("J_kgm2", "damper.gamma")}
+
+
+def default_free(damper_type: type, tests: Sequence[SystemTest]) -> tuple[str, ...]:
+    """The usual free set for ``damper_type``, plus what an input torque makes identifiable."""
+    free = DEFAULT_FREE[damper_type]
+    if not any(np.any(t.current_a != 0) for t in tests):  # no current: its coefficients cannot be seen
+        free = tuple(n for n in free if n not in CURRENT_COEFFICIENTS)
+    if any(t.torque_in_nm is not None for t in tests):
+        free = free + tuple(n for n in FORCED_EXTRA_FREE.get(damper_type, ()) if n not in free)
+    return free
+
+
 #: name -> (transform, lower, upper) in natural units; "log" parameters must stay positive.
 BOUNDS = {
+    "J_kgm2": ("log", 1e-6, 1e6),
     "k1_nm_per_rad": ("log", 1.0, 1e6),
     "damper.c1": ("log", 1e-4, 1e3), "damper.c2": ("log", 1e-4, 1e3),
     "damper.alpha1": ("log", 1e-4, 1e3), "damper.alpha2": ("log", 1e-4, 1e3),
@@ -100,6 +117,7 @@ class FitReport:
     identifiable: dict[str, float]
     nfev: int
     success: bool
+    unidentified: dict[str, str]
 
 
 class SystemFit:
@@ -225,8 +243,10 @@ class SystemFit:
         n_p = len(self.free)
         dof = max(res.fun.size - res.x.size, 1)
         sigma2 = float(np.sum(res.fun**2) / dof)
+        jac = np.asarray(res.jac, dtype=float)
+        self.unidentified_ = _unidentified(jac, self.free)
         try:
-            cov_z = np.linalg.pinv(res.jac.T @ res.jac) * sigma2
+            cov_z = np.linalg.pinv(jac.T @ jac) * sigma2
         except np.linalg.LinAlgError:
             cov_z = np.full((res.x.size, res.x.size), np.nan)
         # natural units: d p / d z is p for log parameters, the scale for linear ones
@@ -234,6 +254,9 @@ class SystemFit:
                           for n, z in zip(self.free, res.x[:n_p])])
         cov = cov_z[:n_p, :n_p] * np.outer(scale, scale)
         sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+        for j, name in enumerate(self.free):
+            if name in self.unidentified_:
+                sd[j] = np.nan  # a pseudo-inverse reports 0 for a direction the data do not see
         self.stderr_ = dict(zip(self.free, sd))
         with np.errstate(invalid="ignore", divide="ignore"):
             self.corr_ = cov / np.outer(sd, sd)
@@ -272,14 +295,41 @@ class SystemFit:
             params={n: self.model_.get(n) for n in names}, stderr={n: float(v) for n, v in self.stderr_.items()},
             largest_correlations=corr[:5], rmse_train_rad=self.rmse_train_, rmse_per_test_rad=per_test,
             theta0_rad={t.name: float(a) for t, a in zip(self.tests_, self.theta0_)},
-            identifiable=identifiable_combinations(self.model_), nfev=self.nfev_, success=self.success_)
+            identifiable=identifiable_combinations(self.model_), nfev=self.nfev_, success=self.success_,
+            unidentified=dict(self.unidentified_))
+
+
+#: A direction of the (column-normalised) Jacobian this much weaker than the strongest is not seen by the data.
+UNIDENTIFIED_RATIO = 1e-7
+
+
+def _unidentified(jac: np.ndarray, names: Sequence[str]) -> dict[str, str]:
+    """Fitted parameters the data cannot pin, each with the reason, from the Jacobian's null directions."""
+    n_p = len(names)
+    if n_p == 0 or not np.all(np.isfinite(jac)):
+        return {}
+    norms = np.linalg.norm(jac, axis=0)
+    top = float(norms.max()) if norms.size else 0.0
+    out = {}
+    for j in range(n_p):
+        if norms[j] <= UNIDENTIFIED_RATIO * top:
+            out[names[j]] = "changing it does not change the simulated output of these tests"
+    cols = np.where(norms > 0, norms, 1.0)
+    _, sv, vt = np.linalg.svd(jac / cols, full_matrices=False)
+    for k in np.flatnonzero(sv < UNIDENTIFIED_RATIO ** 0.5 * sv.max()):
+        members = [j for j in range(n_p) if abs(vt[k, j]) > 0.2 and names[j] not in out]
+        for j in members:
+            others = [names[m] for m in members if m != j]
+            out[names[j]] = (f"trades off exactly with {', '.join(others)}: only a combination is identified"
+                             if others else "only its combination with the initial angles is identified")
+    return out
 
 
 def estimate_theta0(model: SystemModel, test: SystemTest, head_s: float = 0.2, substeps: int = 2) -> float:
     """The initial angle that best explains the first ``head_s`` of ``test`` with ``model`` frozen."""
     from dataclasses import replace as dc_replace
 
-    n = max(10, min(test.n, int(round(head_s / test.dt_s)) + 1))
+    n = max(10, min(test.n, int(np.searchsorted(test.t_s, test.t_s[0] + head_s, side="right"))))
     head = dc_replace(test, t_s=test.t_s[:n], theta_rad=test.theta_rad[:n], current_a=test.current_a[:n],
                       torque_in_nm=None if test.torque_in_nm is None else test.torque_in_nm[:n])
 

@@ -13,64 +13,60 @@ HELP = "find what the plant model misses in measured rig tests, name the mechani
 EXAMPLES = """examples:
   rig run --schedule ident --name ident                    # the standard identification experiment (sim)
   rig diagnose logs/*_ident-*.mcap --report report/        # held-out tests chosen as the experiment says
-  rig diagnose train/*.csv --held-out test/*.csv --json
+  rig diagnose train/*.csv --held-out test/*.csv --json -o extended.json
+  rig diagnose ../shared/data/mr-damper-utfsm/*.txt --model bouc-wen      # bench files: element level
 """
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("files", nargs="+", type=Path, help="tests (MCAP run logs, CSV or .mat), one file each")
-    p.add_argument("--held-out", nargs="*", type=Path, default=None,
-                   help="tests to judge candidates on (default: the standard experiment's held-out tests by "
-                        "name, else the last file)")
-    p.add_argument("--params", default="bouc-wen", help="the nominal plant: a preset or a parameter file")
-    p.add_argument("--columns", default=None, help="column names and units, e.g. theta=angle_deg:deg")
-    p.add_argument("--noise-deg", type=float, default=None, help="sensor noise for the floor (default 0.02)")
-    p.add_argument("--encoder-counts", type=int, default=4096, help="encoder counts per revolution (default 4096)")
-    p.add_argument("--report", type=Path, default=None, help="write residual plots and a markdown summary here")
-    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    from rig.commands.measured_args import add_data_arguments
+
+    add_data_arguments(p)
+    p.add_argument("--params", default=None,
+                   help="system level: the nominal plant, a preset or a parameter file (default: the bouc-wen "
+                        "preset, or --model's)")
     p.add_argument("--model", choices=("bouc-wen", "dahl", "lugre", "bingham"), default="bouc-wen",
-                   help="element level (bench files): the damper model to diagnose (default bouc-wen)")
+                   help="the damper model to diagnose (default bouc-wen)")
+    p.add_argument("--report", type=Path, default=None, help="write residual plots and a markdown summary here")
+    p.add_argument("-o", "--output", type=Path, default=None,
+                   help="write the extended model as a parameter file (for rig simulate, rig run --plant, "
+                        "the compensator)")
 
 
-def _split(args, tests):
+def _progress_printer(args):
+    from rig.progress import ProgressLine
+
+    line = ProgressLine(not args.json)
+    return line.say, line.clear
+
+
+def _require_held(split) -> None:
     from control.errors import ConfigError
 
-    if args.held_out is not None:
-        from rig.data_import import load_system_test, parse_column_map
-
-        return tests, [load_system_test(f, parse_column_map(args.columns)) for f in args.held_out]
-    from models.experiments.ident import standard_experiment
-
-    held_names = {s.name for s in standard_experiment() if s.held_out}
-    held = [t for t in tests if any(n in t.name for n in held_names)]
-    train = [t for t in tests if t not in held]
-    if not held or not train:
-        if len(tests) < 2:
-            raise ConfigError("diagnose needs at least two tests (one to fit, one to judge on)")
-        train, held = tests[:-1], tests[-1:]
-    return train, held
+    if not split.held:
+        raise ConfigError(f"diagnose judges candidates on held-out tests and has none: {split.policy}")
 
 
-def run_element(args) -> int:
+def run_element(args, split) -> int:
     from models.identification.element_fit import diagnose_element
-    from rig.commands.fit_element import load_element_split
+    from rig.params_file import write_params
 
-    _, _, train, held = load_element_split(args)
-
-    def progress(msg):
-        if not args.json:
-            print(f"\r{msg:70s}", end="", file=sys.stderr, flush=True)
-
+    _require_held(split)
+    train, held = split.train, split.held
+    progress, clear = _progress_printer(args)
     d = diagnose_element(args.model, train, held, progress=progress)
-    if not args.json:
-        print("\r" + " " * 72 + "\r", end="", file=sys.stderr)
+    clear()
     out = {"level": "element", "model": args.model, "baseline": d.baseline, "findings": d.findings,
-           "extended": d.extended, "candidates": d.candidates, "untestable": [],
-           "train": [t.name for t in train], "held_out": [t.name for t in held]}
+           "extended": d.extended, "candidates": d.candidates, "untestable": getattr(d, "untestable", []),
+           "split": split.to_dict(), "train": [t.name for t in train], "held_out": [t.name for t in held]}
     if args.report:
         from rig.reports.element_diagnosis import write_element_report
 
         out["report"] = str(write_element_report(args.report, args.model, d, train, held))
+    if args.output:
+        write_params(args.output, level="element", model=args.model, payload={"damper": d.extended["params"]},
+                     report=out)
+        out["output"] = str(args.output)
     if args.json:
         print(json.dumps(out, default=float))
         return 0
@@ -82,45 +78,58 @@ def run_element(args) -> int:
     if not d.findings:
         print("  nothing found: no candidate lowers the held-out error significantly")
     print(f"  extended model: held-out NRMSE {d.extended['nrmse_held_out_rms']:.4f}")
-    if "report" in out:
-        print(f"  report: {out['report']}")
+    for u in out["untestable"]:
+        print(f"  cannot test {u}")
+    for k in ("report", "output"):
+        if k in out:
+            print(f"  {k}: {out[k]}")
     return 0
 
 
 def run(args: argparse.Namespace) -> int:
-    from rig.commands.fit import is_element
+    from rig.commands.measured_args import load_split
 
-    if is_element(args.files):
-        return run_element(args)
-    return run_system(args)
+    level, split = load_split(args)
+    if not args.json:
+        print(split.describe(), file=sys.stderr)
+    if level == "element":
+        return run_element(args, split)
+    return run_system(args, split)
 
 
-def run_system(args: argparse.Namespace) -> int:
+def run_system(args: argparse.Namespace, split) -> int:
+    from control.errors import ConfigError
     from models.identification.diagnose import diagnose
     from models.identification.model import SystemModel
-    from rig.commands.fit import sensor_floor
-    from rig.data_import import load_system_test, parse_column_map
+    from rig.commands.measured_args import system_floor
+    from rig.params_file import write_params
     from rig.plants import load_plant
 
-    mapping = parse_column_map(args.columns)
-    tests = [load_system_test(f, mapping) for f in args.files]
-    train, held = _split(args, tests)
-    floor = sensor_floor(args, tests)
-
-    def progress(msg):
-        if not args.json:
-            print(f"\r{msg:60s}", end="", file=sys.stderr, flush=True)
-
-    d = diagnose(train, held, SystemModel(load_plant(args.params)), floor, progress=progress)
-    if not args.json:
-        print("\r" + " " * 62 + "\r", end="", file=sys.stderr)
+    if args.model == "bingham":
+        raise ConfigError("the Bingham model has no plant form; diagnose bench data with it (element level)")
+    _require_held(split)
+    train, held = split.train, split.held
+    floor = system_floor(args, train + held)
+    progress, clear = _progress_printer(args)
+    nominal = SystemModel(load_plant(args.params or args.model))
+    d = diagnose(train, held, nominal, floor.floor, progress=progress)
+    clear()
     out = d.to_dict()
+    out["sensor_floor"] = floor.to_dict()
+    out["split"] = split.to_dict()
     out["train"] = [t.name for t in train]
     out["held_out"] = [t.name for t in held]
+    out["time_grids"] = {t.name: t.grid.describe() for t in train + held}
     if args.report:
         from rig.reports.diagnosis import write_report
 
         out["report"] = str(write_report(args.report, d, train, held))
+    if args.output:
+        m = d.extended_model
+        write_params(args.output, level="system", model=args.model,
+                     payload={"plant": m.plant, "actuator_delay_s": m.actuator_delay_s,
+                              "sensor_delay_s": m.sensor_delay_s}, report=out)
+        out["output"] = str(args.output)
     if args.json:
         print(json.dumps(out, default=float))
     else:
@@ -135,7 +144,7 @@ def render(d: dict) -> str:
         return f"{math.degrees(x):.4f} deg ({x / f:.2f}x floor)"
 
     lines = [f"rig diagnose: {len(d['train'])} training tests, {len(d['held_out'])} held out; "
-             f"sensor floor {math.degrees(f):.4f} deg",
+             f"sensor floor {math.degrees(f):.4f} deg ({d['sensor_floor']['method']})",
              f"  nominal parameters, held-out RMSE {deg(d['nominal']['rmse_held_out'])}",
              f"  baseline refitted,  held-out RMSE {deg(d['baseline']['rmse_held_out'])}"
              "  (parameter drift is not a structural cause)"]
@@ -152,6 +161,7 @@ def render(d: dict) -> str:
         lines.append(f"  cannot test {u}")
     for w in d["warnings"]:
         lines.append(f"  WARNING: {w}")
-    if d.get("report"):
-        lines.append(f"  report: {d['report']}")
+    for k in ("report", "output"):
+        if d.get(k):
+            lines.append(f"  {k}: {d[k]}")
     return "\n".join(lines)

@@ -4,23 +4,29 @@ from __future__ import annotations
 
 import argparse
 import csv
+import sys
 from pathlib import Path
 
 NAME = "simulate"
-HELP = "simulate a parameter file (or preset) for an input CSV: rig (t, torque_in[, current]) or bench (t, x[, v], current)"
+HELP = ("simulate a parameter file (or preset) for an input file: rig (t, torque_in[, current]) -> theta, "
+        "or bench (t, x and/or v, current) -> force")
 EXAMPLES = """examples:
   rig simulate --params fitted.json --input drive.csv -o predicted.csv         # columns t, torque_in -> theta
   rig simulate --params dahl_element.json --input motion.csv -o force.csv      # columns t, x, current -> force
-  rig simulate --params noel-schoukens --input uval_multisine.csv -o y.csv --substeps 20 --interp bandlimited
+  rig simulate --params p.json --input uval_multisine.csv -o y.csv --interp bandlimited
 """
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--params", required=True, help="a parameter file from rig fit, or a plant preset")
-    p.add_argument("--input", required=True, type=Path, help="input CSV")
-    p.add_argument("-o", "--output", required=True, type=Path, help="output CSV")
-    p.add_argument("--columns", default=None, help="column names and units, e.g. torque_in=u:n")
-    p.add_argument("--substeps", type=int, default=None, help="integrator substeps per sample (default: 1 ms)")
+    p.add_argument("--params", required=True, help="a parameter file from rig fit or rig diagnose, or a plant preset")
+    p.add_argument("--input", required=True, type=Path, help="input file (CSV, text table or .mat)")
+    p.add_argument("-o", "--output", required=True, type=Path, help="output CSV (never overwritten)")
+    p.add_argument("--columns", default=None, help="column names and units, e.g. torque_in=u or x=pos:mm")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ", help="sample rate of an input without a time column")
+    p.add_argument("--current-a", type=float, default=None, metavar="A",
+                   help="the coil current of an input without a current column (needed when the model depends on it)")
+    p.add_argument("--substeps", type=int, default=None,
+                   help="integrator substeps per sample (default: the fit's choice, else 1 ms steps)")
     p.add_argument("--interp", choices=("linear", "bandlimited", "hold"), default="linear",
                    help="how the input torque is read between samples (bandlimited for multisines)")
 
@@ -29,47 +35,81 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from control.errors import ConfigError
-    from models.simulation import simulate
-    from rig.data_import import _columns_from_csv, _pick, parse_column_map
+    from models.errors import SimulationError
+    from rig.importing.columns import parse_column_map
+    from rig.importing.measured import ImportOptions, _Columns
+    from rig.importing.tables import read_table
     from rig.params_file import read_params
-    from rig.plants import PRESETS, load_plant
+    from rig.plants import PRESETS
 
-    mapping = parse_column_map(args.columns)
     if args.output.exists():
         raise ConfigError(f"{args.output} exists; not overwriting it")
-    if not args.input.is_file():
-        raise ConfigError(f"{args.input}: no such file")
-    cols = _columns_from_csv(args.input)
-    t = _pick(args.input, cols, mapping, "t", True)
-    level = "system" if args.params in PRESETS else read_params(Path(args.params)).get("level", "system")
+    if args.substeps is not None and not 1 <= args.substeps <= 1000:
+        raise ConfigError(f"--substeps {args.substeps}: expected an integer in [1, 1000]")
+    data = None if args.params in PRESETS else read_params(Path(args.params))
+    level = "system" if data is None else data.get("level", "system")
+    cols = _Columns(read_table(args.input), ImportOptions(columns=parse_column_map(args.columns), rate_hz=args.rate,
+                                                         current_a=args.current_a))
+    t = cols.time()
     if level == "element":
-        from models.identification.data import ElementTest
-        from models.identification.element_fit import ElementModel
-        from rig.plants import plant_from_dict
-
-        data = read_params(Path(args.params))
-        damper = plant_from_dict({"J_kgm2": 1, "k1_nm_per_rad": 1, "damper": {
-            k: v for k, v in data["damper"].items() if k not in ("force_offset_n", "mass_kg", "alpha_quadratic",
-                                                                 "c_quadratic")}}).damper
-        extra = {k: data["damper"][k] for k in ("force_offset_n", "mass_kg", "alpha_quadratic", "c_quadratic")
-                 if k in data["damper"]}
-        x = _pick(args.input, cols, mapping, "x", True)
-        test = ElementTest(args.input.stem, t, x, np.zeros_like(t), _pick(args.input, cols, mapping, "current", True),
-                           v=_pick(args.input, cols, mapping, "v", False))
-        out = {"t": t, "force": ElementModel(damper, **extra).predict(test, args.substeps or 4)}
+        out = {"t": t, "force": _element(args, data, cols, t)}
     else:
-        plant = load_plant(args.params)
-        torque = _pick(args.input, cols, mapping, "torque_in", False)
-        cur = _pick(args.input, cols, mapping, "current", False)
-        dt = float(np.median(np.diff(t)))
-        tr = simulate(plant, n_samples=t.size, dt_s=dt, current_a=0.0 if cur is None else cur,
-                      torque_in_nm=0.0 if torque is None else torque, substeps=args.substeps,
-                      torque_interp=args.interp, check=False)
-        out = {"t": t, "theta": tr.theta_rad}
+        out = {"t": t, "theta": _system(args, data, cols, t)}
+    bad = np.flatnonzero(~np.isfinite(out[list(out)[1]]))
+    if bad.size:
+        raise SimulationError(f"the simulation diverged at t = {t[bad[0]]:.6g} s (row {bad[0] + 1}); try more "
+                              f"--substeps; nothing written")
     with open(args.output, "x", newline="") as f:
         w = csv.writer(f)
         w.writerow(list(out))
         for row in zip(*out.values()):
             w.writerow([repr(float(v)) for v in row])
-    print(f"rig simulate: {t.size} samples -> {args.output} ({', '.join(list(out)[1:])})")
+    print(f"rig simulate: {t.size} samples -> {args.output} ({', '.join(list(out)[1:])})", file=sys.stderr)
     return 0
+
+
+def _current(cols, n: int, depends: bool):
+    import numpy as np
+
+    if cols.has("current") or cols.options.current_a is not None or depends:
+        return cols.current(n)
+    return np.zeros(n)  # the model has no current dependence: any value gives the same output
+
+
+def _system(args, data, cols, t):
+    from models.identification.model import Drive, SystemModel, simulate_rows
+    from models.simulation import default_substeps
+    from rig.plants import load_plant
+
+    plant = load_plant(args.params)
+    d = plant.damper
+    e = plant.extensions
+    depends = any(abs(getattr(d, k, 0.0)) > 0 for k in ("c2", "alpha2", "k_wb")) or e.alpha_quadratic or e.c_quadratic
+    current = _current(cols, t.size, bool(depends))
+    torque = cols.get("torque_in")
+    cols.same_length({"t": t, "current": current, "torque_in": torque})
+    model = SystemModel(plant, actuator_delay_s=float((data or {}).get("actuator_delay_s", 0.0)),
+                        sensor_delay_s=float((data or {}).get("sensor_delay_s", 0.0)))
+    drive = Drive(args.input.stem, t, current, torque_in_nm=torque)
+    fitted = (data or {}).get("fit", {}).get("substeps")
+    substeps = args.substeps or (int(fitted) if fitted else default_substeps(drive.grid.dt_s))
+    theta0 = float((data or {}).get("theta0_rad", 0.0))
+    return simulate_rows([(model, drive, theta0)], substeps, args.interp)[0]
+
+
+def _element(args, data, cols, t):
+    from models.identification.data import ElementTest
+    from rig.params_file import element_model_from_params
+
+    import numpy as np
+
+    model = element_model_from_params(data, args.params)
+    x, v = cols.get("x"), cols.get("v")
+    if x is None and v is None:
+        cols.require("x", "a bench prediction (or give v)")
+    if x is None:
+        x = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    current = cols.current(t.size)
+    cols.same_length({"t": t, "x": x, "v": v, "current": current})
+    test = ElementTest(args.input.stem, t, x, np.zeros_like(t), current, v=v)
+    return model.predict(test, args.substeps or 4)

@@ -1,5 +1,6 @@
-"""The Noel-Schoukens Bouc-Wen benchmark through the command line: fit on the training multisine from
-starting values 10 to 30 % off, then predict both test inputs with rig simulate (shared data)."""
+"""The Noel-Schoukens Bouc-Wen benchmark through the command line: fit on the training multisine from the
+default start (a linear fit and a hysteresis grid) and from a given one, then predict both test inputs
+with rig simulate (shared data)."""
 
 from __future__ import annotations
 
@@ -24,6 +25,55 @@ def _csv(path, cols):
     return path
 
 
+#: Best published multisine test RMSE (neural state-space models), which the fit must beat.
+BEST_PUBLISHED_M = 7.53e-6
+
+
+def _load(folder):
+    u = scipy.io.loadmat(folder / "uest_multisine.mat")["u"].ravel()
+    y = scipy.io.loadmat(folder / "yest_multisine.mat")["y"].ravel()
+    return u, y
+
+
+def test_the_benchmark_fits_from_the_default_start(shared_data, tmp_path, capsys):
+    folder = shared_data / "boucwen-benchmark"
+    u, y = _load(folder)
+    train = _csv(tmp_path / "train.csv", {"t": np.arange(u.size) / 750.0, "theta": y, "torque_in": u})
+    out = tmp_path / "p.json"
+    # no current in a force-driven benchmark: said, not assumed
+    assert main(["fit", str(train), "--interp", "bandlimited", "-o", str(out)]) == 4
+    assert "--current-a" in capsys.readouterr().err and not out.exists()
+    assert main(["fit", str(train), "--current-a", "0", "--interp", "bandlimited", "-o", str(out), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    p = r["params"]
+    assert "linear fit" in r["start"]
+    assert p["J_kgm2"] == pytest.approx(2.0, rel=0.01)
+    assert p["k1_nm_per_rad"] == pytest.approx(5e4, rel=0.02)
+    assert p["damper.c1"] == pytest.approx(10.0, rel=0.05)
+    assert p["damper.beta"] == pytest.approx(-1100.0, rel=0.02)
+    assert p["damper.gamma"] == pytest.approx(800.0, rel=0.02)
+    assert p["damper.alpha1"] * r["fixed"]["damper.delta"] == pytest.approx(5e4, rel=0.01)
+    assert "damper.c2" not in p  # nothing is fitted that 0 A data cannot show
+    from rig.plants import plant_from_dict
+
+    plant = plant_from_dict(json.loads(out.read_text())["plant"])
+    tr = simulate(plant, n_samples=u.size, dt_s=1 / 750, torque_in_nm=u, torque_interp="bandlimited",
+                  substeps=r["substeps"])
+    assert np.sqrt(np.mean((tr.theta_rad[8192:] - y[8192:]) ** 2)) < 8.5e-6  # the data's noise is 8e-6 m
+    true = SASPlant.noel_schoukens_benchmark()
+    for name in ("uval_multisine", "uval_sinesweep"):
+        uv = scipy.io.loadmat(folder / f"{name}.mat")[name].ravel()
+        inp = _csv(tmp_path / f"{name}.csv", {"t": np.arange(uv.size) / 750.0, "torque_in": uv})
+        pred = tmp_path / f"{name}_pred.csv"
+        # the fitted model has no current dependence, so the test input needs no current column
+        assert main(["simulate", "--params", str(out), "--input", str(inp), "-o", str(pred), "--interp",
+                     "bandlimited"]) == 0
+        theta = np.array([float(row["theta"]) for row in csv.DictReader(open(pred))])
+        ref = simulate(true, n_samples=uv.size, dt_s=1 / 750, torque_in_nm=uv, torque_interp="bandlimited",
+                       substeps=20).theta_rad
+        assert np.sqrt(np.mean((theta - ref) ** 2)) < BEST_PUBLISHED_M / 3
+
+
 def test_fit_the_benchmark_and_predict_its_test_inputs(shared_data, tmp_path, capsys):
     folder = shared_data / "boucwen-benchmark"
     u = scipy.io.loadmat(folder / "uest_multisine.mat")["u"].ravel()
@@ -36,7 +86,7 @@ def test_fit_the_benchmark_and_predict_its_test_inputs(shared_data, tmp_path, ca
     start_file = tmp_path / "start.json"
     start_file.write_text(json.dumps({"plant": dataclasses.asdict(start)}))
     out = tmp_path / "fitted.json"
-    assert main(["fit", str(train), "--held-out", "--start", str(start_file), "--free", ",".join(names),
+    assert main(["fit", str(train), "--current-a", "0", "--held-out", "--start", str(start_file), "--free", ",".join(names),
                  "--interp", "bandlimited", "--substeps", "20", "--json", "-o", str(out)]) == 0
     r = json.loads(capsys.readouterr().out)
     p = r["params"]
@@ -57,7 +107,7 @@ def test_fit_the_benchmark_and_predict_its_test_inputs(shared_data, tmp_path, ca
         inp = _csv(tmp_path / f"{name}.csv", {"t": np.arange(uv.size) / 750.0, "torque_in": uv})
         pred = tmp_path / f"{name}_pred.csv"
         assert main(["simulate", "--params", str(out), "--input", str(inp), "-o", str(pred), "--interp",
-                     "bandlimited", "--substeps", "20"]) == 0
+                     "bandlimited", "--substeps", "20", "--current-a", "0"]) == 0
         theta = np.array([float(row["theta"]) for row in csv.DictReader(open(pred))])
         ref = simulate(true, n_samples=uv.size, dt_s=1 / 750, torque_in_nm=uv, torque_interp="bandlimited",
                        substeps=20).theta_rad

@@ -81,9 +81,9 @@ def test_diagnose_names_a_hidden_friction_in_logs_of_the_standard_experiment(tmp
 
 
 @pytest.mark.parametrize("content, match", [
-    ("t,angle\n0,0\n", "missing column 'theta'"),
+    ("t,angle\n0,0\n", "cannot tell the level from the columns t, angle"),
     ("t,theta,current\n" + "".join(f"{k * 1e-3},0,0\n" for k in range(20)).replace("0.005,0,0", "0.004,0,0"),
-     "row 6: time 0.004 does not increase"),
+     "row 6: time 0.004 repeats 0.004"),
     ("t,theta,current\n" + "".join(f"{k * 1e-3},{'nan' if k == 12 else 0},0\n" for k in range(20)),
      "column 'theta', row 13"),
     ("t,theta,current\n" + "".join(f"{k * 1e-3},{5 if k else 0},0\n" for k in range(20)), "is the column in degrees"),
@@ -102,12 +102,15 @@ def test_simulate_writes_the_predicted_angle(tmp_path, capsys):
     t = np.arange(2001) * 1e-3
     inp = write_csv(tmp_path / "in.csv", {"t": t, "torque_in": 2 * np.sin(2 * np.pi * 1.66 * t)})
     out = tmp_path / "out.csv"
-    assert main(["simulate", "--params", "bouc-wen", "--input", str(inp), "-o", str(out)]) == 0
+    # the paper's plant depends on the current: an input without it is refused, not taken as 0 A
+    assert main(["simulate", "--params", "bouc-wen", "--input", str(inp), "-o", str(out)]) == 4
+    assert not out.exists()
+    assert main(["simulate", "--params", "bouc-wen", "--input", str(inp), "-o", str(out), "--current-a", "0"]) == 0
     rows = list(csv.DictReader(open(out)))
     assert len(rows) == 2001 and set(rows[0]) == {"t", "theta"}
     theta = np.array([float(r["theta"]) for r in rows])
     assert 0.5 < np.degrees(np.abs(theta).max()) < 20
-    assert main(["simulate", "--params", "bouc-wen", "--input", str(inp), "-o", str(out)]) == 3  # never overwrites
+    assert main(["simulate", "--params", "bouc-wen", "--input", str(inp), "-o", str(out), "--current-a", "0"]) == 3
 
 
 def test_element_fit_on_the_utfsm_bench_data(shared_data, tmp_path, capsys):
