@@ -36,13 +36,25 @@ def motion_kind(test) -> str:
         kind = "forced" if test.torque_in_nm is not None else "drop"
         moving = test.switches_while_moving
     else:
-        v = test.velocity - np.mean(test.velocity)
-        power = np.abs(np.fft.rfft(v)) ** 2
-        top = np.sort(power)[-3:].sum()  # the fundamental and its leakage into neighbouring bins
-        kind = "periodic" if power.sum() > 0 and top / power.sum() > 0.7 else "broadband"
+        kind = "periodic" if _repeats(test.velocity) else "broadband"
         di = np.flatnonzero(np.abs(np.diff(test.current_a)) > 1e-6)
         moving = bool(di.size) and bool(np.any(np.abs(test.velocity[di]) > 0.05 * np.max(np.abs(test.velocity))))
     return f"{kind}, {'switching' if moving else 'constant current'}"
+
+
+def _repeats(v: np.ndarray) -> bool:
+    """True when the signal comes back to itself: its autocorrelation, after first crossing zero, peaks
+    above 0.8 again (a sine or a multisine over several periods; not random motion or a single sweep)."""
+    v = np.asarray(v, dtype=float) - np.mean(v)
+    if not np.any(v):
+        return False
+    f = np.fft.rfft(v, 2 * v.size)
+    ac = np.fft.irfft(f * np.conj(f))[: v.size]
+    ac = ac / ac[0] * v.size / (v.size - np.arange(v.size))  # unbiased: each lag over its own overlap
+    crossed = np.flatnonzero(ac < 0)
+    if crossed.size == 0:
+        return False
+    return bool(np.max(ac[crossed[0]: int(0.75 * v.size)], initial=-1.0) > 0.8)
 
 
 def _describe(test) -> str:
@@ -59,14 +71,20 @@ class Split:
     policy: str
     warnings: list[str] = field(default_factory=list)
 
+    @property
+    def notes(self) -> list[str]:
+        """What the importer derived rather than read (a velocity differentiated from x, ...)."""
+        return [f"{t.name}: {n}" for t in self.train + self.held for n in getattr(t, "meta", {}).get("notes", [])]
+
     def to_dict(self) -> dict:
         return {"train": [t.name for t in self.train], "held_out": [t.name for t in self.held],
-                "policy": self.policy, "warnings": self.warnings}
+                "policy": self.policy, "warnings": self.warnings, "notes": self.notes}
 
     def describe(self) -> str:
         held = "; ".join(_describe(t) for t in self.held) or "none"
         return (f"split: {len(self.train)} training, {len(self.held)} held out ({held}); {self.policy}"
-                + "".join(f"\n  WARNING: {w}" for w in self.warnings))
+                + "".join(f"\n  WARNING: {w}" for w in self.warnings)
+                + "".join(f"\n  note: {n}" for n in self.notes))
 
 
 def coverage_problems(train: Sequence, held: Sequence) -> list[str]:
