@@ -7,9 +7,11 @@
    multi-start for the multimodal ones), then fit the most promising ones nested on the baseline (all
    baseline parameters free again) and compare held-out RMSE, each held-out initial angle estimated from
    its first 200 ms.
-4. Accept the best candidate only if it lowers held-out RMSE clearly (relative and against the sensor
-   floor); repeat greedily, so two effects can be found together. Warn when the result still sits well
-   above the sensor floor: the cause may lie outside the library.
+4. Accept the best candidate only if it lowers held-out RMSE clearly: by at least 10 %, and
+   significantly in a paired test over blocks of the held-out tests (so the decision needs no sensor
+   floor, and holds for sensors the project was not told about); repeat greedily, so two effects can be
+   found together. The floor is a report: warn when the result still sits well above it (the cause may
+   lie outside the library).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.elements import BoucWenDamper
+from models.identification.acceptance import paired_gain, segment_errors
 from models.identification.data import SystemTest
 from models.identification.effects import LIBRARY, Effect, untestable
 from models.identification.fit import DEFAULT_FREE, SystemFit
@@ -28,8 +31,9 @@ from models.identification.model import SystemModel
 
 #: Acceptance rule: a candidate must lower held-out RMSE by this fraction ...
 MIN_RELATIVE_GAIN = 0.10
-#: ... and by at least this fraction of the sensor floor.
-MIN_FLOOR_GAIN = 0.15
+#: ... significantly, in a one-sided paired test over held-out blocks of this length [s] at this level.
+BLOCK_S = 0.5
+ALPHA = 0.01
 #: Warn when the final held-out RMSE exceeds this multiple of the floor.
 FLOOR_WARNING = 1.5
 
@@ -41,11 +45,13 @@ class Finding:
     rmse_before: float
     rmse_after: float
     evidence: str
+    paired: dict = field(default_factory=dict)
 
     def to_dict(self, floor: float) -> dict:
         return {"effect": self.effect, "params": self.params, "rmse_before": self.rmse_before,
                 "rmse_after": self.rmse_after, "rmse_before_over_floor": self.rmse_before / floor,
-                "rmse_after_over_floor": self.rmse_after / floor, "evidence": self.evidence}
+                "rmse_after_over_floor": self.rmse_after / floor, "evidence": self.evidence,
+                "paired_test": self.paired}
 
 
 @dataclass
@@ -162,8 +168,10 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
     skipped = [why for e in library if (why := untestable(e, all_tests))]
     testable = [e for e in library if untestable(e, all_tests) is None]
 
+    dts = [float(np.median(np.diff(t.t_s))) for t in held_out]
     current = base
     current_held = _rms(base_held)
+    current_blocks = segment_errors(base.held_out_residuals(held_out), dts, BLOCK_S)
     findings: list[Finding] = []
     candidates = []
     chosen_params: tuple[str, ...] = ()
@@ -184,21 +192,24 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
             if rank < SHORTLIST:
                 say(f"round {round_no + 1}: fitting {e.name} nested on the baseline")
                 f = _fit_nested(s, e, train, free + chosen_params, progress)
-                held = _rms(f.held_out_rmse(held_out))
-                results.append((held, e, f))
+                res = f.held_out_residuals(held_out)
+                held = _rms({t.name: float(np.sqrt(np.mean(r**2))) for t, r in zip(held_out, res)})
+                pg = paired_gain(current_blocks, segment_errors(res, dts, BLOCK_S), alpha=ALPHA,
+                                 min_relative_gain=1 - (1 - MIN_RELATIVE_GAIN) ** 2)
+                results.append((held, e, f, pg, res))
                 entry.update({"rmse_train": f.rmse_train_, "rmse_held_out": held,
-                              "params": {p: f.model_.get(p) for p in e.params}})
+                              "params": {p: f.model_.get(p) for p in e.params}, "paired_test": pg.to_dict()})
             candidates.append(entry)
         if not results:
             break
         results.sort(key=lambda x: x[0])
-        held, e, f = results[0]
-        gain = current_held - held
-        if gain < MIN_RELATIVE_GAIN * current_held or gain < MIN_FLOOR_GAIN * floor_rad:
+        held, e, f, pg, res = results[0]
+        if not pg.significant:
             break
         findings.append(Finding(e.name, {p: f.model_.get(p) for p in e.params}, current_held, held,
-                                _evidence_text(e, evidence)))
+                                _evidence_text(e, evidence), pg.to_dict()))
         current, current_held = f, held
+        current_blocks = segment_errors(res, dts, BLOCK_S)
         chosen_params += e.params
     warnings = []
     if current_held > FLOOR_WARNING * floor_rad:

@@ -266,16 +266,20 @@ class SystemFit:
         th = [t.theta_rad[0] for t in tests] if theta0 is None else theta0
         return simulate_rows([(self.model_, t, a) for t, a in zip(tests, th)], self.substeps, self.torque_interp)
 
-    def held_out_rmse(self, tests: Sequence[SystemTest], head_s: float = 0.2) -> dict[str, float]:
-        """RMSE on tests the fit did not see, each initial angle estimated with the model frozen from the
-        first ``head_s`` seconds only."""
-        out = {}
+    def held_out_residuals(self, tests: Sequence[SystemTest], head_s: float = 0.2) -> list[np.ndarray]:
+        """Simulated minus measured angle on tests the fit did not see, each initial angle estimated with
+        the model frozen from the first ``head_s`` seconds only (a diverged run counts as a large error)."""
+        out = []
         for t in tests:
             th0 = estimate_theta0(self.model_, t, head_s, self.substeps)
-            sim = self.predict([t], [th0])[0]
-            r = sim - t.theta_rad
-            out[t.name] = float(np.sqrt(np.mean(np.where(np.isfinite(r), r, _DIVERGED) ** 2)))
+            r = self.predict([t], [th0])[0] - t.theta_rad
+            out.append(np.where(np.isfinite(r), r, _DIVERGED))
         return out
+
+    def held_out_rmse(self, tests: Sequence[SystemTest], head_s: float = 0.2) -> dict[str, float]:
+        """RMSE per held-out test (see :meth:`held_out_residuals`)."""
+        return {t.name: float(np.sqrt(np.mean(r**2)))
+                for t, r in zip(tests, self.held_out_residuals(tests, head_s))}
 
     def report(self) -> FitReport:
         names = list(self.free)

@@ -31,11 +31,11 @@ def _truth(seed: int, *, extensions: dict | None = None, actuator_delay_s=0.0, s
 _cache: dict = {}
 
 
-def _run(key, truth: SystemModel, seed: int, specs=None):
+def _run(key, truth: SystemModel, seed: int, specs=None, **sensor):
     if key not in _cache:
-        tests = generate(truth, specs or standard_experiment(), seed=seed)
+        tests = generate(truth, specs or standard_experiment(), seed=seed, **sensor)
         train, held = split(tests)
-        _cache[key] = diagnose(train, held, NOMINAL, FLOOR)
+        _cache[key] = diagnose(train, held, NOMINAL, FLOOR)  # always told the default sensor's floor
     return _cache[key]
 
 
@@ -96,3 +96,31 @@ def test_constant_current_data_says_the_current_path_is_untestable():
     assert "current_lag" in text and "actuator_delay" in text and "constant-current" in text
     # identification of the rest still works
     assert d.extended["rmse_held_out"] < 1.3 * FLOOR
+
+
+#: A finer sensor than the default the diagnosis is told about: 16384 counts, 0.01 deg noise.
+FINE = dict(counts_per_rev=16384, noise_deg=0.01)
+FINE_FLOOR = sensor_floor_rad(math.radians(0.01), 16384)
+
+FINE_CASES = [
+    ("cubic_stiffness", {"cubic_stiffness_nm_per_rad3": 1200.0}, "extensions.cubic_stiffness_nm_per_rad3", 1200.0,
+     0.2, 51),
+    ("current_nonlinearity", {"alpha_quadratic": -0.35}, "extensions.alpha_quadratic", -0.35, 0.25, 52),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, ext, param, value, tol, seed", FINE_CASES, ids=[c[0] for c in FINE_CASES])
+def test_a_sensor_finer_than_the_one_told_does_not_hide_the_answer(name, ext, param, value, tol, seed):
+    """The acceptance is a paired test on the held-out residuals, so a wrong (coarser) floor cannot veto it."""
+    d = _run(("fine", name), _truth(seed, extensions=ext), seed, **FINE)
+    assert [f.effect for f in d.findings] == [name], d.candidates
+    assert d.findings[0].params[param] == pytest.approx(value, rel=tol)
+    assert d.findings[0].paired["significant"]
+    assert d.extended["rmse_held_out"] < 1.3 * FINE_FLOOR
+
+
+@pytest.mark.slow
+def test_drift_only_on_a_finer_sensor_names_nothing():
+    d = _run(("fine", "drift"), _truth(53), 53, **FINE)
+    assert d.findings == []
