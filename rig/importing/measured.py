@@ -168,6 +168,8 @@ def _system(c: _Columns) -> SystemTest:
     theta = c.require("theta", "a rig test")
     t = c.time()
     omega = c.get("omega")
+    if omega is not None and omega.size == theta.size == t.size:
+        _check_rate_consistency(c, "theta", theta, "omega", omega, t)
     torque = c.get("torque_in")
     current = c.current(theta.size)
     c.same_length({"t": t, "theta": theta, "current": current, "omega": omega, "torque_in": torque})
@@ -185,12 +187,31 @@ def _element(c: _Columns) -> ElementTest:
     current = c.current(force.size)
     c.same_length({"t": t, "force": force, "x": x, "v": v, "current": current})
     notes = []
+    if v is not None and x is not None:
+        _check_rate_consistency(c, "x", x, "v", v, t)
     if v is None:
         notes.append("v differentiated from x (central differences)")
     if x is None:
         x = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
         notes.append("x integrated from v (trapezoid, starting at 0)")
     return ElementTest(c.path.stem, t, x, force, current, v=v, meta={"source": str(c.path), "notes": notes})
+
+
+def _check_rate_consistency(c: _Columns, pos_name: str, pos: np.ndarray, rate_name: str, rate: np.ndarray,
+                            t: np.ndarray) -> None:
+    """A position and its rate must agree in scale: a factor of ~1000 is a column in mm beside one in m."""
+    if pos.size != rate.size or pos.size != t.size:
+        return
+    d = np.gradient(pos, t)
+    sd, sr = float(np.std(d)), float(np.std(rate))
+    if sd == 0 or sr == 0:
+        return
+    ratio = sr / sd
+    if not 1 / 3 < ratio < 3:
+        raise InputDataError(
+            f"{c.path}: column {c.source(rate_name)!r} ({rate_name}) is {ratio:.3g} times the rate of change of "
+            f"{c.source(pos_name)!r} ({pos_name}); are the two in different units? (map them with --columns, "
+            f"e.g. {pos_name}={c.source(pos_name)}:mm)")
 
 
 def _load_utfsm(path: Path, options: ImportOptions) -> ElementTest:

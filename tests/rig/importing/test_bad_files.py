@@ -43,6 +43,9 @@ TEXT_CASES = {
     "current in mA": ((GOOD_HEADER + _rows(current=lambda k: 500.0)).encode(), "is it in mA?"),
     "bench x in mm": (("t,x,force,current\n" + "".join(f"{k * 5e-3},{25 * np.sin(k / 20)},{k},0.5\n"
                                                        for k in range(40))).encode(), "is it in mm?"),
+    "x in mm, v in m/s": (("t,x,v,force,current\n" + "".join(
+        f"{k * 5e-3},{0.5 * np.sin(k * 5e-3 * 2 * np.pi)},{0.5e-3 * 2 * np.pi * np.cos(k * 5e-3 * 2 * np.pi)},{k},0.5\n"
+        for k in range(400))).encode(), "'v' (v) is 0.001 times the rate of change of 'x'"),
     "no time column": (("theta,current\n" + "".join("0.01,0\n" for _ in range(40))).encode(),
                        "no time column 't'"),
     "unknown level": (("a,b,c\n" + _rows()).encode(), "cannot tell the level from the columns a, b, c"),
