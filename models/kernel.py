@@ -262,3 +262,199 @@ def element_one(p, h0, vel, cur, cur_mode, n_out, substeps, dt, out_h, out_td):
     out_h[k] = h
     out_td[k] = _rates(p, 0.0, vel[(n_out - 1) * two_s], h, i_end, i_end, 0.0)[4]
     return -1
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Element kernels for bench fits: the element alone under an imposed motion given at the samples (linear
+# between them) and a coil current held between them. Each returns -1 or the first diverged sample index.
+# ---------------------------------------------------------------------------------------------------------
+from models.elements.spencer import KERNEL_SLOTS as _SPENCER_SLOTS  # noqa: E402
+
+(S_ALPHA_A, S_ALPHA_B, S_ALPHA_Q, S_C0A, S_C0B, S_C0Q, S_C1A, S_C1B, S_C1Q, S_K0, S_K1, S_X0, S_GAMMA, S_BETA,
+ S_A, S_N, S_VSHEAR) = (_SPENCER_SLOTS.index(k) for k in ("alpha_a", "alpha_b", "alpha_q", "c0a", "c0b", "c0q",
+                                                            "c1a", "c1b", "c1q", "k0", "k1", "x0", "gamma", "beta",
+                                                            "A", "n", "v_shear"))
+N_SPENCER = len(_SPENCER_SLOTS)
+if N_SPENCER != 17:  # pragma: no cover - a guard for whoever adds a slot
+    raise ImportError("update kernel._unpack_spencer with the slots of models.elements.spencer")
+
+
+@njit(inline="always", fastmath=_FAST)
+def _unpack_spencer(p):
+    """Parameters as a tuple of scalars (kept in registers: stores to the outputs could alias ``p``)."""
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14],
+            p[15], p[16])
+
+
+@njit(inline="always", fastmath=_FAST)
+def _spencer_coef(p, u):
+    """alpha(u), c0(u), c1(u) and 1 / (c0 + c1): constant over an interval when the field has no lag."""
+    alpha = p[S_ALPHA_A] + u * (p[S_ALPHA_B] + p[S_ALPHA_Q] * u)
+    c0 = p[S_C0A] + u * (p[S_C0B] + p[S_C0Q] * u)
+    c1 = p[S_C1A] + u * (p[S_C1B] + p[S_C1Q] * u)
+    return alpha, c0, c1, 1.0 / (c0 + c1)
+
+
+@njit(inline="always", fastmath=_FAST)
+def _spencer_rates(p, x, v, y, z, alpha, c0, c1, inv):
+    """(y', z', F) of Spencer's model, (S-1) to (S-3) in ``models.elements.spencer``."""
+    vs = p[S_VSHEAR]
+    visc = c0 * v if vs <= 0.0 else c0 * v / (1.0 + abs(v) / vs)
+    yd = (alpha * z + visc + p[S_K0] * (x - y)) * inv
+    vr = v - yd
+    n = p[S_N]
+    if n == 2.0:
+        zd = -p[S_GAMMA] * abs(vr) * z * abs(z) - p[S_BETA] * vr * z * z + p[S_A] * vr
+    elif n == 1.0:
+        zd = -p[S_GAMMA] * abs(vr) * z - p[S_BETA] * vr * abs(z) + p[S_A] * vr
+    else:
+        az = abs(z)
+        zd = -p[S_GAMMA] * abs(vr) * z * az ** (n - 1.0) - p[S_BETA] * vr * az**n + p[S_A] * vr
+    return yd, zd, c1 * yd + p[S_K1] * (x - p[S_X0])
+
+
+@njit(cache=True, fastmath=_FAST, nogil=True)
+def spencer_element(p, y0, z0, x, v, cur, eta, n_out, substeps, dt, out_f, out_y, out_z, out_u):
+    """Spencer's model by classical RK4 with ``substeps`` steps per sample interval, on the stage grid of
+    the imposed motion (x and v linear between samples). The current ``cur`` is held on [t_k, t_k+1);
+    with ``eta > 0`` the effective current follows u' = -eta (u - i), solved exactly at every stage (so a
+    step of the command never falls inside a stage). Writes the force, y, z and u at the samples."""
+    two_s = 2 * substeps
+    h_step = dt / substeps
+    hh = 0.5 * h_step
+    lag = eta > 0.0
+    p = _unpack_spencer(p)
+    decay = np.ones(two_s + 1)
+    if lag:
+        for j in range(two_s + 1):
+            decay[j] = np.exp(-eta * j * 0.5 * h_step)
+    y, z = y0, z0
+    u_k = cur[0]
+    for k in range(n_out - 1):
+        i_k = cur[k]
+        if not lag:
+            u_k = i_k
+        a1_, c01, c11, inv1 = _spencer_coef(p, u_k)
+        a2_, c02, c12, inv2 = a1_, c01, c11, inv1
+        a3_, c03, c13, inv3 = a1_, c01, c11, inv1
+        xa, dx = x[k], x[k + 1] - x[k]
+        va, dv = v[k], v[k + 1] - v[k]
+        du = u_k - i_k
+        for s in range(substeps):
+            j = 2 * s
+            f1 = j / two_s
+            f2 = (j + 1) / two_s
+            f3 = (j + 2) / two_s
+            if lag:
+                a1_, c01, c11, inv1 = _spencer_coef(p, i_k + du * decay[j])
+                a2_, c02, c12, inv2 = _spencer_coef(p, i_k + du * decay[j + 1])
+                a3_, c03, c13, inv3 = _spencer_coef(p, i_k + du * decay[j + 2])
+            x1, v1 = xa + f1 * dx, va + f1 * dv
+            x2, v2 = xa + f2 * dx, va + f2 * dv
+            x3, v3 = xa + f3 * dx, va + f3 * dv
+            r0y, r0z, f = _spencer_rates(p, x1, v1, y, z, a1_, c01, c11, inv1)
+            if s == 0:
+                out_f[k], out_y[k], out_z[k], out_u[k] = f, y, z, i_k + du
+            r1y, r1z, _ = _spencer_rates(p, x2, v2, y + hh * r0y, z + hh * r0z, a2_, c02, c12, inv2)
+            r2y, r2z, _ = _spencer_rates(p, x2, v2, y + hh * r1y, z + hh * r1z, a2_, c02, c12, inv2)
+            r3y, r3z, _ = _spencer_rates(p, x3, v3, y + h_step * r2y, z + h_step * r2z, a3_, c03, c13, inv3)
+            y = y + h_step / 6.0 * (r0y + 2.0 * r1y + 2.0 * r2y + r3y)
+            z = z + h_step / 6.0 * (r0z + 2.0 * r1z + 2.0 * r2z + r3z)
+        u_k = i_k + du * decay[two_s]
+        if not (abs(y) < _H_LIMIT and abs(z) < _H_LIMIT):
+            for m in range(k + 1, n_out):
+                out_f[m] = np.nan
+                out_y[m] = np.nan
+                out_z[m] = np.nan
+                out_u[m] = np.nan
+            return k + 1
+    k = n_out - 1
+    u_end = u_k if lag else cur[k]
+    a_, c0_, c1_, inv_ = _spencer_coef(p, u_end)
+    out_f[k] = _spencer_rates(p, x[k], v[k], y, z, a_, c0_, c1_, inv_)[2]
+    out_y[k], out_z[k], out_u[k] = y, z, u_end
+    return -1
+
+
+@njit(inline="always", fastmath=_FAST)
+def _bw1_travel(z, s, sigma, delta, gamma, beta):
+    """z after a travel s >= 0 in direction sigma under dz/ds = sigma delta - gamma z - sigma beta |z|
+    (Bouc-Wen with n = 1 written in the displacement): exact, linear on each side of z = 0."""
+    for _ in range(3):  # at most one crossing of zero; the loop bound guards against round-off
+        if s <= 0.0:
+            return z
+        side = 1.0 if (z > 0.0 or (z == 0.0 and sigma > 0.0)) else -1.0
+        a = sigma * delta
+        b = gamma + sigma * side * beta
+        if abs(b * s) < 1e-9:
+            z_new = z + (a - b * z) * s
+            if z != 0.0 and z_new * z < 0.0:
+                s_cross = -z / (a - b * z)
+                s -= s_cross
+                z = 0.0
+                continue
+            return z_new
+        z_inf = a / b
+        z_new = z_inf + (z - z_inf) * np.exp(-b * s)
+        if z != 0.0 and z_new * z < 0.0:
+            s_cross = np.log((z - z_inf) / (-z_inf)) / b
+            s -= s_cross
+            z = 0.0
+            continue
+        return z_new
+    return z
+
+
+@njit(cache=True, fastmath=_FAST, nogil=True)
+def bouc_wen1_element(delta, gamma, beta, z0, v, n_out, dt, out_z):
+    """The n = 1 Bouc-Wen state (and Dahl's, with gamma = delta = rho, beta = 0) under a velocity linear
+    between samples, exactly: (BW-2) with n = 1 is rate independent, so z follows the travelled
+    displacement, split where the velocity changes sign. No step size to choose and no stiffness limit."""
+    z = z0
+    for k in range(n_out - 1):
+        out_z[k] = z
+        va, vb = v[k], v[k + 1]
+        if va * vb >= 0.0:
+            d = 0.5 * dt * (va + vb)
+            if d != 0.0:
+                z = _bw1_travel(z, abs(d), 1.0 if d > 0 else -1.0, delta, gamma, beta)
+        else:
+            f = va / (va - vb)  # the velocity crosses zero at t_k + f dt
+            d1 = 0.5 * dt * f * va
+            d2 = 0.5 * dt * (1.0 - f) * vb
+            z = _bw1_travel(z, abs(d1), 1.0 if d1 > 0 else -1.0, delta, gamma, beta)
+            z = _bw1_travel(z, abs(d2), 1.0 if d2 > 0 else -1.0, delta, gamma, beta)
+        if not abs(z) < _H_LIMIT:
+            for m in range(k + 1, n_out):
+                out_z[m] = np.nan
+            return k + 1
+    out_z[n_out - 1] = z
+    return -1
+
+
+@njit(cache=True, fastmath=_FAST, nogil=True)
+def lugre_element(sigma0, f_c, f_s, v_s, s_exp, z0, v, n_out, substeps, dt, out_z):
+    """The LuGre bristle state (L-1) under a velocity linear between samples, by the exponential midpoint
+    rule: over each substep z' = v - b z with v and b = sigma0 |v| / g(v) frozen at the substep's middle
+    is solved exactly (second order, and stable at any step however stiff the bristles)."""
+    h_step = dt / substeps
+    z = z0
+    for k in range(n_out - 1):
+        out_z[k] = z
+        va, dv = v[k], v[k + 1] - v[k]
+        for s in range(substeps):
+            vm = va + (s + 0.5) / substeps * dv
+            av = abs(vm)
+            g = f_c + (f_s - f_c) * np.exp(-(av / v_s) ** s_exp)
+            b = sigma0 * av / g
+            if b * h_step < 1e-9:
+                z = z + (vm - b * z) * h_step
+            else:
+                z_inf = vm / b
+                z = z_inf + (z - z_inf) * np.exp(-b * h_step)
+        if not abs(z) < _H_LIMIT:
+            for m in range(k + 1, n_out):
+                out_z[m] = np.nan
+            return k + 1
+    out_z[n_out - 1] = z
+    return -1

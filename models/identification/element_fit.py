@@ -1,279 +1,323 @@
-"""Output-error fits of damper elements to bench data (force from imposed motion and current), and the
-element-level diagnosis.
+"""Output-error fits of damper elements to bench data (force from imposed motion and current).
 
-The model force is the element's force (Bouc-Wen, Dahl or LuGre simulated under the measured velocity;
-Bingham is memoryless and fitted by linear least squares) plus, as candidate extensions, a force offset,
-the inertia of the moving parts (m a) and a quadratic current dependence of c(i) and alpha(i). Each test's
-residual is divided by its own force spread, so a 0 A test counts as much as a 1 A one; the first
-``burn_in`` of each test is left out while the hysteresis state forgets its unknown start.
+The model is a :class:`~models.identification.element_model.BenchModel`: an element structure (Bouc-Wen,
+Dahl, LuGre, Bingham, Spencer) plus any mechanisms (lag, measurement filter, spring, mass, offset, current
+bends). Each test's residual is divided by its own force spread and by the square root of its length, so
+the cost is the sum over tests of the squared NRMSE the reports quote, and a 0 A test counts as much as a
+1 A one; the first ``burn_in`` of each test is left out while the hysteresis state forgets its unknown
+start. Without a starting model the fit starts itself: a linear least-squares fit of the data gives
+friction levels, viscous slopes and a stiffness, the structure turns them into a few candidate starts
+(a grid over the hysteresis shape) and the best of those is refined.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from models.element_sim import simulate_element
-from models.elements import BoucWenDamper, DahlDamper, LuGreDamper
-from models.errors import ParameterError
-from models.friction import BinghamDamper
-from models.identification.data import ElementTest
-from models.plant import PlantExtensions
+from models.errors import InputDataError, ParameterError
+from models.identification.element_inputs import BenchInputs
+from models.identification.element_library import candidate, structure
+from models.identification.element_model import BenchModel
+from models.identification.element_structures import data_levels
 
-#: (name, transform, lower, upper) of the free parameters per model, in SI (N, m, s, A).
-FREE = {
-    "bouc-wen": (("c1", "log", 1.0, 1e6), ("c2", "log", 1.0, 1e6), ("alpha1", "log", 1e-2, 1e6),
-                 ("alpha2", "log", 1e-2, 1e6), ("beta", "lin", -1e6, 1e6), ("gamma", "lin", -1e6, 1e6)),
-    "dahl": (("rho", "log", 1.0, 1e7), ("k_x", "log", 1.0, 1e6), ("k_wa", "log", 1e-2, 1e6),
-             ("k_wb", "log", 1e-2, 1e6)),
-    "lugre": (("sigma0", "log", 1e2, 1e10), ("f_coulomb", "log", 1e-2, 1e6), ("v_stribeck", "log", 1e-5, 1.0),
-              ("c1", "log", 1.0, 1e6), ("c2", "log", 1.0, 1e6), ("alpha2", "log", 1e-3, 1e3)),
-}
-EXTRA = {"force_offset_n": ("lin", -1e4, 1e4, 10.0), "mass_kg": ("lin", -1e3, 1e4, 1.0),
-         "alpha_quadratic": ("lin", -1e6, 1e6, 100.0), "c_quadratic": ("lin", -1e6, 1e6, 100.0)}
+#: Fraction of each test left out of costs and scores while the hysteresis state forgets its start.
+BURN_IN = 0.15
+#: Residual given to a sample whose simulation diverged (in units of the test's force spread).
+DIVERGED = 10.0
+#: The optimiser sees at most this many residuals per test (every k-th kept sample; the simulation still
+#: runs on the whole grid and scores use every sample): its linear algebra grows with the rows, while a
+#: smooth force sampled at 1 kHz gains nothing from more than a few thousand of them.
+MAX_ROWS_PER_TEST = 3000
 
 
-def start_damper(model: str, tests: Sequence[ElementTest]):
-    """Starting values scaled to the data: friction level and viscous slope from the 0 A and top currents."""
-    f0 = max(np.percentile(np.abs(t.force), 90) for t in tests if t.current_a[0] == min(x.current_a[0] for x in tests))
-    ftop = max(np.percentile(np.abs(t.force), 90) for t in tests)
-    vmax = max(np.max(np.abs(t.velocity)) for t in tests)
-    imax = max(float(t.current_a.max()) for t in tests) or 1.0
-    fric0 = 0.6 * f0
-    fric1 = 0.6 * (ftop - f0) / imax
-    c0 = 0.4 * f0 / vmax
-    c1 = 0.4 * (ftop - f0) / vmax / imax
-    delta = 1e4  # 1/m: the Bouc-Wen z scale is fixed (exact redundancy); transition over about 0.1 mm
-    if model == "bouc-wen":
-        return BoucWenDamper(c1=c0, c2=max(c1, 1.0), alpha1=fric0, alpha2=max(fric1, 1e-2), gamma=delta / 2,
-                             beta=delta / 2, delta=delta, n=1.0)
-    if model == "dahl":
-        return DahlDamper(rho=delta, k_wa=fric0, k_wb=max(fric1, 1e-2), k_x=c0)
-    if model == "lugre":
-        return LuGreDamper(sigma0=fric0 * delta, sigma1=0.0, f_coulomb=fric0, f_static=fric0 * 1.2,
-                           v_stribeck=0.1 * vmax, c1=c0, c2=max(c1, 1.0), alpha1=1.0,
-                           alpha2=max(fric1 / fric0, 1e-3))
-    raise ParameterError(f"element model {model!r}: expected bouc-wen, dahl, lugre or bingham")
+def _simulate_on_test(model: BenchModel, test) -> np.ndarray:
+    """The model's force [N] at the test's samples: the one place where a test meets a simulation.
+
+    The test is simulated on its uniform grid (``test.grid``: missed samples filled, rounded stamps
+    undone), the motion linear and the current held between samples, and read back at the samples.
+    """
+    g = test.grid
+    inputs = BenchInputs(g.interp(test.x), g.interp(test.velocity), g.hold(test.current_a), g.dt_s)
+    return g.sample(model.force(inputs))
 
 
-@dataclass
-class ElementModel:
-    """A damper element plus the extensions the element diagnosis may add."""
-
-    damper: object
-    force_offset_n: float = 0.0
-    mass_kg: float = 0.0
-    alpha_quadratic: float = 0.0
-    c_quadratic: float = 0.0
-
-    def predict(self, test: ElementTest, substeps: int) -> np.ndarray:
-        v = test.velocity
-        extra = self.force_offset_n + self.mass_kg * np.gradient(v, test.t_s)
-        if isinstance(self.damper, BinghamDamper):
-            i = test.current_a
-            f = self.damper.force(v, i) + (self.c_quadratic * v + self.alpha_quadratic * np.sign(v)) * i * i
-            return f + extra
-        ext = PlantExtensions(alpha_quadratic=self.alpha_quadratic, c_quadratic=self.c_quadratic)
-        tr = simulate_element(self.damper, v, n_samples=test.t_s.size, dt_s=test.dt_s, current_a=test.current_a,
-                              substeps=substeps, velocity_interp="linear", check=False, extensions=ext)
-        return tr.torque + extra
+def kept(test, burn_in: float = BURN_IN) -> slice:
+    """The samples that count: all after the burn-in."""
+    return slice(int(burn_in * np.asarray(test.t_s).size), None)
 
 
 def nrmse(pred: np.ndarray, meas: np.ndarray) -> float:
-    """RMSE over the measured force's standard deviation."""
-    r = pred - meas
-    return float(np.sqrt(np.mean(np.where(np.isfinite(r), r, 1e9) ** 2)) / np.std(meas))
+    """RMSE over the measured force's standard deviation (a diverged sample counts as a huge error).
+
+    >>> nrmse(np.array([1.0, -1.0]), np.array([1.0, -1.0]))
+    0.0
+    """
+    meas = np.asarray(meas, dtype=float)
+    spread = float(np.std(meas))
+    if spread <= 0:
+        raise InputDataError("the measured force is constant: NRMSE is undefined")
+    r = np.asarray(pred, dtype=float) - meas
+    return float(np.sqrt(np.mean(np.where(np.isfinite(r), r, 1e9 * spread) ** 2)) / spread)
+
+
+def rms(values) -> float:
+    """Root mean square of ``values`` (the figure quoted over several tests)."""
+    return float(np.sqrt(np.mean(np.square(list(values)))))
+
+
+def _rows(test, burn_in) -> slice:
+    keep = kept(test, burn_in)
+    n = np.asarray(test.t_s).size - keep.start
+    return slice(keep.start, None, max(1, math.ceil(n / MAX_ROWS_PER_TEST)))
+
+
+def _weights(tests, burn_in):
+    out = []
+    for t in tests:
+        f = np.asarray(t.force)[kept(t, burn_in)]
+        spread = float(np.std(f))
+        if f.size < 2 or spread <= 0:
+            raise InputDataError(f"{t.name}: the force after the burn-in is constant or too short to fit")
+        rows = np.asarray(t.force)[_rows(t, burn_in)].size
+        out.append(1.0 / (spread * math.sqrt(rows)))
+    return out
+
+
+def default_model(structure_name: str, mechanisms: Sequence[str], tests) -> list[BenchModel]:
+    """Candidate starting models scaled to ``tests`` (mechanisms at their first starting value)."""
+    st = structure(structure_name)
+    levels = data_levels(tests)
+    models = []
+    for values in st.starts(levels):
+        m = BenchModel(structure_name, {p.name: p.clip(values[p.name]) for p in st.params})
+        for key in mechanisms:
+            m = m.with_candidate(key)
+        models.append(m)
+    return models
 
 
 class ElementFit:
-    """Fit an element model (with optional extensions) to bench tests; learned results end in ``_``."""
+    """Fit a bench model to tests by output-error least squares; learned results end in ``_``.
 
-    def __init__(self, model: str, extras: Sequence[str] = (), *, start: ElementModel | None = None,
-                 burn_in: float = 0.15, max_nfev: int = 200, progress=None):
-        if model not in FREE and model != "bingham":
-            raise ParameterError(f"element model {model!r}: expected {', '.join(FREE)} or bingham")
-        unknown = [e for e in extras if e not in EXTRA]
-        if unknown:
-            raise ParameterError(f"unknown extension {unknown[0]!r}; known: {', '.join(EXTRA)}")
+    Parameters
+    ----------
+    model : str
+        Element structure: ``bingham``, ``bouc-wen``, ``dahl``, ``lugre`` or ``spencer``.
+    mechanisms : sequence of str
+        Candidate keys to include (``"stiffness"``, ``"measurement_filter/motion_delay"``, ...).
+    start : BenchModel, optional
+        Starting model; its structure must be ``model``. Mechanisms it lacks start at their first
+        starting value. Without it the fit starts itself from the data.
+    free : sequence of str, optional
+        Parameters to fit (default: all of the model's); the others stay at their start.
+    burn_in : float
+        Fraction of each test left out of the cost.
+    max_nfev : int
+        Budget of cost evaluations of the optimiser (Jacobian evaluations not counted).
+    progress : callable, optional
+        Called with a short text now and then.
+
+    Attributes
+    ----------
+    model_ : BenchModel
+    nrmse_train_ : dict
+        Per-test NRMSE after the burn-in.
+    cost_ : float
+        Sum over training tests of NRMSE squared.
+    success_ : bool
+    nfev_ : int
+        Model evaluations spent, Jacobians included.
+    residuals_ : ndarray
+        Weighted residual vector at the solution (what the cost sums the squares of).
+    jac_ : ndarray or None
+        Its Jacobian with respect to the free parameters' optimiser coordinates (None when none is free).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from models.identification.data import ElementTest
+    >>> t = np.arange(2000) * 1e-3
+    >>> v = 0.05 * np.cos(2 * np.pi * t)
+    >>> f = 300.0 * np.sign(v) + 2000.0 * v
+    >>> test = ElementTest("sine", t, 0.05 / (2 * np.pi) * np.sin(2 * np.pi * t), f, np.zeros_like(t), v=v)
+    >>> fit = ElementFit("bingham").fit([test])
+    >>> round(fit.model_.values["f_c0"]), round(fit.model_.values["c0"])
+    (300, 2000)
+    """
+
+    def __init__(self, model: str, mechanisms: Sequence[str] = (), *, start: BenchModel | None = None,
+                 free: Sequence[str] | None = None, burn_in: float = BURN_IN, max_nfev: int = 100,
+                 progress: Callable[[str], None] | None = None):
+        structure(model)
+        for key in mechanisms:
+            candidate(key)
+        if start is not None and start.structure != model:
+            raise ParameterError(f"start model is {start.structure}, the fit is for {model}")
+        if not 0.0 <= burn_in < 0.9:
+            raise ParameterError(f"burn_in = {burn_in}: expected a fraction in [0, 0.9)")
+        if max_nfev < 1:
+            raise ParameterError(f"max_nfev = {max_nfev}: expected at least 1")
         self.model = model
-        self.extras = tuple(extras)
+        self.mechanisms = tuple(mechanisms)
         self.start = start
+        self.free = None if free is None else tuple(free)
         self.burn_in = burn_in
         self.max_nfev = max_nfev
         self.progress = progress
 
-    def _substeps(self, test: ElementTest) -> int:
-        return max(2, int(math.ceil(test.dt_s / 2.5e-4)))
+    # ---------------------------------------------------------------- helpers
+    def _start_models(self, tests) -> list[BenchModel]:
+        if self.start is None:
+            return default_model(self.model, self.mechanisms, tests)
+        m = self.start
+        for key in self.mechanisms:
+            if key not in m.active:
+                m = m.with_candidate(key)
+        return [m]
 
-    def fit(self, tests: Sequence[ElementTest]) -> ElementFit:
-        self.tests_ = list(tests)
-        if self.model == "bingham":
-            self.model_ = self._fit_bingham(tests)
-        else:
-            self.model_ = self._fit_memory(tests)
-        self.nrmse_train_ = {t.name: self.score(t) for t in tests}
-        return self
+    def _residuals(self, model: BenchModel, tests, weights) -> np.ndarray:
+        parts = []
+        for t, w in zip(tests, weights):
+            keep = _rows(t, self.burn_in)
+            r = (_simulate_on_test(model, t)[keep] - np.asarray(t.force)[keep]) * w
+            parts.append(np.where(np.isfinite(r), r, DIVERGED * w))
+        return np.concatenate(parts)
 
-    def score(self, test: ElementTest) -> float:
-        keep = slice(int(self.burn_in * test.t_s.size), None)
-        return nrmse(self.model_.predict(test, self._substeps(test))[keep], test.force[keep])
+    def residuals_for(self, model: BenchModel) -> np.ndarray:
+        """The weighted residual vector of ``model`` on the training tests of the last fit."""
+        return self._residuals(model, self.tests_, self._weights)
 
-    def _fit_bingham(self, tests):
-        # F = (fc0 + fc1 i) sgn v + (c0 + c1 i) v + f0 (+ extensions) is linear in its parameters
-        rows, rhs, w = [], [], []
-        for t in tests:
-            v, i, s = t.velocity, t.current_a, np.sign(t.velocity)
-            cols = [s, s * i, v, v * i, np.ones_like(v)]
-            if "mass_kg" in self.extras:
-                cols.append(np.gradient(v, t.t_s))
-            if "alpha_quadratic" in self.extras:
-                cols.append(s * i * i)
-            if "c_quadratic" in self.extras:
-                cols.append(v * i * i)
-            scale = 1.0 / np.std(t.force)
-            rows.append(np.column_stack(cols) * scale)
-            rhs.append(t.force * scale)
-        coef, *_ = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)
-        k = 5
-        extra = {}
-        for name in ("mass_kg", "alpha_quadratic", "c_quadratic"):
-            if name in self.extras:
-                extra[name] = float(coef[k])
-                k += 1
-        damper = BinghamDamper(f_c0=max(float(coef[0]), 0.0), f_c1=float(coef[1]), c0=float(coef[2]),
-                               c1=float(coef[3]), f0=float(coef[4]))
-        return ElementModel(damper, **extra)
+    def predict(self, test) -> np.ndarray:
+        """The fitted model's force for ``test``, N."""
+        return _simulate_on_test(self.model_, test)
 
-    def _fit_memory(self, tests):
-        base = self.start or ElementModel(start_damper(self.model, tests))
-        spec = FREE[self.model]
-        names = [s[0] for s in spec] + list(self.extras)
+    def score(self, test) -> float:
+        """NRMSE of the fitted model on ``test`` after the burn-in."""
+        keep = kept(test, self.burn_in)
+        return nrmse(self.predict(test)[keep], np.asarray(test.force)[keep])
 
-        def to_z(name, value):
-            if name in EXTRA:
-                return value / EXTRA[name][3]
-            kind = dict((s[0], s[1]) for s in spec)[name]
-            return math.log(max(value, 1e-12)) if kind == "log" else value / 1000.0
-
-        def from_z(name, z):
-            if name in EXTRA:
-                return z * EXTRA[name][3]
-            kind = dict((s[0], s[1]) for s in spec)[name]
-            return math.exp(z) if kind == "log" else z * 1000.0
-
-        def bounds(name):
-            if name in EXTRA:
-                _, lo, hi, sc = EXTRA[name]
-                return lo / sc, hi / sc
-            _, kind, lo, hi = next(s for s in spec if s[0] == name)
-            return (math.log(lo), math.log(hi)) if kind == "log" else (lo / 1000.0, hi / 1000.0)
+    # ---------------------------------------------------------------- fitting
+    def fit(self, tests: Sequence) -> ElementFit:
+        tests = list(tests)
+        if not tests:
+            raise InputDataError("no tests to fit")
+        weights = _weights(tests, self.burn_in)
+        starts = self._start_models(tests)
+        costs = [float(np.sum(self._residuals(m, tests, weights) ** 2)) for m in starts]
+        base = starts[int(np.argmin(costs))]
+        table = base.table
+        free = table.names if self.free is None else self.free
+        unknown = [n for n in free if n not in table.names]
+        if unknown:
+            raise ParameterError(f"cannot free {unknown[0]!r}: the {self.model} model with "
+                                 f"{', '.join(base.active) or 'no mechanisms'} has {', '.join(table.names)}")
+        specs = [table[n] for n in free]
+        count = [0]
 
         def build(z):
-            vals = {n: from_z(n, zi) for n, zi in zip(names, z)}
-            d_vals = {n: v for n, v in vals.items() if n not in EXTRA}
-            try:
-                damper = dataclasses.replace(base.damper, **d_vals)
-            except ValueError:
-                return None
-            return ElementModel(damper, **{n: vals.get(n, getattr(base, n)) for n in EXTRA})
-
-        count = [0]
+            return base.with_values({s.name: s.from_z(zi) for s, zi in zip(specs, z)})
 
         def residuals(z):
             count[0] += 1
-            if self.progress and count[0] % 20 == 0:
-                self.progress(f"{self.model} element fit: {count[0]} evaluations (at most about "
-                              f"{self.max_nfev * (len(z) + 1)})")
-            m = build(z)
-            parts = []
-            for t in tests:
-                keep = slice(int(self.burn_in * t.t_s.size), None)
-                if m is None:
-                    parts.append(np.full(t.t_s.size - keep.start, 10.0))
-                    continue
-                r = (m.predict(t, self._substeps(t)) - t.force)[keep] / np.std(t.force)
-                parts.append(np.where(np.isfinite(r), r, 10.0))
-            return np.concatenate(parts)
+            if self.progress and count[0] % 25 == 0:
+                self.progress(f"{self.model} element fit: {count[0]} evaluations")
+            return self._residuals(build(z), tests, weights)
 
-        z0 = []
-        for n in names:
-            v = getattr(base.damper, n) if n not in EXTRA else getattr(base, n)
-            z0.append(to_z(n, v))
-        lo, hi = zip(*(bounds(n) for n in names))
-        z0 = np.clip(z0, np.array(lo) + 1e-9, np.array(hi) - 1e-9)
-        res = least_squares(residuals, z0, bounds=(lo, hi), x_scale="jac", diff_step=1e-4, max_nfev=self.max_nfev)
-        self.success_ = bool(res.success)
-        return build(res.x)
+        if specs:
+            z0 = np.array([s.to_z(base.values[s.name]) for s in specs])
+            lo, hi = zip(*(s.bounds_z() for s in specs))
+            res = least_squares(residuals, z0, bounds=(lo, hi), x_scale="jac", diff_step=1e-4,
+                                max_nfev=self.max_nfev)
+            self.model_ = build(res.x)
+            self.success_ = bool(res.success)
+            self.cost_ = float(2.0 * res.cost)
+            self.residuals_ = np.asarray(res.fun)
+            self.jac_ = np.asarray(res.jac)
+        else:
+            self.model_ = base
+            self.success_ = True
+            self.cost_ = min(costs)
+            self.residuals_ = self._residuals(base, tests, weights)
+            self.jac_ = None
+        self.nfev_ = count[0] + len(starts)
+        self.tests_ = tests
+        self._weights = weights
+        self.nrmse_train_ = {t.name: self.score(t) for t in tests}
+        return self
 
     def params(self) -> dict:
-        d = dataclasses.asdict(self.model_.damper)
-        for n in EXTRA:
-            if n in self.extras:
-                d[n] = getattr(self.model_, n)
-        return d
+        """The element's parameters (its dataclass's fields) and the mechanisms' values, by name."""
+        d = dataclasses.asdict(self.model_.damper())
+        mech = {r["name"]: r["value"] for r in self.model_.rows()
+                if r["name"] not in {p.name for p in structure(self.model).params}}
+        return {**d, **mech}
 
 
-@dataclass
-class ElementDiagnosis:
-    baseline: dict
-    findings: list[dict]
-    candidates: list[dict]
-    extended: dict
-    baseline_model: ElementModel | None = None
-    extended_model: ElementModel | None = None
+class ElementModel:
+    """Compatibility shim for callers that build a model from an element dataclass (``rig simulate``).
+
+    ``ElementModel(damper, force_offset_n=0, mass_kg=0, alpha_quadratic=0, c_quadratic=0)`` is the old
+    interface: a Bouc-Wen, Dahl or LuGre dataclass plus absolute quadratic current terms; it becomes a
+    :class:`BenchModel` with the matching mechanisms.
+    """
+
+    def __init__(self, damper, force_offset_n: float = 0.0, mass_kg: float = 0.0, alpha_quadratic: float = 0.0,
+                 c_quadratic: float = 0.0):
+        self.bench = _bench_from_damper(damper, force_offset_n, mass_kg, alpha_quadratic, c_quadratic)
+
+    def predict(self, test, substeps: int | None = None) -> np.ndarray:
+        """Force for ``test`` (``substeps`` is ignored: the integrators choose their own steps)."""
+        return _simulate_on_test(self.bench, test)
 
 
-#: Candidate extensions at element level: name -> extension parameters.
-ELEMENT_LIBRARY = {
-    "inertia": ("mass_kg",),
-    "force_offset": ("force_offset_n",),
-    "current_nonlinearity": ("alpha_quadratic", "c_quadratic"),
-}
+def _bench_from_damper(damper, offset, mass, aq, cq) -> BenchModel:
+    from models.elements import BoucWenDamper, DahlDamper, LuGreDamper
+    from models.identification.element_inputs import FULL_SCALE_CURRENT_A as full
+
+    d = dataclasses.asdict(damper)
+    if isinstance(damper, BoucWenDamper):
+        if damper.n != 1.0:
+            raise ParameterError(f"bench models use Bouc-Wen with n = 1, got n = {damper.n}")
+        name, pairs = "bouc-wen", {"alpha": ("alpha1", "alpha2", aq), "c": ("c1", "c2", cq)}
+    elif isinstance(damper, LuGreDamper):
+        if damper.sigma1 != 0.0:
+            raise ParameterError(f"bench models use LuGre with sigma1 = 0, got {damper.sigma1}")
+        d["f_static_ratio"] = damper.f_static / damper.f_coulomb
+        d.pop("f_static")
+        d.pop("sigma1")
+        name, pairs = "lugre", {"alpha": ("alpha1", "alpha2", aq), "c": ("c1", "c2", cq)}
+    elif isinstance(damper, DahlDamper):
+        if aq or cq:
+            raise ParameterError("quadratic current terms are not supported for the Dahl bench model")
+        name, pairs = "dahl", {}
+    else:
+        raise ParameterError(f"no bench model for {type(damper).__name__}")
+    bends = {}
+    for kind, (ka, kb, q) in pairs.items():
+        if q:  # a + b i + q i^2 written as a bent affine dependence (exact)
+            b = d[kb] + q * full
+            d[kb] = b
+            bends[kind] = -q * full**2 / (4.0 * (d[ka] + b * full))
+    m = BenchModel(name, d)
+    if bends:
+        m = m.with_candidate("current_nonlinearity", {"alpha_bend": bends.get("alpha", 0.0),
+                                                      "c_bend": bends.get("c", 0.0)})
+    if offset:
+        m = m.with_candidate("force_offset", {"force_offset": offset})
+    if mass:
+        m = m.with_candidate("inertia", {"mass": mass})
+    return m
 
 
-def _rms(values) -> float:
-    return float(np.sqrt(np.mean(np.square(list(values)))))
+def __getattr__(name):
+    # The diagnosis lives in its own module; the CLI imports it from here.
+    if name in ("diagnose_element", "ElementDiagnosis"):
+        from models.identification import element_diagnose
 
-
-def diagnose_element(model: str, train, held, *, min_gain: float = 0.10, progress=None) -> ElementDiagnosis:
-    """Baseline fit, then the element library greedily, each candidate judged on held-out NRMSE."""
-    base = ElementFit(model, progress=progress).fit(train)
-    base_held = {t.name: base.score(t) for t in held}
-    current, current_held, extras = base, _rms(base_held.values()), ()
-    findings, candidates = [], []
-    levels = set().union(*({round(float(x), 3) for x in np.unique(t.current_a)} for t in train + held))
-    for _round in range(2):
-        results = []
-        for name, params in ELEMENT_LIBRARY.items():
-            if name in {f["effect"] for f in findings}:
-                continue
-            if name == "current_nonlinearity" and len(levels) < 3:
-                continue
-            start = None if model == "bingham" else current.model_
-            if progress:
-                progress(f"trying {name}")
-            f = ElementFit(model, extras + params, start=start, max_nfev=120, progress=progress).fit(train)
-            h = _rms(f.score(t) for t in held)
-            results.append((h, name, f))
-            candidates.append({"round": _round + 1, "effect": name, "nrmse_held_out": h,
-                               "params": {p: getattr(f.model_, p) for p in params}})
-        if not results:
-            break
-        h, name, f = min(results, key=lambda x: x[0])
-        if current_held - h < min_gain * current_held:
-            break
-        findings.append({"effect": name, "params": {p: getattr(f.model_, p) for p in ELEMENT_LIBRARY[name]},
-                         "nrmse_before": current_held, "nrmse_after": h})
-        current, current_held, extras = f, h, extras + ELEMENT_LIBRARY[name]
-    return ElementDiagnosis(
-        baseline={"nrmse_train": base.nrmse_train_, "nrmse_held_out": base_held,
-                  "nrmse_held_out_rms": _rms(base_held.values())},
-        findings=findings, candidates=candidates,
-        extended={"params": current.params(), "nrmse_train": current.nrmse_train_,
-                  "nrmse_held_out_rms": current_held},
-        baseline_model=base.model_, extended_model=current.model_)
+        return getattr(element_diagnose, name)
+    raise AttributeError(name)

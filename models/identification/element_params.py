@@ -1,0 +1,151 @@
+"""One declaration per fitted parameter: name, unit, bounds, how the optimiser sees it, starting points.
+
+A :class:`ParamSpec` replaces the hand-written transforms of the element fit: ``to_z``/``from_z`` map a
+value to the optimiser's coordinate (``log`` for positive quantities spanning decades, ``lin`` divided by
+a linear scale for signed or narrow ones) and ``bounds_z`` gives the box in that coordinate. A table of
+specs (:class:`ParamTable`) packs and unpacks whole vectors in a fixed order.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from models.errors import ParameterError
+
+SCALES = ("log", "lin")
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """A fitted parameter.
+
+    Parameters
+    ----------
+    name : str
+        Identifier, unique within a model (structure plus mechanisms).
+    unit : str
+        SI unit as text (``"N s/m"``; ``"1"`` for dimensionless).
+    lower, upper : float
+        Bounds, in the parameter's unit; ``lower < upper``.
+    scale : {"log", "lin"}
+        ``log``: the optimiser sees ln(value) (needs ``lower > 0``); ``lin``: value / ``lin_scale``.
+    lin_scale : float
+        Typical size of a ``lin`` parameter (ignored for ``log``).
+    starts : tuple of float
+        Starting values of a multi-start screening fit (mechanisms); empty when the start comes from
+        the data (structures).
+    description : str
+        One line for reports.
+
+    Examples
+    --------
+    >>> p = ParamSpec("k", "N/m", 1.0, 1e6, "log")
+    >>> round(p.from_z(p.to_z(250.0)), 9)
+    250.0
+    """
+
+    name: str
+    unit: str
+    lower: float
+    upper: float
+    scale: str = "lin"
+    lin_scale: float = 1.0
+    starts: tuple[float, ...] = ()
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        where = f"ParamSpec {self.name!r}"
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ParameterError(f"{where}: the name must be an identifier")
+        if not isinstance(self.unit, str) or not self.unit.strip():
+            raise ParameterError(f"{where}: no unit (use '1' for a dimensionless parameter)")
+        if self.scale not in SCALES:
+            raise ParameterError(f"{where}: scale {self.scale!r}, expected one of {', '.join(SCALES)}")
+        for label, v in (("lower", self.lower), ("upper", self.upper), ("lin_scale", self.lin_scale)):
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParameterError(f"{where}: {label} = {v!r} is not a finite number")
+        if not self.lower < self.upper:
+            raise ParameterError(f"{where}: lower {self.lower} is not below upper {self.upper}")
+        if self.scale == "log" and self.lower <= 0:
+            raise ParameterError(f"{where}: a log-scaled parameter needs lower > 0, got {self.lower}")
+        if self.lin_scale <= 0:
+            raise ParameterError(f"{where}: lin_scale must be positive, got {self.lin_scale}")
+        object.__setattr__(self, "starts", tuple(float(s) for s in self.starts))
+        for s in self.starts:
+            if not self.lower <= s <= self.upper:
+                raise ParameterError(f"{where}: start {s} lies outside [{self.lower}, {self.upper}]")
+
+    def clip(self, value: float) -> float:
+        """``value`` moved just inside the bounds."""
+        span = 1e-9 * (self.upper - self.lower)
+        lo, hi = (self.lower * (1 + 1e-9), self.upper * (1 - 1e-9)) if self.scale == "log" else \
+            (self.lower + span, self.upper - span)
+        return float(min(max(value, lo), hi))
+
+    def to_z(self, value: float) -> float:
+        """The optimiser's coordinate of ``value`` (clipped into the bounds first)."""
+        v = self.clip(value)
+        return math.log(v) if self.scale == "log" else v / self.lin_scale
+
+    def from_z(self, z: float) -> float:
+        """The value at optimiser coordinate ``z``."""
+        return math.exp(z) if self.scale == "log" else z * self.lin_scale
+
+    def bounds_z(self) -> tuple[float, float]:
+        """Bounds in the optimiser's coordinate."""
+        return self.to_z(self.lower), self.to_z(self.upper)
+
+    def row(self, value: float) -> dict:
+        """A report row: name, value, unit, description."""
+        return {"name": self.name, "value": float(value), "unit": self.unit, "description": self.description}
+
+
+class ParamTable:
+    """An ordered set of :class:`ParamSpec`, packed into and out of optimiser vectors.
+
+    Examples
+    --------
+    >>> t = ParamTable([ParamSpec("a", "N", 1.0, 10.0, "log"), ParamSpec("b", "m", -1.0, 1.0, "lin", 0.1)])
+    >>> z = t.to_z({"a": 2.0, "b": 0.5})
+    >>> t.from_z(z)["b"]
+    0.5
+    """
+
+    def __init__(self, specs: Iterable[ParamSpec]):
+        self.specs = tuple(specs)
+        names = [s.name for s in self.specs]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ParameterError(f"parameter {dup[0]!r} is declared twice")
+        self.names = tuple(names)
+        self._by_name = dict(zip(names, self.specs))
+
+    def __len__(self) -> int:
+        return len(self.specs)
+
+    def __getitem__(self, name: str) -> ParamSpec:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise ParameterError(f"unknown parameter {name!r}; known: {', '.join(self.names)}") from None
+
+    def to_z(self, values: Mapping[str, float]) -> np.ndarray:
+        missing = [n for n in self.names if n not in values]
+        if missing:
+            raise ParameterError(f"no value for parameter {missing[0]!r}")
+        return np.array([s.to_z(values[s.name]) for s in self.specs])
+
+    def from_z(self, z: Sequence[float]) -> dict[str, float]:
+        return {s.name: s.from_z(float(zi)) for s, zi in zip(self.specs, z)}
+
+    def bounds_z(self) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = zip(*(s.bounds_z() for s in self.specs)) if self.specs else ((), ())
+        return np.array(lo, dtype=float), np.array(hi, dtype=float)
+
+    def rows(self, values: Mapping[str, float]) -> list[dict]:
+        """Report rows (name, value, unit, description) in table order."""
+        return [s.row(values[s.name]) for s in self.specs]

@@ -1,0 +1,336 @@
+"""The element structures a bench fit can use, each declared once: its fitted parameters, its fixed ones,
+its starting points scaled to the data and how it turns motion and current into force.
+
+``bouc-wen``  F = c(u) v + alpha(u) z, (BW-2) with n = 1 and delta fixed (the z scale is redundant)
+``dahl``      F = k_x v + (k_wa + k_wb u) w, w' = rho (v - |v| w)
+``lugre``     F = alpha(u) sigma0 z + c(u) v, (L-1) with f_s = 1.2 f_c, sigma1 = 0, alpha(0) = 1
+``bingham``   F = (f_c0 + f_c1 u) sgn v + (c0 + c1 u) v + f0 (memoryless)
+``spencer``   Spencer et al. (1997), (S-1) to (S-4), with A = 1 and n = 2
+
+``u`` is the field's current (the command, or its lag when ``current_lag`` is active); every affine
+current dependence may be bent by ``current_nonlinearity`` (:func:`bent_affine`) and every viscous term
+thinned by ``shear_thinning`` (:func:`sheared`; in Spencer's model the c0 dashpot). Starting values come from
+a linear least-squares fit of the data (friction level, viscous slope, stiffness and offset, each affine in
+current), then a small grid over the hysteresis shape; the fit evaluates every grid point and starts from
+the best.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from models import kernel
+from models.elements import BoucWenDamper, DahlDamper, LuGreDamper
+from models.elements.spencer import SpencerDamper
+from models.errors import InputDataError, ParameterError
+from models.friction import BinghamDamper
+from models.identification.element_inputs import BenchInputs, bent_affine, bent_quadratic, sheared
+from models.identification.element_params import ParamSpec
+
+#: Bouc-Wen z scale fixed in fits (1/m): an exact redundancy with alpha (see the identification notes).
+BOUC_WEN_DELTA = 1e4
+#: LuGre's static friction as a multiple of its Coulomb level (fixed: the data rarely pin both).
+LUGRE_STATIC_RATIO = 1.2
+#: Largest RK4 step of the Spencer integrator, s: on the UTFSM fits it is within 1e-4 of the force's
+#: spread of a 1e-5 s step (checked against solve_ivp in the tests).
+SPENCER_MAX_STEP_S = 5e-4
+#: LuGre's exponential-midpoint substep, s.
+LUGRE_MAX_STEP_S = 5e-4
+
+
+@dataclass(frozen=True)
+class Structure:
+    """An element model for bench fits.
+
+    Parameters
+    ----------
+    name, description : str
+    params : tuple of ParamSpec
+        The fitted parameters.
+    fixed : mapping
+        Values held fixed (normalisations and choices the data cannot make).
+    starts : callable
+        ``starts(levels) -> list of dict``: candidate starting values from the linear fit of the data
+        (:class:`Levels`).
+    force : callable
+        ``force(values, inputs, mods) -> ndarray``: force [N] at the samples; NaN where it diverged.
+        ``mods`` holds what ``coefficients`` mechanisms ask of every structure: ``"alpha"`` and ``"c"``
+        (bends of the friction and viscous current dependences, :func:`bent_affine`) and ``"v_shear"``
+        (shear thinning of the viscous term, :func:`sheared`).
+    damper : callable
+        ``damper(values)`` -> the element's parameter dataclass (for parameter files and reports).
+    """
+
+    name: str
+    description: str
+    params: tuple[ParamSpec, ...]
+    fixed: Mapping[str, float]
+    starts: Callable
+    force: Callable
+    damper: Callable
+
+    def __post_init__(self) -> None:
+        where = f"structure {self.name!r}"
+        if not self.params or not all(isinstance(p, ParamSpec) for p in self.params):
+            raise ParameterError(f"{where}: params must be a non-empty tuple of ParamSpec")
+        names = [p.name for p in self.params]
+        if len(set(names)) != len(names):
+            raise ParameterError(f"{where}: a parameter is declared twice ({names})")
+        clash = sorted(set(names) & set(self.fixed))
+        if clash:
+            raise ParameterError(f"{where}: {clash[0]!r} is both fitted and fixed")
+        for label in ("starts", "force", "damper"):
+            if not callable(getattr(self, label)):
+                raise ParameterError(f"{where}: {label} is not callable")
+        if not isinstance(self.description, str) or len(self.description.strip()) < 10:
+            raise ParameterError(f"{where}: no description")
+
+
+# ------------------------------------------------------------------------------------------ data levels
+@dataclass(frozen=True)
+class Levels:
+    """What a linear least-squares fit of the tests says: F = f(i) sgn v + c(i) v + k x + f0 with
+    f(i) = f_a + f_b i, c(i) = c_a + c_b i, at currents 0 and ``i_top``."""
+
+    f_a: float
+    f_b: float
+    c_a: float
+    c_b: float
+    k: float
+    f0: float
+    i_top: float
+    v_max: float
+    x_span: float
+
+    def friction(self, i: float) -> float:
+        """Friction level at current i, at least 1 % of the top level (a start must be positive)."""
+        floor = 0.01 * max(abs(self.f_a + self.f_b * self.i_top), abs(self.f_a), 1e-3)
+        return max(self.f_a + self.f_b * i, floor)
+
+    def viscous(self, i: float) -> float:
+        floor = 0.01 * max(abs(self.c_a + self.c_b * self.i_top), abs(self.c_a), 1e-3)
+        return max(self.c_a + self.c_b * i, floor)
+
+
+def data_levels(tests: Sequence) -> Levels:
+    """The linear least-squares fit of :class:`Levels` (each test weighted by its force spread)."""
+    if not tests:
+        raise InputDataError("no tests to start a fit from")
+    rows, rhs = [], []
+    for t in tests:
+        v, i, x = np.asarray(t.velocity), np.asarray(t.current_a), np.asarray(t.x)
+        s = np.sign(v)
+        w = 1.0 / max(float(np.std(t.force)), 1e-12) / math.sqrt(v.size)
+        rows.append(np.column_stack([s, s * i, v, v * i, x, np.ones_like(v)]) * w)
+        rhs.append(np.asarray(t.force) * w)
+    a, b = np.vstack(rows), np.concatenate(rhs)
+    coef = np.linalg.lstsq(a, b, rcond=None)[0]
+    i_top = max(float(np.max(t.current_a)) for t in tests)
+    return Levels(*map(float, coef), i_top=i_top if i_top > 0 else 1.0,
+                  v_max=max(float(np.max(np.abs(t.velocity))) for t in tests),
+                  x_span=max(float(np.ptp(t.x)) for t in tests))
+
+
+def _affine(value_at: Callable[[float], float], i_top: float) -> tuple[float, float]:
+    """(a, b) of the line through value_at(0) and value_at(i_top), b at least 1e-3 of a (log-scaled)."""
+    a, top = value_at(0.0), value_at(i_top)
+    return a, max((top - a) / i_top, 1e-3 * a, 1e-3)
+
+
+# ------------------------------------------------------------------------------------------ Bouc-Wen
+def _bw_starts(lv: Levels) -> list[dict]:
+    out = []
+    (fa, fb), (ca, cb) = _affine(lv.friction, lv.i_top), _affine(lv.viscous, lv.i_top)
+    for length in (2e-4, 1e-3, 4e-3):  # m: travel over which the loop yields
+        for ratio in (-0.95, -0.5, 0.5):  # beta / gamma: softening to hardening loops
+            gamma = 1.0 / (length * (1.0 + ratio))
+            z_max = BOUC_WEN_DELTA * length
+            out.append({"c1": ca, "c2": cb, "alpha1": fa / z_max, "alpha2": fb / z_max, "gamma": gamma,
+                        "beta": ratio * gamma})
+    return out
+
+
+def _bw_force(values, inputs: BenchInputs, mods) -> np.ndarray:
+    z = np.empty(inputs.n)
+    kernel.bouc_wen1_element(values["delta"], values["gamma"], values["beta"], 0.0, inputs.v, inputs.n,
+                             inputs.dt_s, z)
+    u = inputs.effective_current()
+    c = bent_affine(values["c1"], values["c2"], mods.get("c", 0.0), u)
+    alpha = bent_affine(values["alpha1"], values["alpha2"], mods.get("alpha", 0.0), u)
+    return c * sheared(inputs.v, mods.get("v_shear", 0.0)) + alpha * z
+
+
+BOUC_WEN = Structure(
+    "bouc-wen", "viscous term plus a Bouc-Wen hysteretic force (n = 1), both affine in current",
+    (ParamSpec("c1", "N s/m", 1.0, 1e7, "log", description="viscous coefficient at 0 A"),
+     ParamSpec("c2", "N s/(m A)", 1e-3, 1e7, "log", description="viscous coefficient per ampere"),
+     ParamSpec("alpha1", "N", 1e-4, 1e7, "log", description="hysteretic gain at 0 A"),
+     ParamSpec("alpha2", "N/A", 1e-4, 1e7, "log", description="hysteretic gain per ampere"),
+     ParamSpec("gamma", "1/m", -1e7, 1e7, "lin", 1e3, description="Bouc-Wen shape gamma"),
+     ParamSpec("beta", "1/m", -1e7, 1e7, "lin", 1e3, description="Bouc-Wen shape beta")),
+    {"delta": BOUC_WEN_DELTA, "n": 1.0}, _bw_starts, _bw_force,
+    lambda v: BoucWenDamper(**{k: float(v[k]) for k in ("c1", "c2", "alpha1", "alpha2", "gamma", "beta",
+                                                       "delta", "n")}))
+
+
+# ------------------------------------------------------------------------------------------ Dahl
+def _dahl_starts(lv: Levels) -> list[dict]:
+    fa, fb = _affine(lv.friction, lv.i_top)
+    return [{"rho": 1.0 / length, "k_x": lv.viscous(0.5 * lv.i_top), "k_wa": fa, "k_wb": fb}
+            for length in (1e-4, 5e-4, 2e-3)]
+
+
+def _dahl_force(values, inputs: BenchInputs, mods) -> np.ndarray:
+    w = np.empty(inputs.n)
+    rho = values["rho"]
+    kernel.bouc_wen1_element(rho, rho, 0.0, 0.0, inputs.v, inputs.n, inputs.dt_s, w)
+    u = inputs.effective_current()
+    c = bent_affine(values["k_x"], 0.0, mods.get("c", 0.0), u)
+    friction = bent_affine(values["k_wa"], values["k_wb"], mods.get("alpha", 0.0), u) * w
+    return c * sheared(inputs.v, mods.get("v_shear", 0.0)) + friction
+
+
+DAHL = Structure(
+    "dahl", "viscous term plus Dahl friction affine in current",
+    (ParamSpec("rho", "1/m", 1.0, 1e8, "log", description="rate at which w approaches sgn v"),
+     ParamSpec("k_x", "N s/m", 1.0, 1e7, "log", description="viscous coefficient"),
+     ParamSpec("k_wa", "N", 1e-3, 1e7, "log", description="friction at 0 A"),
+     ParamSpec("k_wb", "N/A", 1e-3, 1e7, "log", description="friction per ampere")),
+    {}, _dahl_starts, _dahl_force,
+    lambda v: DahlDamper(rho=float(v["rho"]), k_wa=float(v["k_wa"]), k_wb=float(v["k_wb"]), k_x=float(v["k_x"])))
+
+
+# ------------------------------------------------------------------------------------------ LuGre
+def _lugre_starts(lv: Levels) -> list[dict]:
+    f0 = lv.friction(0.0)
+    ca, cb = _affine(lv.viscous, lv.i_top)
+    alpha2 = max((lv.friction(lv.i_top) / f0 - 1.0) / lv.i_top, 1e-3)
+    return [{"sigma0": f0 / length, "f_coulomb": f0, "v_stribeck": 0.1 * lv.v_max, "c1": ca, "c2": cb,
+             "alpha2": alpha2} for length in (1e-4, 5e-4, 2e-3)]
+
+
+def _lugre_force(values, inputs: BenchInputs, mods) -> np.ndarray:
+    z = np.empty(inputs.n)
+    fc = values["f_coulomb"]
+    substeps = max(1, int(math.ceil(inputs.dt_s / LUGRE_MAX_STEP_S - 1e-9)))
+    kernel.lugre_element(values["sigma0"], fc, fc * values["f_static_ratio"], values["v_stribeck"],
+                         values["stribeck_exponent"], 0.0, inputs.v, inputs.n, substeps, inputs.dt_s, z)
+    u = inputs.effective_current()
+    c = bent_affine(values["c1"], values["c2"], mods.get("c", 0.0), u)
+    alpha = bent_affine(values["alpha1"], values["alpha2"], mods.get("alpha", 0.0), u)
+    return alpha * values["sigma0"] * z + c * sheared(inputs.v, mods.get("v_shear", 0.0))
+
+
+def _lugre_damper(v) -> LuGreDamper:
+    fc = float(v["f_coulomb"])
+    return LuGreDamper(sigma0=float(v["sigma0"]), sigma1=0.0, f_coulomb=fc, f_static=fc * float(v["f_static_ratio"]),
+                       v_stribeck=float(v["v_stribeck"]), stribeck_exponent=float(v["stribeck_exponent"]),
+                       c1=float(v["c1"]), c2=float(v["c2"]), alpha1=float(v["alpha1"]), alpha2=float(v["alpha2"]))
+
+
+LUGRE = Structure(
+    "lugre", "LuGre bristle friction with a Stribeck curve plus a viscous term, both scaled by current",
+    (ParamSpec("sigma0", "N/m", 1e2, 1e11, "log", description="bristle stiffness"),
+     ParamSpec("f_coulomb", "N", 1e-3, 1e7, "log", description="Coulomb friction at 0 A"),
+     ParamSpec("v_stribeck", "m/s", 1e-5, 1.0, "log", description="Stribeck velocity"),
+     ParamSpec("c1", "N s/m", 1.0, 1e7, "log", description="viscous coefficient at 0 A"),
+     ParamSpec("c2", "N s/(m A)", 1e-3, 1e7, "log", description="viscous coefficient per ampere"),
+     ParamSpec("alpha2", "1/A", 1e-4, 1e4, "log", description="friction gain per ampere")),
+    {"f_static_ratio": LUGRE_STATIC_RATIO, "stribeck_exponent": 2.0, "alpha1": 1.0}, _lugre_starts,
+    _lugre_force, _lugre_damper)
+
+
+# ------------------------------------------------------------------------------------------ Bingham
+def _bingham_starts(lv: Levels) -> list[dict]:
+    return [{"f_c0": lv.friction(0.0), "f_c1": lv.f_b, "c0": lv.viscous(0.0), "c1": lv.c_b, "f0": lv.f0}]
+
+
+def _bingham_force(values, inputs: BenchInputs, mods) -> np.ndarray:
+    u = inputs.effective_current()
+    fc = bent_affine(values["f_c0"], values["f_c1"], mods.get("alpha", 0.0), u)
+    c = bent_affine(values["c0"], values["c1"], mods.get("c", 0.0), u)
+    return fc * np.sign(inputs.v) + c * sheared(inputs.v, mods.get("v_shear", 0.0)) + values["f0"]
+
+
+BINGHAM = Structure(
+    "bingham", "memoryless Coulomb plus viscous force, both affine in current, and an offset",
+    (ParamSpec("f_c0", "N", 1e-4, 1e7, "log", description="Coulomb force at 0 A"),
+     ParamSpec("f_c1", "N/A", -1e7, 1e7, "lin", 100.0, description="Coulomb force per ampere"),
+     ParamSpec("c0", "N s/m", 1e-2, 1e7, "log", description="viscous coefficient at 0 A"),
+     ParamSpec("c1", "N s/(m A)", -1e7, 1e7, "lin", 100.0, description="viscous coefficient per ampere"),
+     ParamSpec("f0", "N", -1e5, 1e5, "lin", 10.0, description="force offset")),
+    {}, _bingham_starts, _bingham_force,
+    lambda v: BinghamDamper(f_c0=float(v["f_c0"]), f_c1=float(v["f_c1"]), c0=float(v["c0"]), c1=float(v["c1"]),
+                            f0=float(v["f0"])))
+
+
+# ------------------------------------------------------------------------------------------ Spencer
+def _spencer_starts(lv: Levels) -> list[dict]:
+    """From the linear fit: the series dashpot c1 chosen so that the friction level is reached at the
+    roll-off velocity v_t, c0 so that c0 c1 / (c0 + c1) is the viscous slope, alpha so that the yielded
+    element carries the friction level; a grid over v_t and the yield travel z_max."""
+    out = []
+    for v_t in (0.003, 0.01, 0.03):  # m/s
+        for z_max in (2e-4, 1e-3):  # m
+            def parts(i):
+                f, c = lv.friction(i), lv.viscous(i)
+                c1 = max(f / v_t, 3.0 * c)
+                c0 = c * c1 / (c1 - c)
+                return f * (c0 + c1) / (c1 * z_max), c0, c1
+
+            vals = {}
+            for j, name in enumerate(("alpha", "c0", "c1")):
+                a, b = _affine(lambda i, j=j: parts(i)[j], lv.i_top)
+                key = {"alpha": ("alpha_a", "alpha_b"), "c0": ("c0a", "c0b"), "c1": ("c1a", "c1b")}[name]
+                vals[key[0]], vals[key[1]] = a, b
+            k1 = lv.k
+            x0 = -lv.f0 / k1 if abs(k1) > 1e-9 else 0.0
+            if abs(x0) > 5.0:  # an offset with next to no spring: give the spring a little rate instead
+                k1 = math.copysign(max(abs(lv.f0) / 5.0, 1.0), k1 if k1 != 0 else 1.0)
+                x0 = -lv.f0 / k1
+            vals.update(k0=0.0, k1=k1, x0=x0, gamma=0.5 / z_max**2, beta=0.5 / z_max**2)
+            out.append(vals)
+    return out
+
+
+def _spencer_force(values, inputs: BenchInputs, mods) -> np.ndarray:
+    d = spencer_damper(values)
+    c_bend = mods.get("c", 0.0)
+    _, ab, aq = bent_quadratic(d.alpha_a, d.alpha_b, mods.get("alpha", 0.0))
+    _, c0b, c0q = bent_quadratic(d.c0a, d.c0b, c_bend)
+    _, c1b, c1q = bent_quadratic(d.c1a, d.c1b, c_bend)
+    d = dataclasses.replace(d, alpha_b=ab, c0b=c0b, c1b=c1b)
+    p = d.kernel_vector(alpha_q=aq, c0q=c0q, c1q=c1q, v_shear=mods.get("v_shear", 0.0))
+    n = inputs.n
+    f, y, z, u = (np.empty(n) for _ in range(4))
+    substeps = max(1, int(math.ceil(inputs.dt_s / SPENCER_MAX_STEP_S - 1e-9)))
+    kernel.spencer_element(p, float(inputs.x[0]), 0.0, inputs.x, inputs.v, inputs.current_a, inputs.lag_eta, n,
+                           substeps, inputs.dt_s, f, y, z, u)
+    return f
+
+
+def spencer_damper(values) -> SpencerDamper:
+    return SpencerDamper(**{k: float(values[k]) for k in ("alpha_a", "alpha_b", "c0a", "c0b", "c1a", "c1b", "k0",
+                                                          "k1", "x0", "gamma", "beta", "A", "n")})
+
+
+SPENCER = Structure(
+    "spencer", "Spencer's modified Bouc-Wen model: Bouc-Wen element and dashpot c0 in series with dashpot c1, "
+               "springs k0 and k1, alpha, c0, c1 affine in current",
+    (ParamSpec("alpha_a", "N/m", 1.0, 1e11, "log", description="Bouc-Wen gain at 0 A"),
+     ParamSpec("alpha_b", "N/(m A)", 1e-3, 1e11, "log", description="Bouc-Wen gain per ampere"),
+     ParamSpec("c0a", "N s/m", 1.0, 1e8, "log", description="high-velocity dashpot at 0 A"),
+     ParamSpec("c0b", "N s/(m A)", 1e-3, 1e8, "log", description="high-velocity dashpot per ampere"),
+     ParamSpec("c1a", "N s/m", 1.0, 1e9, "log", description="series (low-velocity) dashpot at 0 A"),
+     ParamSpec("c1b", "N s/(m A)", 1e-3, 1e9, "log", description="series dashpot per ampere"),
+     ParamSpec("k0", "N/m", 0.0, 1e8, "lin", 1e3, description="spring across the Bouc-Wen element"),
+     ParamSpec("k1", "N/m", -1e6, 1e6, "lin", 1e2, description="accumulator spring"),
+     ParamSpec("x0", "m", -50.0, 50.0, "lin", 1e-2, description="accumulator spring's free position"),
+     ParamSpec("gamma", "1/m^2", -1e12, 1e12, "lin", 1e6, description="Bouc-Wen shape gamma"),
+     ParamSpec("beta", "1/m^2", -1e12, 1e12, "lin", 1e6, description="Bouc-Wen shape beta")),
+    {"A": 1.0, "n": 2.0}, _spencer_starts, _spencer_force, spencer_damper)
