@@ -28,6 +28,7 @@ from models.identification.data import SystemTest
 from models.identification.effects import LIBRARY, Effect, untestable
 from models.identification.fit import DEFAULT_FREE, SystemFit
 from models.identification.model import SystemModel
+from models.identification.residual_leads import describe_lead, residual_leads
 
 #: Acceptance rule: a candidate must lower held-out RMSE by this fraction ...
 MIN_RELATIVE_GAIN = 0.10
@@ -212,9 +213,13 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
         current_blocks = segment_errors(res, dts, BLOCK_S)
         chosen_params += e.params
     warnings = []
+    leads = _leads(current, held_out)
+    evidence["leads"] = leads
     if current_held > FLOOR_WARNING * floor_rad:
+        strongest = ", ".join(describe_lead(x) for x in leads[:2]) or "nothing measurable"
         warnings.append(f"the {'extended' if findings else 'baseline'} model's held-out RMSE is "
-                        f"{current_held / floor_rad:.1f}x the sensor floor: a cause may lie outside the library")
+                        f"{current_held / floor_rad:.1f}x the sensor floor: a cause may lie outside the library; "
+                        f"its residual still follows {strongest}")
     return Diagnosis(
         floor_rad=floor_rad,
         nominal={"rmse_held_out": _rms(nominal_held), "rmse_train": nominal_fit.rmse_train_},
@@ -227,6 +232,17 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
                   "rmse_held_out": current_held, "rmse_held_out_over_floor": current_held / floor_rad},
         candidates=candidates, evidence=evidence, untestable=skipped, warnings=warnings,
         extended_model=current.model_)
+
+
+def _leads(fit: SystemFit, held: list[SystemTest]) -> list[dict]:
+    """What the final model's held-out residual (measured minus simulated) still correlates with.
+
+    The signals are taken from the simulation, not the measurement: derivatives of a quantised, noisy
+    angle are mostly noise, which the residual also holds, and would correlate with it spuriously.
+    """
+    res = [-r for r in fit.held_out_residuals(held)]
+    sims = [t.theta_rad - r for t, r in zip(held, res)]
+    return residual_leads(res, [t.t_s for t in held], sims, [t.current_a for t in held])
 
 
 def _evidence_text(e: Effect, ev: dict) -> str:

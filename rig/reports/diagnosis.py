@@ -56,6 +56,19 @@ def write_report(folder: Path, d, train, held) -> Path:
     for c in d.candidates:
         held_rmse = f"{math.degrees(c['rmse_held_out']):.4f}" if "rmse_held_out" in c else "(not shortlisted)"
         md.append(f"| {c['round']} | {c['effect']} | {math.degrees(c['rmse_train_screened']):.4f} | {held_rmse} |")
+    md += ["", "## Findings as parameters", "", "| effect | parameter | value | unit |", "|---|---|---|---|"]
+    md += [f"| {f.effect} | {k} | {v:.5g} | {_unit(k)} |" for f in d.findings for k, v in f.params.items()] or [
+        "| none | | | |"]
+    leads = d.evidence.get("leads", [])
+    if leads:
+        from models.identification.residual_leads import describe_lead
+
+        md += ["", "## What the final model's held-out residual still follows", "",
+               "| signal | correlation | lag [ms] |", "|---|---|---|"]
+        md += [f"| {x['signal']} | {x['correlation']:+.2f} | {_lag_ms(x)} |" for x in leads[:6]]
+        md += ["", "Leads: " + "; ".join(describe_lead(x) for x in leads[:3]) + "."]
+        _leads_plot(folder / "residual_leads.png", leads)
+        md += ["", "![residual leads](residual_leads.png)"]
     md += ["", "## Not testable with these data", ""] + [f"- {u}" for u in d.untestable] + [""]
     md += [f"**Warning:** {w}" for w in d.warnings]
     md += ["", "![residuals](residuals.png)", "", "![residual against the state](residual_vs_state.png)", ""]
@@ -77,6 +90,27 @@ def _restoring_plots(path: Path, residual: dict) -> None:
             ax.set_xlabel(label)
             ax.set_ylabel(f"{name} residual [deg]")
             ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _lag_ms(lead: dict) -> str:
+    return "" if lead["lag_s"] is None else f"{1e3 * lead['lag_s']:.0f}"
+
+
+def _unit(name: str) -> str:
+    """The unit in a parameter's name (``..._nm_per_rad3`` -> N m/rad^3), else from the known delays."""
+    units = {"_nm_per_rad3": "N m/rad^3", "_nm_per_rad": "N m/rad", "_rad_s": "rad/s", "_nm": "N m", "_s": "s"}
+    return next((u for suffix, u in units.items() if name.endswith(suffix)), "1")
+
+
+def _leads_plot(path: Path, leads: list[dict]) -> None:
+    fig, ax = plt.subplots(figsize=(7, 3))
+    labels = [x["signal"] + ("" if not x["lag_s"] else f" ({1e3 * x['lag_s']:+.0f} ms)") for x in leads]
+    ax.barh(labels[::-1], [x["correlation"] for x in leads][::-1])
+    ax.set_xlabel("correlation with the held-out residual")
+    ax.axvline(0, color="k", lw=0.6)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
