@@ -15,7 +15,7 @@ from models.errors import ParameterError
 from models.identification.element_mechanisms import (CURRENT_LAG, CURRENT_NONLINEARITY, FORCE_OFFSET, INERTIA,
                                                       MEASUREMENT_FILTER, SHEAR_THINNING, STIFFNESS, Form,
                                                       Mechanism)
-from models.identification.element_params import ParamSpec
+from models.identification.params import ParamSpec
 from models.identification.element_structures import BINGHAM, BOUC_WEN, DAHL, LUGRE, SPENCER, Structure
 
 STRUCTURES: tuple[Structure, ...] = (BINGHAM, BOUC_WEN, DAHL, LUGRE, SPENCER)

@@ -31,7 +31,7 @@ from scipy.signal import lfilter, lfilter_zi
 
 from models.errors import ParameterError
 from models.identification.element_inputs import BenchInputs
-from models.identification.element_params import ParamSpec
+from models.identification.params import ParamSpec
 
 ROLES = ("inputs", "coefficients", "force", "output")
 

@@ -16,7 +16,7 @@ import numpy as np
 from models.errors import ParameterError
 from models.identification.element_inputs import BenchInputs
 from models.identification.element_library import Candidate, candidate, structure
-from models.identification.element_params import ParamTable
+from models.identification.params import ParamTable
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """One declaration per fitted parameter: name, unit, bounds, how the optimiser sees it, starting points.
 
-A :class:`ParamSpec` replaces the hand-written transforms of the element fit: ``to_z``/``from_z`` map a
+Shared by both levels: the rig's plant paths (``damper.c1``, ``extensions.current_lag_s``) and the bench
+models' names. A :class:`ParamSpec` replaces hand-written transforms: ``to_z``/``from_z`` map a
 value to the optimiser's coordinate (``log`` for positive quantities spanning decades, ``lin`` divided by
 a linear scale for signed or narrow ones) and ``bounds_z`` gives the box in that coordinate. A table of
 specs (:class:`ParamTable`) packs and unpacks whole vectors in a fixed order.
@@ -59,8 +60,8 @@ class ParamSpec:
 
     def __post_init__(self) -> None:
         where = f"ParamSpec {self.name!r}"
-        if not isinstance(self.name, str) or not self.name.isidentifier():
-            raise ParameterError(f"{where}: the name must be an identifier")
+        if not isinstance(self.name, str) or not all(part.isidentifier() for part in self.name.split(".")):
+            raise ParameterError(f"{where}: the name must be an identifier or a dotted path of identifiers")
         if not isinstance(self.unit, str) or not self.unit.strip():
             raise ParameterError(f"{where}: no unit (use '1' for a dimensionless parameter)")
         if self.scale not in SCALES:
