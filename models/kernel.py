@@ -25,9 +25,27 @@ from models.elements import BoucWenDamper, DahlDamper, LuGreDamper
 HOLD, LINEAR, FINE = 0, 1, 2
 KIND_BOUC_WEN, KIND_LUGRE = 0, 1
 
+#: The plant kernel's flat parameter vector, in order. The P_* indices are derived from these names, and
+#: every PlantExtensions field must have its slot in EXTENSION_SLOTS (checked below, at import).
+PLANT_SLOTS = ("J", "k1", "c1", "c2", "alpha1", "alpha2", "kind", "gamma", "beta", "delta", "n", "sigma0",
+               "sigma1", "f_coulomb", "f_static", "v_stribeck", "stribeck_exponent", "k3", "torque_offset",
+               "coulomb_friction", "coulomb_velocity_eps", "current_lag", "c_quadratic", "alpha_quadratic",
+               "stribeck_friction", "stribeck_velocity")
 (P_J, P_K1, P_C1, P_C2, P_A1, P_A2, P_KIND, P_GAMMA, P_BETA, P_DELTA, P_N, P_SIG0, P_SIG1, P_FC, P_FS,
- P_VS, P_SEXP, P_K3, P_T0, P_FCOUL, P_VEPS, P_TAU, P_CQ, P_AQ, P_FSTR, P_VSTR) = range(26)
-N_PARAMS = 26
+ P_VS, P_SEXP, P_K3, P_T0, P_FCOUL, P_VEPS, P_TAU, P_CQ, P_AQ, P_FSTR, P_VSTR) = (PLANT_SLOTS.index(k) for k in (
+    "J", "k1", "c1", "c2", "alpha1", "alpha2", "kind", "gamma", "beta", "delta", "n", "sigma0", "sigma1",
+    "f_coulomb", "f_static", "v_stribeck", "stribeck_exponent", "k3", "torque_offset", "coulomb_friction",
+    "coulomb_velocity_eps", "current_lag", "c_quadratic", "alpha_quadratic", "stribeck_friction",
+    "stribeck_velocity"))
+N_PARAMS = len(PLANT_SLOTS)
+
+#: PlantExtensions field -> its kernel slot.
+EXTENSION_SLOTS = {
+    "cubic_stiffness_nm_per_rad3": "k3", "torque_offset_nm": "torque_offset",
+    "coulomb_friction_nm": "coulomb_friction", "coulomb_velocity_eps_rad_s": "coulomb_velocity_eps",
+    "current_lag_s": "current_lag", "c_quadratic": "c_quadratic", "alpha_quadratic": "alpha_quadratic",
+    "stribeck_friction_nm": "stribeck_friction", "stribeck_velocity_rad_s": "stribeck_velocity",
+}
 
 # A state beyond these magnitudes has diverged; comparisons are also False for NaN.
 _THETA_LIMIT = 1e6
@@ -62,16 +80,31 @@ def pack_plant(plant) -> np.ndarray:
             d.sigma0, d.sigma1, d.f_coulomb, d.f_static, d.v_stribeck, d.stribeck_exponent)
     else:  # pragma: no cover - SASPlant validates the type
         raise TypeError(type(d))
-    p[P_K3] = e.cubic_stiffness_nm_per_rad3
-    p[P_T0] = e.torque_offset_nm
-    p[P_FCOUL] = e.coulomb_friction_nm
-    p[P_VEPS] = e.coulomb_velocity_eps_rad_s
-    p[P_TAU] = e.current_lag_s
-    p[P_CQ] = e.c_quadratic
-    p[P_AQ] = e.alpha_quadratic
-    p[P_FSTR] = e.stribeck_friction_nm
-    p[P_VSTR] = e.stribeck_velocity_rad_s
+    for name, slot in _EXTENSION_INDEX:
+        p[slot] = getattr(e, name)
     return p
+
+
+def _check_slots() -> tuple[tuple[str, int], ...]:
+    """Every extension has exactly one slot, every slot one name: a new mechanism cannot be left out."""
+    from dataclasses import fields
+
+    from models.plant import PlantExtensions
+
+    names = {f.name for f in fields(PlantExtensions)}
+    if len(set(PLANT_SLOTS)) != len(PLANT_SLOTS):
+        raise ImportError("models.kernel: a name appears twice in PLANT_SLOTS")
+    if names != set(EXTENSION_SLOTS):
+        raise ImportError(f"models.kernel: PlantExtensions fields without a kernel slot: "
+                          f"{sorted(names - set(EXTENSION_SLOTS))}; slots without a field: "
+                          f"{sorted(set(EXTENSION_SLOTS) - names)}")
+    unknown = [s for s in EXTENSION_SLOTS.values() if s not in PLANT_SLOTS]
+    if unknown:
+        raise ImportError(f"models.kernel: extension slot {unknown[0]!r} is not in PLANT_SLOTS")
+    return tuple((n, PLANT_SLOTS.index(s)) for n, s in EXTENSION_SLOTS.items())
+
+
+_EXTENSION_INDEX = _check_slots()
 
 
 @njit(inline="always", fastmath=_FAST)
