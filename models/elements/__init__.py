@@ -1,8 +1,13 @@
-"""Damper elements: hysteresis models (Bouc-Wen, Dahl, LuGre) and static friction laws."""
+"""Damper elements: hysteresis models (Bouc-Wen, Dahl, LuGre, Spencer) and static friction laws.
+
+``DamperModel`` lists the elements the SAS plant can carry; Spencer's model is a bench (element-level)
+model only (``models.identification.element_structures``).
+"""
 
 from models.elements.bouc_wen import BoucWenDamper, bouc_wen_rate
 from models.elements.dahl import DahlDamper, dahl_rate
 from models.elements.lugre import LuGreDamper, lugre_rate, stribeck_curve
+from models.elements.spencer import SpencerDamper, spencer_rates
 
 DamperModel = BoucWenDamper | DahlDamper | LuGreDamper
 
@@ -11,8 +16,10 @@ __all__ = [
     "DahlDamper",
     "DamperModel",
     "LuGreDamper",
+    "SpencerDamper",
     "bouc_wen_rate",
     "dahl_rate",
     "lugre_rate",
+    "spencer_rates",
     "stribeck_curve",
 ]

@@ -49,8 +49,9 @@ class ElementDiagnosis:
         ``params`` (rows: name, value, unit, description), ``nrmse_train``, ``nrmse_held_out`` (per test)
         and their RMS ``nrmse_train_rms``, ``nrmse_held_out_rms``.
     findings : list of dict
-        ``effect`` (the mechanism), ``form``, ``params`` (name -> value), ``table`` (rows with units),
-        ``how`` (fitted or measured from the data), ``nrmse_before``, ``nrmse_after``, ``verdict``.
+        ``effect`` (the mechanism), ``form``, ``params`` (name -> value in the final model; the values
+        when it was found are ``params_when_found``), ``table`` (rows with units), ``how`` (fitted or
+        measured from the data), ``nrmse_before``, ``nrmse_after``, ``verdict``.
     candidates : list of dict
         Everything tried, round by round.
     untestable : list of dict
@@ -162,6 +163,18 @@ def _fit_own(current: ElementFit, c: Candidate, start: dict, how: str, train, pr
     return ElementFit(current.model, start=m, free=free, max_nfev=SCREEN_NFEV, progress=progress).fit(train)
 
 
+#: A shortlisted candidate with fewer parameters is preferred when its held-out NRMSE is within this
+#: fraction of the best one (a spring k0 (x - x0) also fits a pure offset, with a weak spring far away).
+OCCAM_MARGIN = 0.05
+
+
+def _simplest_good(results):
+    """The candidate with the fewest parameters among those within :data:`OCCAM_MARGIN` of the best."""
+    best = min(r[0] for r in results)
+    good = [r for r in results if r[0] <= best * (1.0 + OCCAM_MARGIN)]
+    return min(good, key=lambda r: (len(r[1].params), r[0]))
+
+
 def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates: Sequence[Candidate] = CANDIDATES,
                      max_effects: int = 3, shortlist: int = SHORTLIST, min_gain: float = MIN_GAIN,
                      progress: Callable[[str], None] | None = None) -> ElementDiagnosis:
@@ -254,8 +267,7 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
             log.append(entry)
         if not results:
             break
-        results.sort(key=lambda x: x[0])
-        h_rms, c, f, how, h = results[0]
+        h_rms, c, f, how, h = _simplest_good(results)
         res = held_residuals(f.model_, held)
         verdict = judge(current_res, res, dts, blocks, min_gain=min_gain)
         log.append({"round": round_no, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
@@ -271,6 +283,10 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
         if how != "fitted":
             pinned |= {p.name for p in c.params}
         current, current_held, current_res = f, h, res
+    for fd in findings:  # values in the final model (every round refits all of them)
+        fd["params_when_found"] = fd["params"]
+        fd["params"] = {k: current.model_.values[k] for k in fd["params"]}
+        fd["table"] = current.model_.rows(list(fd["params"]))
     extended = _summary(current, held)
     say(f"{model}: residual evidence")
     corr = residual_correlations(train + held, lambda t: _simulate_on_test(current.model_, t), BURN_IN)

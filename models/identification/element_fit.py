@@ -283,6 +283,10 @@ def _bench_from_damper(damper, offset, mass, aq, cq) -> BenchModel:
     if isinstance(damper, BoucWenDamper):
         if damper.n != 1.0:
             raise ParameterError(f"bench models use Bouc-Wen with n = 1, got n = {damper.n}")
+        if not damper.gamma > abs(damper.beta):
+            raise ParameterError(f"bench models need gamma > |beta| (a bounded loop); got gamma = {damper.gamma}, "
+                                 f"beta = {damper.beta}")
+        d["shape_loading"], d["shape_unloading"] = d.pop("gamma") + d["beta"], damper.gamma - d.pop("beta")
         name, pairs = "bouc-wen", {"alpha": ("alpha1", "alpha2", aq), "c": ("c1", "c2", cq)}
     elif isinstance(damper, LuGreDamper):
         if damper.sigma1 != 0.0:

@@ -1,7 +1,7 @@
 """The mechanisms real MR dampers on benches show beside their hysteresis, each declared once.
 
 A :class:`Mechanism` has a name (the ``effect`` of a finding), a description, its parameters as
-:class:`~models.identification.element_params.ParamSpec` rows, a testability rule and one way of changing
+:class:`~models.identification.params.ParamSpec` rows, a testability rule and one way of changing
 the model, its *role*:
 
 ``inputs``
@@ -389,5 +389,5 @@ INERTIA = Mechanism(
 FORCE_OFFSET = Mechanism(
     "force_offset",
     "a constant force: load-cell zero or the accumulator's preload",
-    (ParamSpec("force_offset", "N", -1e4, 1e4, "lin", 10.0, starts=(0.0,), description="constant force"),),
+    (ParamSpec("force_offset", "N", -1e4, 1e4, "lin", 10.0, starts=(10.0, -10.0), description="constant force"),),
     "force", _apply_offset, _always, absorbed_by=frozenset({"spencer", "bingham"}))

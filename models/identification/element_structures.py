@@ -9,8 +9,10 @@ its starting points scaled to the data and how it turns motion and current into 
 
 ``u`` is the field's current (the command, or its lag when ``current_lag`` is active); every affine
 current dependence may be bent by ``current_nonlinearity`` (:func:`bent_affine`) and every viscous term
-thinned by ``shear_thinning`` (:func:`sheared`; in Spencer's model the c0 dashpot). Starting values come from
-a linear least-squares fit of the data (friction level, viscous slope, stiffness and offset, each affine in
+thinned by ``shear_thinning`` (:func:`sheared`; in Spencer's model the c0 dashpot). The Bouc-Wen shapes
+(also Spencer's) are fitted as gamma + beta and gamma - beta: the loop's yield travel and how sharply it
+turns after a reversal. Fitted as gamma and beta, a sharp softening loop (beta close to -gamma) sits in a
+long narrow valley that the optimiser crawls along. Starting values come from a linear least-squares fit of the data (friction level, viscous slope, stiffness and offset, each affine in
 current), then a small grid over the hysteresis shape; the fit evaluates every grid point and starts from
 the best.
 """
@@ -30,7 +32,7 @@ from models.elements.spencer import SpencerDamper
 from models.errors import InputDataError, ParameterError
 from models.friction import BinghamDamper
 from models.identification.element_inputs import BenchInputs, bent_affine, bent_quadratic, sheared
-from models.identification.element_params import ParamSpec
+from models.identification.params import ParamSpec
 
 #: Bouc-Wen z scale fixed in fits (1/m): an exact redundancy with alpha (see the identification notes).
 BOUC_WEN_DELTA = 1e4
@@ -143,22 +145,27 @@ def _affine(value_at: Callable[[float], float], i_top: float) -> tuple[float, fl
 
 
 # ------------------------------------------------------------------------------------------ Bouc-Wen
+def gamma_beta(values) -> tuple[float, float]:
+    """(gamma, beta) from the fitted shape rates: loading gamma + beta, unloading gamma - beta."""
+    load, unload = values["shape_loading"], values["shape_unloading"]
+    return 0.5 * (load + unload), 0.5 * (load - unload)
+
+
 def _bw_starts(lv: Levels) -> list[dict]:
     out = []
     (fa, fb), (ca, cb) = _affine(lv.friction, lv.i_top), _affine(lv.viscous, lv.i_top)
-    for length in (2e-4, 1e-3, 4e-3):  # m: travel over which the loop yields
-        for ratio in (-0.95, -0.5, 0.5):  # beta / gamma: softening to hardening loops
-            gamma = 1.0 / (length * (1.0 + ratio))
+    for length in (2e-4, 1e-3, 4e-3):  # m: travel over which the loop yields (1 / (gamma + beta))
+        for sharpness in (1.0, 10.0, 200.0):  # (gamma - beta) / (gamma + beta): 1 is beta = 0
             z_max = BOUC_WEN_DELTA * length
-            out.append({"c1": ca, "c2": cb, "alpha1": fa / z_max, "alpha2": fb / z_max, "gamma": gamma,
-                        "beta": ratio * gamma})
+            out.append({"c1": ca, "c2": cb, "alpha1": fa / z_max, "alpha2": fb / z_max,
+                        "shape_loading": 1.0 / length, "shape_unloading": sharpness / length})
     return out
 
 
 def _bw_force(values, inputs: BenchInputs, mods) -> np.ndarray:
     z = np.empty(inputs.n)
-    kernel.bouc_wen1_element(values["delta"], values["gamma"], values["beta"], 0.0, inputs.v, inputs.n,
-                             inputs.dt_s, z)
+    gamma, beta = gamma_beta(values)
+    kernel.bouc_wen1_element(values["delta"], gamma, beta, 0.0, inputs.v, inputs.n, inputs.dt_s, z)
     u = inputs.effective_current()
     c = bent_affine(values["c1"], values["c2"], mods.get("c", 0.0), u)
     alpha = bent_affine(values["alpha1"], values["alpha2"], mods.get("alpha", 0.0), u)
@@ -171,11 +178,13 @@ BOUC_WEN = Structure(
      ParamSpec("c2", "N s/(m A)", 1e-3, 1e7, "log", description="viscous coefficient per ampere"),
      ParamSpec("alpha1", "N", 1e-4, 1e7, "log", description="hysteretic gain at 0 A"),
      ParamSpec("alpha2", "N/A", 1e-4, 1e7, "log", description="hysteretic gain per ampere"),
-     ParamSpec("gamma", "1/m", -1e7, 1e7, "lin", 1e3, description="Bouc-Wen shape gamma"),
-     ParamSpec("beta", "1/m", -1e7, 1e7, "lin", 1e3, description="Bouc-Wen shape beta")),
+     ParamSpec("shape_loading", "1/m", 1.0, 1e8, "log",
+               description="gamma + beta: 1 / (travel over which the loop yields)"),
+     ParamSpec("shape_unloading", "1/m", 1.0, 1e9, "log",
+               description="gamma - beta: how fast the force turns after a reversal")),
     {"delta": BOUC_WEN_DELTA, "n": 1.0}, _bw_starts, _bw_force,
-    lambda v: BoucWenDamper(**{k: float(v[k]) for k in ("c1", "c2", "alpha1", "alpha2", "gamma", "beta",
-                                                       "delta", "n")}))
+    lambda v: BoucWenDamper(**{k: float(v[k]) for k in ("c1", "c2", "alpha1", "alpha2", "delta", "n")},
+                            gamma=gamma_beta(v)[0], beta=gamma_beta(v)[1]))
 
 
 # ------------------------------------------------------------------------------------------ Dahl
@@ -293,7 +302,7 @@ def _spencer_starts(lv: Levels) -> list[dict]:
             if abs(x0) > 5.0:  # an offset with next to no spring: give the spring a little rate instead
                 k1 = math.copysign(max(abs(lv.f0) / 5.0, 1.0), k1 if k1 != 0 else 1.0)
                 x0 = -lv.f0 / k1
-            vals.update(k0=0.0, k1=k1, x0=x0, gamma=0.5 / z_max**2, beta=0.5 / z_max**2)
+            vals.update(k0=0.0, k1=k1, x0=x0, shape_loading=1.0 / z_max**2, shape_unloading=1.0 / z_max**2)
             out.append(vals)
     return out
 
@@ -315,8 +324,9 @@ def _spencer_force(values, inputs: BenchInputs, mods) -> np.ndarray:
 
 
 def spencer_damper(values) -> SpencerDamper:
+    gamma, beta = gamma_beta(values)
     return SpencerDamper(**{k: float(values[k]) for k in ("alpha_a", "alpha_b", "c0a", "c0b", "c1a", "c1b", "k0",
-                                                          "k1", "x0", "gamma", "beta", "A", "n")})
+                                                          "k1", "x0", "A", "n")}, gamma=gamma, beta=beta)
 
 
 SPENCER = Structure(
@@ -331,6 +341,8 @@ SPENCER = Structure(
      ParamSpec("k0", "N/m", 0.0, 1e8, "lin", 1e3, description="spring across the Bouc-Wen element"),
      ParamSpec("k1", "N/m", -1e6, 1e6, "lin", 1e2, description="accumulator spring"),
      ParamSpec("x0", "m", -50.0, 50.0, "lin", 1e-2, description="accumulator spring's free position"),
-     ParamSpec("gamma", "1/m^2", -1e12, 1e12, "lin", 1e6, description="Bouc-Wen shape gamma"),
-     ParamSpec("beta", "1/m^2", -1e12, 1e12, "lin", 1e6, description="Bouc-Wen shape beta")),
+     ParamSpec("shape_loading", "1/m^2", 1.0, 1e13, "log",
+               description="gamma + beta: 1 / (travel over which the Bouc-Wen element yields)^2"),
+     ParamSpec("shape_unloading", "1/m^2", 1.0, 1e14, "log",
+               description="gamma - beta: how fast the element turns after a reversal")),
     {"A": 1.0, "n": 2.0}, _spencer_starts, _spencer_force, spencer_damper)

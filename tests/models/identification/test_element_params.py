@@ -1,0 +1,146 @@
+"""The declarative tables: ParamSpec rows, mechanisms and structures refuse incomplete or inconsistent
+declarations, at construction (so at import) and in the library-wide check."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from models.errors import ParameterError
+from models.identification import element_library as lib
+from models.identification.element_mechanisms import Form, Mechanism
+from models.identification.params import ParamSpec, ParamTable
+
+
+def _ok(values, inputs):
+    return inputs
+
+
+def _always(tests):
+    return None
+
+
+GOOD = ParamSpec("k", "N/m", 1.0, 1e6, "log", starts=(10.0,))
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"name": "2k"}, "identifier"),
+    ({"unit": ""}, "no unit"),
+    ({"lower": 5.0, "upper": 5.0}, "not below upper"),
+    ({"scale": "exp"}, "scale 'exp'"),
+    ({"lower": 0.0}, "lower > 0"),
+    ({"lower": -math.inf}, "not a finite number"),
+    ({"starts": (1e7,)}, "outside"),
+    ({"scale": "lin", "lin_scale": 0.0, "lower": -1.0}, "lin_scale"),
+])
+def test_paramspec_refuses_bad_rows(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        dataclasses.replace(GOOD, **kwargs)
+
+
+def test_paramspec_coordinates():
+    lin = ParamSpec("d", "s", -0.05, 0.05, "lin", 1e-3)
+    assert lin.to_z(0.004) == pytest.approx(4.0)
+    assert lin.from_z(lin.to_z(-0.02)) == pytest.approx(-0.02)
+    assert GOOD.to_z(100.0) == pytest.approx(math.log(100.0))
+    lo, hi = GOOD.bounds_z()
+    assert lo == pytest.approx(0.0, abs=1e-6) and hi == pytest.approx(math.log(1e6))
+    assert GOOD.to_z(1e9) <= hi  # clipped into the bounds
+    assert GOOD.row(3.0)["unit"] == "N/m"
+
+
+def test_paramtable_packs_in_order_and_names_missing_values():
+    t = ParamTable([GOOD, ParamSpec("m", "kg", -1.0, 1.0, "lin", 0.1)])
+    z = t.to_z({"k": 1e3, "m": 0.5})
+    assert z.tolist() == pytest.approx([math.log(1e3), 5.0])
+    assert t.from_z(z) == pytest.approx({"k": 1e3, "m": 0.5})
+    with pytest.raises(ParameterError, match="'m'"):
+        t.to_z({"k": 1.0})
+    with pytest.raises(ParameterError, match="declared twice"):
+        ParamTable([GOOD, GOOD])
+    with pytest.raises(ParameterError, match="unknown parameter 'q'"):
+        t["q"]
+
+
+def _mech(**changes):
+    base = dict(name="spring_like", description="a test mechanism with a spring", params=(GOOD,), role="force",
+                apply=_ok, testable=_always)
+    base.update(changes)
+    return Mechanism(**base)
+
+
+@pytest.mark.parametrize("changes,match", [
+    ({"params": ()}, "non-empty tuple of ParamSpec"),
+    ({"params": (dataclasses.replace(GOOD, starts=()),)}, "no starting values"),
+    ({"params": (GOOD, GOOD)}, "declared twice"),
+    ({"role": "magic"}, "role 'magic'"),
+    ({"apply": None}, "apply is not callable"),
+    ({"testable": "always"}, "testable is not callable"),
+    ({"description": ""}, "no description"),
+    ({"name": "has space"}, "identifier"),
+    ({"forms": (Form("f", ("q",), "force"),)}, "undeclared parameter 'q'"),
+    ({"params": (GOOD, ParamSpec("m", "kg", -1.0, 1.0, starts=(0.1,))), "forms": (Form("f", ("k",), "x"),)},
+     "'m' is in no form"),
+    ({"forms": (Form("f", ("k",), "x"), Form("f", ("k",), "y"))}, "form 'f' is declared twice"),
+    ({"forms": (Form("f", ("k",), "x", role="sideways"),)}, "role 'sideways'"),
+])
+def test_incomplete_mechanisms_are_refused(changes, match):
+    with pytest.raises(ParameterError, match=match):
+        _mech(**changes)
+
+
+def test_library_check_refuses_inconsistent_libraries():
+    good = _mech()
+    lib.check_declarations(lib.STRUCTURES, lib.MECHANISMS + (good,))
+    with pytest.raises(ParameterError, match="mechanism 'spring_like' is declared twice"):
+        lib.check_declarations(lib.STRUCTURES, (good, good))
+    clash = _mech(name="other", params=(ParamSpec("c1", "N s/m", 1.0, 10.0, "log", starts=(2.0,)),))
+    with pytest.raises(ParameterError, match="'c1' of structure"):
+        lib.check_declarations(lib.STRUCTURES, (clash,))
+    with pytest.raises(ParameterError, match="unknown structure 'nope'"):
+        lib.check_declarations(lib.STRUCTURES, (_mech(absorbed_by=frozenset({"nope"})),))
+    with pytest.raises(ParameterError, match="unknown mechanism 'ghost'"):
+        lib.check_declarations(lib.STRUCTURES, (_mech(overlaps=frozenset({"ghost"})),))
+    twice = _mech(name="twin")
+    with pytest.raises(ParameterError, match="'k' is declared by both"):
+        lib.check_declarations(lib.STRUCTURES, (good, twice))
+
+
+def test_a_broken_declaration_fails_when_its_module_is_imported(tmp_path):
+    src = tmp_path / "broken_mechanism.py"
+    src.write_text(
+        "from models.identification.element_mechanisms import Mechanism\n"
+        "from models.identification.params import ParamSpec\n"
+        "LAG = Mechanism('lag2', 'a lag declared without starting values',\n"
+        "                (ParamSpec('eta2', '1/s', 1.0, 1e3, 'log'),), 'inputs', lambda v, i: i, lambda t: None)\n")
+    spec = importlib.util.spec_from_file_location("broken_mechanism", src)
+    module = importlib.util.module_from_spec(spec)
+    with pytest.raises(ParameterError, match="'eta2' has no starting values"):
+        spec.loader.exec_module(module)
+    sys.modules.pop("broken_mechanism", None)
+
+
+def test_the_shipped_library():
+    names = {m.name for m in lib.MECHANISMS}
+    assert {"current_lag", "measurement_filter", "stiffness", "current_nonlinearity", "inertia",
+            "force_offset"} <= names
+    assert {s.name for s in lib.STRUCTURES} == {"bingham", "bouc-wen", "dahl", "lugre", "spencer"}
+    forms = {c.key for c in lib.CANDIDATES if c.mechanism.name == "measurement_filter"}
+    assert {"measurement_filter/force_lowpass", "measurement_filter/force_average",
+            "measurement_filter/motion_delay"} <= forms
+    for m in lib.MECHANISMS:
+        for p in m.params:
+            assert p.unit and p.starts
+    # the lag is in Spencer's range (eta 50 to 200 1/s) and its bounds reach well beyond it
+    eta = lib.candidate("current_lag").params[0]
+    assert eta.unit == "1/s" and eta.lower < 50 and eta.upper > 200
+    with pytest.raises(ParameterError, match="unknown mechanism 'measurement_filter'"):
+        lib.candidate("measurement_filter")  # a multi-form mechanism needs its form
+    with pytest.raises(ParameterError, match="element model 'maxwell'"):
+        lib.structure("maxwell")
+    assert np.isfinite([p.lower for s in lib.STRUCTURES for p in s.params]).all()
