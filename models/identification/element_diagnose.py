@@ -105,13 +105,24 @@ def _start_points(c: Candidate) -> list[dict]:
     return [{p.name: p.starts[k % len(p.starts)] for p in c.params} for k in range(n)]
 
 
-def _compatible(c: Candidate, model: BenchModel) -> bool:
+def _base_for(c: Candidate, model: BenchModel) -> tuple[BenchModel, tuple[str, ...]] | None:
+    """The model a candidate is added to, and the active forms it replaces; None when it cannot be added.
+
+    A candidate that contains an accepted mechanism (a spring k0 (x - x0) contains an offset) replaces it,
+    so an early, simpler explanation does not block the fuller one."""
+    if c.key in model.active:
+        return None
+    replaced = []
     for a in model.candidates:
         if a.mechanism.name == c.mechanism.name and a.form.channel == c.form.channel:
-            return False
-        if c.mechanism.name in a.mechanism.overlaps or a.mechanism.name in c.mechanism.overlaps:
-            return False
-    return c.key not in model.active
+            return None
+        if c.mechanism.name in a.mechanism.overlaps:
+            return None
+        if a.mechanism.name in c.mechanism.overlaps:
+            replaced.append(a.key)
+    for key in replaced:
+        model = model.without(key)
+    return model, tuple(replaced)
 
 
 def _basis(fit: ElementFit) -> np.ndarray | None:
@@ -140,32 +151,33 @@ def score_candidate(current: ElementFit, basis: np.ndarray | None, model: BenchM
     return float((d @ r) ** 2 / den / total)
 
 
-def _screen(current: ElementFit, basis, c: Candidate, train) -> tuple[float, dict | None, str]:
-    """(score, starting values, how) of a candidate: its best start by the score test, or its values
-    measured from the data."""
+def _screen(current: ElementFit, basis, c: Candidate, base: BenchModel, train) -> tuple[float, dict | None, str]:
+    """(score, starting values, how) of a candidate added to ``base``: its best start by the score test,
+    or its values measured from the data."""
     if c.form.estimate is not None:
         est = c.form.estimate(train)
         if est is None:
             return 0.0, None, "nothing to measure in the data"
-        return score_candidate(current, basis, current.model_.with_candidate(c.key, est)), est, "measured from the data"
+        return score_candidate(current, basis, base.with_candidate(c.key, est)), est, "measured from the data"
     best = (-1.0, None)
     for start in _start_points(c):
-        sc = score_candidate(current, basis, current.model_.with_candidate(c.key, start))
+        sc = score_candidate(current, basis, base.with_candidate(c.key, start))
         if sc > best[0]:
             best = (sc, start)
     return best[0], best[1], "fitted"
 
 
-def _fit_own(current: ElementFit, c: Candidate, start: dict, how: str, train, progress) -> ElementFit:
-    """The candidate's own parameters fitted with the current model frozen (or kept, when measured)."""
-    m = current.model_.with_candidate(c.key, start)
+def _fit_own(current: ElementFit, c: Candidate, base: BenchModel, start: dict, how: str, train,
+             progress) -> ElementFit:
+    """The candidate's own parameters fitted with the rest frozen (or kept, when measured)."""
+    m = base.with_candidate(c.key, start)
     free = [p.name for p in c.params] if how == "fitted" else []
     return ElementFit(current.model, start=m, free=free, max_nfev=SCREEN_NFEV, progress=progress).fit(train)
 
 
 #: A shortlisted candidate with fewer parameters is preferred when its held-out NRMSE is within this
 #: fraction of the best one (a spring k0 (x - x0) also fits a pure offset, with a weak spring far away).
-OCCAM_MARGIN = 0.05
+OCCAM_MARGIN = 0.02
 
 
 def _simplest_good(results):
@@ -238,48 +250,53 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
         screened = []
         basis = _basis(current)
         for c in pool:
-            if not _compatible(c, current.model_):
+            placed = _base_for(c, current.model_)
+            if placed is None:
                 continue
+            base_model, replaced = placed
             say(f"{model}, round {round_no}: screening {c.key}")
-            score, start, how = _screen(current, basis, c, train)
+            score, start, how = _screen(current, basis, c, base_model, train)
             entry = {"round": round_no, "effect": c.mechanism.name, "form": c.form.name, "key": c.key, "how": how,
                      "score": score}
+            if replaced:
+                entry["replaces"] = list(replaced)
             if start is None:
                 log.append({**entry, "note": how})
                 continue
-            screened.append((-score, c, start, how, entry))
+            screened.append((-score, c, start, how, entry, base_model, replaced))
         screened.sort(key=lambda x: x[0])
         results = []
-        for rank, (_, c, start, how, entry) in enumerate(screened):
-            # a form measured from the data costs no search: it is always refitted (its gain may show on
-            # held-out motion only, as a velocity channel's lag shows at high frequency)
-            if rank < shortlist or how != "fitted":
+        for rank, (_, c, start, how, entry, base_model, replaced) in enumerate(screened):
+            # a form measured from the data costs no search, and one that would replace an accepted,
+            # simpler mechanism cannot be ranked against the current residual: both are always refitted
+            if rank < shortlist or how != "fitted" or replaced:
                 say(f"{model}, round {round_no}: fitting {c.key}")
-                s = _fit_own(current, c, start, how, train, progress)
+                s = _fit_own(current, c, base_model, start, how, train, progress)
                 entry.update(params_screened={p.name: s.model_.values[p.name] for p in c.params})
                 keep = pinned | ({p.name for p in c.params} if how != "fitted" else set())
                 free = [n for n in s.model_.table.names if n not in keep]
                 f = ElementFit(model, start=s.model_, free=free, max_nfev=NESTED_NFEV, progress=progress).fit(train)
                 h = {t.name: f.score(t) for t in held}
-                results.append((rms(h.values()), c, f, how, h))
+                results.append((rms(h.values()), c, f, how, h, replaced))
                 entry.update(nrmse_train=rms(f.nrmse_train_.values()), nrmse_held_out=rms(h.values()),
                              params={p.name: f.model_.values[p.name] for p in c.params})
             log.append(entry)
         if not results:
             break
-        h_rms, c, f, how, h = _simplest_good(results)
+        h_rms, c, f, how, h, replaced = _simplest_good(results)
         res = held_residuals(f.model_, held)
         verdict = judge(current_res, res, dts, blocks, min_gain=min_gain)
         log.append({"round": round_no, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
                     "verdict": verdict.text})
         if not verdict.accepted:
             break
+        findings = [fd for fd in findings if fd["key"] not in replaced]
         findings.append({"effect": c.mechanism.name, "form": c.form.name, "key": c.key, "how": how,
                          "params": {p.name: f.model_.values[p.name] for p in c.params},
                          "table": f.model_.rows([p.name for p in c.params]),
                          "nrmse_before": rms(current_held.values()), "nrmse_after": h_rms,
                          "relative_gain": verdict.relative_gain, "verdict": verdict.text,
-                         "description": c.mechanism.description})
+                         "description": c.mechanism.description, "replaces": list(replaced)})
         if how != "fitted":
             pinned |= {p.name for p in c.params}
         current, current_held, current_res = f, h, res

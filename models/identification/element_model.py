@@ -113,6 +113,14 @@ class BenchModel:
         start.update(values or {})
         return BenchModel(self.structure, {**self.values, **start}, self.active + (key,))
 
+    def without(self, key: str) -> BenchModel:
+        """This model without the mechanism form ``key`` (and its values)."""
+        if key not in self.active:
+            raise ParameterError(f"{key} is not active in this model ({', '.join(self.active) or 'none is'})")
+        drop = {p.name for p in candidate(key).params}
+        return BenchModel(self.structure, {k: v for k, v in self.values.items() if k not in drop},
+                          tuple(k for k in self.active if k != key))
+
     # ---------------------------------------------------------------- simulation
     def force(self, inputs: BenchInputs) -> np.ndarray:
         """Force [N] at the samples of ``inputs`` (NaN from where a simulation diverged)."""

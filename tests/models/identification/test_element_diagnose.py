@@ -1,0 +1,125 @@
+"""Hidden-effect tests at the bench level: synthetic tests from a Bouc-Wen element of the UTFSM damper's
+size, computed on a grid ten times finer than the fit's, with 2 N of force noise and a 1 N quantum the
+diagnosis is not told. Sines at 10 mm 1 Hz and 2 mm 5 Hz at 0, 0.5 and 1 A, a random motion and a test
+whose current steps while the piston moves train the fit; 5 mm 2.5 Hz sines, another random motion and
+another switching test judge it. Each mechanism is hidden at a realistic size and must be named with its
+value; nothing may be named on clean data or on data whose parameters drift by 3 % from test to test."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from models.errors import InputDataError
+from models.identification.element_diagnose import diagnose_element
+from models.identification.element_model import BenchModel
+from models.identification.element_synthetic import bench_programme, synthesize, synthesize_all, utfsm_like_bouc_wen
+
+TRUTH = utfsm_like_bouc_wen()
+
+
+def _data(model, chain=None, switching=True):
+    train_m, held_m = bench_programme(switching=switching)
+    return (synthesize_all(model, train_m, chain=chain, seed=100),
+            synthesize_all(model, held_m, chain=chain, seed=200))
+
+
+def _keys(d):
+    return [f["key"] for f in d.findings]
+
+
+# (hidden mechanism, its values, acquisition chain, expected finding, {parameter: (true value, tolerance)})
+HIDDEN = {
+    "current_lag": ("current_lag", {"lag_eta": 100.0}, None, {"lag_eta": (100.0, 15.0)}),
+    "force_lowpass": (None, {}, {"force_lowpass": 0.005}, {"force_lowpass": (0.005, 0.0008)}),
+    "force_average": (None, {}, {"force_average": 0.010}, {"force_average": (0.010, 0.0015)}),
+    "motion_delay": (None, {}, {"motion_delay": 0.004}, {"motion_delay": (0.004, 0.0005)}),
+    "stiffness": ("stiffness", {"spring_k": 5000.0, "spring_x0": 0.01}, None,
+                  {"spring_k": (5000.0, 500.0), "spring_x0": (0.01, 0.001)}),
+    "current_nonlinearity": ("current_nonlinearity", {"alpha_bend": 0.2, "c_bend": -0.1}, None,
+                             {"alpha_bend": (0.2, 0.03), "c_bend": (-0.1, 0.03)}),
+    "shear_thinning": ("shear_thinning", {"shear_velocity": 0.05}, None, {"shear_velocity": (0.05, 0.0075)}),
+    "inertia": ("inertia", {"mass": 8.0}, None, {"mass": (8.0, 1.2)}),
+    "force_offset": ("force_offset", {"force_offset": 30.0}, None, {"force_offset": (30.0, 2.0)}),
+}
+EXPECTED_KEY = {"force_lowpass": "measurement_filter/force_lowpass",
+                "force_average": "measurement_filter/force_average",
+                "motion_delay": "measurement_filter/motion_delay"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", list(HIDDEN))
+def test_a_hidden_mechanism_is_named_with_its_value(case):
+    mech, values, chain, expected = HIDDEN[case]
+    model = TRUTH.with_candidate(mech, values) if mech else TRUTH
+    train, held = _data(model, chain)
+    d = diagnose_element("bouc-wen", train, held)
+    assert _keys(d) == [EXPECTED_KEY.get(case, case)]
+    found = d.findings[0]
+    for name, (value, tol) in expected.items():
+        assert abs(found["params"][name] - value) <= tol, (name, found["params"][name])
+    units = {row["name"]: row["unit"] for row in found["table"]}
+    assert all(units[name] for name in expected)
+    assert d.extended["nrmse_held_out_rms"] < 0.5 * d.baseline["nrmse_held_out_rms"]
+
+
+@pytest.mark.slow
+def test_nothing_is_named_on_clean_data_and_the_residual_leads_are_reported():
+    train, held = _data(TRUTH)
+    d = diagnose_element("bouc-wen", train, held)
+    assert d.findings == []
+    assert d.residual_correlations and all(abs(c["correlation"]) < 0.3 for c in d.residual_correlations)
+    assert d.warnings and "correlates most with" in d.warnings[0]
+
+
+@pytest.mark.slow
+def test_nothing_is_named_when_the_parameters_drift_a_few_per_cent_between_tests():
+    rng = np.random.default_rng(7)
+    train_m, held_m = bench_programme()
+
+    def drifted():
+        return TRUTH.with_values({k: v * (1 + rng.uniform(-0.03, 0.03)) for k, v in TRUTH.values.items()})
+
+    train = [synthesize(drifted(), m, seed=300 + k) for k, m in enumerate(train_m)]
+    held = [synthesize(drifted(), m, seed=400 + k) for k, m in enumerate(held_m)]
+    assert diagnose_element("bouc-wen", train, held).findings == []
+
+
+@pytest.mark.slow
+def test_a_spring_and_a_force_filter_are_both_named():
+    model = TRUTH.with_candidate("stiffness", {"spring_k": 5000.0, "spring_x0": 0.01})
+    train, held = _data(model, {"force_lowpass": 0.005})
+    d = diagnose_element("bouc-wen", train, held)
+    assert sorted(_keys(d)) == ["measurement_filter/force_lowpass", "stiffness"]
+    values = {k: v for f in d.findings for k, v in f["params"].items()}
+    assert abs(values["spring_k"] - 5000.0) < 500.0
+    assert abs(values["force_lowpass"] - 0.005) < 0.0008
+
+
+@pytest.mark.slow
+def test_a_current_lag_is_untestable_at_constant_current():
+    train, held = _data(TRUTH.with_candidate("current_lag", {"lag_eta": 100.0}), switching=False)
+    d = diagnose_element("bouc-wen", train, held)
+    untestable = {u["effect"]: u["reason"] for u in d.untestable}
+    assert "changes the current while the piston moves" in untestable["current_lag"]
+    assert "current_lag" not in _keys(d)
+    assert d.findings == []  # the lag leaves no mark at constant current, so nothing else is blamed
+
+
+def test_diagnosis_needs_held_out_tests():
+    train, _ = _data(TRUTH, switching=False)
+    with pytest.raises(InputDataError, match="held-out"):
+        diagnose_element("bouc-wen", train, [])
+
+
+@pytest.mark.slow
+def test_spencer_model_is_diagnosed_like_the_others():
+    spencer = BenchModel("spencer", {"alpha_a": 3.0e5, "alpha_b": 1.9e6, "c0a": 825.0, "c0b": 8200.0, "c1a": 1.39e4,
+                                     "c1b": 1.1e5, "k0": 60.0, "k1": 466.0, "x0": -4.6e-4, "shape_loading": 4.4e6,
+                                     "shape_unloading": 3.46e8})
+    train, held = _data(spencer.with_candidate("current_lag", {"lag_eta": 150.0}))
+    d = diagnose_element("spencer", train, held)
+    assert _keys(d) == ["current_lag"]
+    assert abs(d.findings[0]["params"]["lag_eta"] - 150.0) < 15.0
+    # its accumulator spring is a stiffness already: not a candidate, and said so
+    assert {a["effect"] for a in d.absorbed} == {"stiffness", "force_offset"}
