@@ -3,17 +3,19 @@
 1. Fit the structure alone (the baseline): parameter drift is not a structural cause.
 2. Sort the library: mechanisms the structure already contains, mechanisms the tests cannot show (with
    the reason), and candidates.
-3. Screen every candidate by a score test: one simulation per starting value (or with its values
-   measured from the data, when a form can be: a velocity channel computed as a backward difference of
-   the displacement), its change of the residual projected orthogonally to what the current model's own
-   parameters can do (their Jacobian at the fit). What is left is the part of the residual only the
+3. Apply what the data show directly (a form whose values can be measured rather than fitted: a velocity
+   channel computed as a backward difference of the displacement) when it does not make the held-out
+   error worse.
+4. Screen every other candidate by a score test: one simulation per starting value, its change of the
+   residual projected orthogonally to what the current model's own parameters can do (their Jacobian at
+   the fit). What is left is the part of the residual only the
    candidate explains, so a mechanism the baseline would half absorb is not ranked too high, and one
    that needs the baseline to move with it is not ranked too low.
-4. Fit the most promising ``shortlist``: their own parameters first (the current model frozen), then
+5. Fit the most promising ``shortlist``: their own parameters first (the current model frozen), then
    nested on the current model (every parameter free), and score them on the held-out tests; accept the
    best if :func:`~models.identification.element_accept.judge` says it is clearly better. Repeat, so that
    two or three mechanisms can be found together.
-5. Report what the final residual still correlates with: the leads when the library is not enough.
+6. Report what the final residual still correlates with: the leads when the library is not enough.
 """
 
 from __future__ import annotations
@@ -239,6 +241,7 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
             continue
         tried.append(m)
     pool = [c for c in candidates if c.mechanism in tried]
+    searched = [c for c in pool if c.form.estimate is None]
 
     dts = {t.name: float(t.dt_s) for t in held}
     blocks = {t.name: block_length(t) for t in held}
@@ -246,10 +249,39 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     current_res = held_residuals(base.model_, held)
     pinned: set[str] = set()
     findings, log = [], []
+    # Round 0: what the data show directly (a velocity channel that is a backward difference of the
+    # displacement is a fact of the file, measured to many digits, not a hypothesis): applied when it
+    # does not make the held-out error worse, before any mechanism is searched for.
+    for c in [c for c in pool if c.form.estimate is not None]:
+        est = c.form.estimate(train)
+        if est is None:
+            log.append({"round": 0, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
+                        "how": "measured from the data", "note": "nothing to measure in the data"})
+            continue
+        say(f"{model}: refitting with {c.key} measured from the data")
+        free = [n for n in current.model_.table.names if n not in pinned]
+        f = ElementFit(model, start=current.model_.with_candidate(c.key, est), free=free, max_nfev=NESTED_NFEV,
+                       progress=progress).fit(train)
+        h = {t.name: f.score(t) for t in held}
+        before, after = rms(current_held.values()), rms(h.values())
+        text = (f"measured from the data; held-out NRMSE {before:.4f} -> {after:.4f}: "
+                f"{'applied' if after < before else 'not applied (no better)'}")
+        log.append({"round": 0, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
+                    "how": "measured from the data", "nrmse_train": rms(f.nrmse_train_.values()),
+                    "nrmse_held_out": after, "params": est, "verdict": text})
+        if after < before:
+            findings.append({"effect": c.mechanism.name, "form": c.form.name, "key": c.key,
+                             "how": "measured from the data", "params": dict(est),
+                             "table": f.model_.rows(list(est)), "nrmse_before": before, "nrmse_after": after,
+                             "relative_gain": 1.0 - (after / before) ** 2, "verdict": text,
+                             "description": c.mechanism.description, "replaces": []})
+            pinned |= set(est)
+            current, current_held = f, h
+            current_res = held_residuals(f.model_, held)
     for round_no in range(1, max_effects + 1):
         screened = []
         basis = _basis(current)
-        for c in pool:
+        for c in searched:
             placed = _base_for(c, current.model_)
             if placed is None:
                 continue

@@ -1,4 +1,6 @@
-"""The element-level ``rig diagnose --report DIR``: measured and modelled force, residuals, a summary."""
+"""The element-level diagnosis report: a markdown summary (findings as parameter tables with units, what
+could not be tested and why, what the residual still follows) and figures of the force loops and
+residuals."""
 
 from __future__ import annotations
 
@@ -10,19 +12,80 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from models.identification.element_fit import BURN_IN, _simulate_on_test  # noqa: E402
 
-def write_element_report(folder: Path, model: str, d, train, held) -> Path:
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    tests = train + held
+
+def _fmt(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def _lag(lag_s) -> str:
+    return "" if lag_s is None else f"{1e3 * lag_s:+.0f} ms"
+
+
+def param_table(rows) -> list[str]:
+    """Markdown rows of a parameter table (name, value, unit, meaning)."""
+    out = ["| parameter | value | unit | meaning |", "|---|---|---|---|"]
+    out += [f"| `{r['name']}` | {_fmt(r['value'])} | {r['unit']} | {r.get('description', '')} |" for r in rows]
+    return out
+
+
+def markdown(model: str, d, train_names, held_names) -> str:
+    """The report's text."""
+    b, e = d.baseline, d.extended
+    md = [f"# Element diagnosis: {model}", "",
+          f"NRMSE = force RMSE over its standard deviation after a {100 * BURN_IN:.0f} % burn-in per test; "
+          "figures over several tests are the RMS of the per-test values.", "",
+          "| | training NRMSE | held-out NRMSE |", "|---|---|---|",
+          f"| baseline ({model} alone) | {b['nrmse_train_rms']:.4f} | {b['nrmse_held_out_rms']:.4f} |",
+          f"| after the diagnosis | {e['nrmse_train_rms']:.4f} | {e['nrmse_held_out_rms']:.4f} |", "",
+          "## Findings", ""]
+    if not d.findings:
+        md += ["None: no mechanism of the library lowers the held-out error clearly.", ""]
+    for f in d.findings:
+        title = f["effect"] if f["form"] == f["effect"] else f"{f['effect']} ({f['form']})"
+        md += [f"### {title}", "", f"{f['description']}.", "",
+               f"{f['how'].capitalize()}; held-out NRMSE {f['nrmse_before']:.4f} -> {f['nrmse_after']:.4f}. "
+               f"{f['verdict']}", ""]
+        if f.get("replaces"):
+            md += [f"Replaces the earlier finding {', '.join(f['replaces'])} (it contains it).", ""]
+        md += param_table(f["table"]) + [""]
+    md += ["## Not testable on these tests", ""]
+    md += [f"- **{u['effect']}**: {u['reason']}" for u in d.untestable] or ["- every mechanism was testable"]
+    md += [f"- **{a['effect']}**: {a['reason']}" for a in d.absorbed]
+    md += ["", "## What the residual still follows", "",
+           "Correlation of the final model's residual (each test over its force spread) with candidate "
+           "signals; a strong one is a lead for a mechanism outside the library.", "",
+           "| signal | correlation | lag |", "|---|---|---|"]
+    md += [f"| {c['signal']} | {c['correlation']:+.3f} | {_lag(c['lag_s'])} |" for c in d.residual_correlations]
+    md += [""] + [f"> {w}" for w in d.warnings] + [""]
+    md += ["## Per test", "", "| test | role | baseline NRMSE | after |", "|---|---|---|---|"]
+    for role, key, names in (("training", "nrmse_train", train_names), ("held out", "nrmse_held_out", held_names)):
+        md += [f"| {n} | {role} | {b[key][n]:.4f} | {e[key][n]:.4f} |" for n in names]
+    md += ["", "## Candidates tried", "", "| round | candidate | score | held-out NRMSE | verdict |",
+           "|---|---|---|---|---|"]
+    for c in d.candidates:
+        md.append(f"| {c['round']} | {c['key']} | {_fmt(c.get('score'))} | {_fmt(c.get('nrmse_held_out'))} | "
+                  f"{c.get('verdict', c.get('note', ''))} |")
+    md += ["", "## The extended model", ""] + param_table(e["table"])
+    md += ["", "![loops and residuals](element_residuals.png)", "", "![residual leads](element_leads.png)", ""]
+    return "\n".join(md)
+
+
+def _figure_loops(path: Path, d, train, held) -> None:
+    tests = list(train) + list(held)
     fig, axes = plt.subplots(len(tests), 2, figsize=(11, 2.0 * len(tests)), squeeze=False)
+    held_names = {t.name for t in held}
     for (a_loop, a_res), t in zip(axes, tests):
-        substeps = max(2, int(np.ceil(t.dt_s / 2.5e-4)))
-        base = d.baseline_model.predict(t, substeps)
-        ext = d.extended_model.predict(t, substeps)
+        base = _simulate_on_test(d.baseline_model, t)
+        ext = _simulate_on_test(d.extended_model, t)
         a_loop.plot(t.velocity, t.force, ".", ms=1, color="k", label="measured")
         a_loop.plot(t.velocity, ext, lw=0.8, label="model")
-        a_loop.set_title(f"{t.name} ({'held out' if t in held else 'training'})", fontsize=8)
+        a_loop.set_title(f"{t.name} ({'held out' if t.name in held_names else 'training'})", fontsize=8)
         a_loop.set_xlabel("velocity [m/s]", fontsize=7)
         a_loop.set_ylabel("force [N]", fontsize=7)
         a_res.plot(t.t_s, t.force - base, lw=0.6, label="baseline")
@@ -33,20 +96,31 @@ def write_element_report(folder: Path, model: str, d, train, held) -> Path:
     axes[0, 0].legend(fontsize=7)
     axes[0, 1].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(folder / "element_residuals.png", dpi=90)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
-    md = [f"# Element diagnosis: {model}", "",
-          "NRMSE = force RMSE over its standard deviation (15 % burn-in per test).", "",
-          "| test | role | baseline NRMSE |", "|---|---|---|"]
-    md += [f"| {k} | training | {v:.4f} |" for k, v in d.baseline["nrmse_train"].items()]
-    md += [f"| {k} | held out | {v:.4f} |" for k, v in d.baseline["nrmse_held_out"].items()]
-    md += ["", f"Held-out NRMSE (RMS over tests): baseline {d.baseline['nrmse_held_out_rms']:.4f}, extended "
-               f"{d.extended['nrmse_held_out_rms']:.4f}.", "", "## Findings", ""]
-    md += [f"- **{f['effect']}** {f['params']}: {f['nrmse_before']:.4f} -> {f['nrmse_after']:.4f}" for f in d.findings] \
-        or ["- none: no candidate lowers the held-out error by 10 %"]
-    md += ["", "## Candidates", "", "| round | effect | held-out NRMSE |", "|---|---|---|"]
-    md += [f"| {c['round']} | {c['effect']} | {c['nrmse_held_out']:.4f} |" for c in d.candidates]
-    md += ["", "![residuals](element_residuals.png)", ""]
+
+
+def _figure_leads(path: Path, d) -> None:
+    fig, ax = plt.subplots(figsize=(7, 3))
+    corr = d.residual_correlations
+    labels = [c["signal"] + ("" if not c["lag_s"] else f" ({1e3 * c['lag_s']:+.0f} ms)") for c in corr]
+    ax.barh(np.arange(len(corr)), [c["correlation"] for c in corr], color="tab:blue")
+    ax.set_yticks(np.arange(len(corr)), labels, fontsize=7)
+    ax.axvline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("correlation with the final residual", fontsize=8)
+    ax.invert_yaxis()
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def write_element_report(folder: Path, model: str, d, train, held) -> Path:
+    """Write ``diagnosis.md``, ``element_residuals.png`` and ``element_leads.png`` into ``folder``; returns
+    the markdown file's path."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    _figure_loops(folder / "element_residuals.png", d, train, held)
+    _figure_leads(folder / "element_leads.png", d)
     path = folder / "diagnosis.md"
-    path.write_text("\n".join(md))
+    path.write_text(markdown(model, d, [t.name for t in train], [t.name for t in held]))
     return path
