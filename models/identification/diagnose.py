@@ -25,9 +25,10 @@ import numpy as np
 from models.elements import BoucWenDamper
 from models.identification.acceptance import paired_gain, segment_errors
 from models.identification.data import SystemTest
-from models.identification.effects import LIBRARY, Effect, untestable
 from models.identification.fit import DEFAULT_FREE, SystemFit
 from models.identification.model import SystemModel
+from models.identification.rig_mechanism import RigMechanism
+from models.identification.rig_mechanisms import MECHANISMS
 from models.identification.residual_leads import describe_lead, residual_leads
 
 #: Acceptance rule: a candidate must lower held-out RMSE by this fraction ...
@@ -134,26 +135,26 @@ def decay_envelope(test: SystemTest) -> str:
 SHORTLIST = 4
 
 
-def _screen(base: SystemFit, effect: Effect, train, progress) -> SystemFit | None:
+def _screen(base: SystemFit, effect: RigMechanism, train, progress) -> SystemFit | None:
     """The effect's own parameters fitted with the baseline frozen, from each start; the best."""
     best = None
-    for start in effect.starts:
-        model = base.model_.with_values(effect.params, start)
+    for start in effect.start_points():
+        model = base.model_.with_values(effect.param_names, start)
         try:
-            f = SystemFit(model, effect.params, max_nfev=15, progress=progress).fit(train)
-        except Exception:  # noqa: BLE001 - a candidate that cannot be fitted is simply not chosen
+            f = SystemFit(model, effect.param_names, max_nfev=15, progress=progress).fit(train)
+        except np.linalg.LinAlgError:  # a degenerate Jacobian at this start: try the next one
             continue
         if best is None or f.rmse_train_ < best.rmse_train_:
             best = f
     return best
 
 
-def _fit_nested(screened: SystemFit, effect: Effect, train, free_base, progress) -> SystemFit:
-    return SystemFit(screened.model_, free_base + effect.params, max_nfev=30, progress=progress).fit(train)
+def _fit_nested(screened: SystemFit, effect: RigMechanism, train, free_base, progress) -> SystemFit:
+    return SystemFit(screened.model_, free_base + effect.param_names, max_nfev=30, progress=progress).fit(train)
 
 
 def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: SystemModel, floor_rad: float,
-             *, library: tuple[Effect, ...] = LIBRARY, max_effects: int = 2,
+             *, library: tuple[RigMechanism, ...] = MECHANISMS, max_effects: int = 2,
              progress: Callable[[str], None] | None = None) -> Diagnosis:
     """Run the whole diagnosis; see the module doc."""
     say = progress or (lambda s: None)
@@ -166,8 +167,8 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
     base = SystemFit(nominal, free, progress=progress).fit(train)
     base_held = base.held_out_rmse(held_out)
     evidence = residual_evidence(base, train)
-    skipped = [why for e in library if (why := untestable(e, all_tests))]
-    testable = [e for e in library if untestable(e, all_tests) is None]
+    skipped = [why for e in library if (why := e.testable(all_tests))]
+    testable = [e for e in library if e.testable(all_tests) is None]
 
     dts = [float(np.median(np.diff(t.t_s))) for t in held_out]
     current = base
@@ -189,7 +190,7 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
         results = []
         for rank, (train_rmse, e, s) in enumerate(screened):
             entry = {"round": round_no + 1, "effect": e.name, "rmse_train_screened": train_rmse,
-                     "params_screened": {p: s.model_.get(p) for p in e.params}}
+                     "params_screened": {p: s.model_.get(p) for p in e.param_names}}
             if rank < SHORTLIST:
                 say(f"round {round_no + 1}: fitting {e.name} nested on the baseline")
                 f = _fit_nested(s, e, train, free + chosen_params, progress)
@@ -199,7 +200,7 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
                                  min_relative_gain=1 - (1 - MIN_RELATIVE_GAIN) ** 2)
                 results.append((held, e, f, pg, res))
                 entry.update({"rmse_train": f.rmse_train_, "rmse_held_out": held,
-                              "params": {p: f.model_.get(p) for p in e.params}, "paired_test": pg.to_dict()})
+                              "params": {p: f.model_.get(p) for p in e.param_names}, "paired_test": pg.to_dict()})
             candidates.append(entry)
         if not results:
             break
@@ -207,11 +208,11 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
         held, e, f, pg, res = results[0]
         if not pg.significant:
             break
-        findings.append(Finding(e.name, {p: f.model_.get(p) for p in e.params}, current_held, held,
+        findings.append(Finding(e.name, {p: f.model_.get(p) for p in e.param_names}, current_held, held,
                                 _evidence_text(e, evidence), pg.to_dict()))
         current, current_held = f, held
         current_blocks = segment_errors(res, dts, BLOCK_S)
-        chosen_params += e.params
+        chosen_params += e.param_names
     warnings = []
     leads = _leads(current, held_out)
     evidence["leads"] = leads
@@ -245,7 +246,7 @@ def _leads(fit: SystemFit, held: list[SystemTest]) -> list[dict]:
     return residual_leads(res, [t.t_s for t in held], sims, [t.current_a for t in held])
 
 
-def _evidence_text(e: Effect, ev: dict) -> str:
+def _evidence_text(e: RigMechanism, ev: dict) -> str:
     c = ev["correlation"]
     strongest = max(c, key=lambda k: abs(c[k]))
     return (f"{e.description}; baseline residual correlates most with {strongest} ({c[strongest]:+.2f}); "

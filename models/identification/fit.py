@@ -23,7 +23,9 @@ from scipy.optimize import least_squares
 from models.elements import BoucWenDamper, DahlDamper, LuGreDamper
 from models.errors import ParameterError
 from models.identification.data import SystemTest
-from models.identification.model import ACTUATOR_DELAY, SENSOR_DELAY, SystemModel, simulate_rows
+from models.identification.model import SystemModel, simulate_rows
+from models.identification.params import ParamSpec
+from models.identification.rig_params import BASE
 
 #: Parameters freed by default, per damper model (delta and gamma of Bouc-Wen stay fixed: see module doc).
 DEFAULT_FREE = {
@@ -48,60 +50,21 @@ def default_free(damper_type: type, tests: Sequence[SystemTest]) -> tuple[str, .
     return free
 
 
-#: name -> (transform, lower, upper) in natural units; "log" parameters must stay positive.
-BOUNDS = {
-    "J_kgm2": ("log", 1e-6, 1e6),
-    "k1_nm_per_rad": ("log", 1.0, 1e6),
-    "damper.c1": ("log", 1e-4, 1e3), "damper.c2": ("log", 1e-4, 1e3),
-    "damper.alpha1": ("log", 1e-4, 1e3), "damper.alpha2": ("log", 1e-4, 1e3),
-    "damper.beta": ("lin", -5e3, 2e4), "damper.gamma": ("lin", -5e3, 2e4), "damper.delta": ("log", 1.0, 1e6),
-    "damper.k_x": ("log", 1e-4, 1e3), "damper.k_wa": ("log", 1e-4, 1e3), "damper.k_wb": ("log", 1e-4, 1e3),
-    "damper.rho": ("log", 1e-2, 1e5),
-    "damper.sigma0": ("log", 1.0, 1e6), "damper.sigma1": ("log", 1e-4, 1e3), "damper.f_coulomb": ("log", 1e-4, 1e3),
-    "damper.v_stribeck": ("log", 1e-4, 10.0),
-    "extensions.coulomb_friction_nm": ("lin", 0.0, 5.0),
-    "extensions.stribeck_friction_nm": ("lin", 0.0, 5.0),
-    # below arm speeds (0.5 to 1 rad/s): a larger v_s would make it a second Coulomb term
-    "extensions.stribeck_velocity_rad_s": ("log", 1e-3, 0.15),
-    "extensions.torque_offset_nm": ("lin", -5.0, 5.0),
-    "extensions.cubic_stiffness_nm_per_rad3": ("lin", -2e5, 2e5),
-    "extensions.current_lag_s": ("lin", 0.0, 0.3),
-    "extensions.alpha_quadratic": ("lin", -5.0, 5.0),
-    "extensions.c_quadratic": ("lin", -10.0, 10.0),
-    ACTUATOR_DELAY: ("lin", 0.0, 0.2),
-    SENSOR_DELAY: ("lin", 0.0, 0.1),
-}
+def spec(name: str) -> ParamSpec:
+    """The declaration of a fittable parameter: the base model's or a mechanism's."""
+    from models.identification.rig_mechanisms import MECHANISMS
 
-#: Scale of the linear parameters in the optimiser, so all steps are of similar size.
-_LIN_SCALE = {
-    "damper.beta": 100.0, "damper.gamma": 100.0, "extensions.coulomb_friction_nm": 0.1,
-    "extensions.stribeck_friction_nm": 0.1,
-    "extensions.torque_offset_nm": 0.1, "extensions.cubic_stiffness_nm_per_rad3": 1000.0,
-    "extensions.current_lag_s": 0.01, "extensions.alpha_quadratic": 0.1, "extensions.c_quadratic": 0.1,
-    ACTUATOR_DELAY: 0.01, SENSOR_DELAY: 0.005,
-}
+    if name in BASE.names:
+        return BASE[name]
+    for m in MECHANISMS:
+        for p in m.params:
+            if p.name == name:
+                return p
+    fittable = sorted(BASE.names + tuple(p.name for m in MECHANISMS for p in m.params))
+    raise ParameterError(f"cannot fit {name!r}; fittable: {', '.join(fittable)}")
+
 
 _DIVERGED = 1.0  # rad: residual given to every sample of a diverged simulation
-
-
-def _to_z(name: str, value: float) -> float:
-    kind, lo, hi = BOUNDS[name]
-    if kind == "log":
-        return math.log(min(max(value, lo), hi))
-    return min(max(value, lo), hi) / _LIN_SCALE.get(name, 1.0)
-
-
-def _from_z(name: str, z: float) -> float:
-    kind, _, _ = BOUNDS[name]
-    return math.exp(z) if kind == "log" else z * _LIN_SCALE.get(name, 1.0)
-
-
-def _z_bounds(name: str) -> tuple[float, float]:
-    kind, lo, hi = BOUNDS[name]
-    if kind == "log":
-        return math.log(lo), math.log(hi)
-    s = _LIN_SCALE.get(name, 1.0)
-    return lo / s, hi / s
 
 
 @dataclass(frozen=True)
@@ -143,9 +106,7 @@ class SystemFit:
 
     def __init__(self, start: SystemModel, free: Sequence[str], *, substeps: int = 1, fit_theta0: bool = True,
                  max_nfev: int = 60, progress: Callable[[str], None] | None = None, torque_interp: str = "linear"):
-        unknown = [n for n in free if n not in BOUNDS]
-        if unknown:
-            raise ParameterError(f"cannot fit {unknown[0]!r}; fittable: {', '.join(sorted(BOUNDS))}")
+        self.specs = tuple(spec(n) for n in free)  # an unknown name is an error here, never skipped
         self.start = start
         self.free = tuple(free)
         self.substeps = substeps
@@ -160,11 +121,11 @@ class SystemFit:
         if not tests:
             raise ParameterError("fit: no tests given")
         self.tests_ = list(tests)
-        p0 = np.array([_to_z(n, self.start.get(n)) for n in self.free])
+        p0 = np.array([sp.to_z(self.start.get(n)) for n, sp in zip(self.free, self.specs)])
         th0 = np.array([t.theta_rad[0] for t in tests]) if self.fit_theta0 else np.zeros(0)
         z0 = np.concatenate([p0, th0 * 100.0])  # initial angles in 10 mrad units
-        lo = [_z_bounds(n)[0] for n in self.free] + [-np.inf] * th0.size
-        hi = [_z_bounds(n)[1] for n in self.free] + [np.inf] * th0.size
+        lo = [sp.bounds_z()[0] for sp in self.specs] + [-np.inf] * th0.size
+        hi = [sp.bounds_z()[1] for sp in self.specs] + [np.inf] * th0.size
         z0 = np.clip(z0, np.array(lo) + 1e-9, np.array(hi) - 1e-9)
         self._n_eval = 0
         res = least_squares(self._residuals, z0, jac=self._jacobian, bounds=(lo, hi), method="trf",
@@ -181,7 +142,7 @@ class SystemFit:
         return self
 
     def _model(self, z: np.ndarray) -> SystemModel:
-        vals = [_from_z(n, zi) for n, zi in zip(self.free, z[: len(self.free)])]
+        vals = [sp.from_z(zi) for sp, zi in zip(self.specs, z[: len(self.free)])]
         return self.start.with_values(self.free, vals)
 
     def _theta0(self, z: np.ndarray) -> np.ndarray:
@@ -250,8 +211,8 @@ class SystemFit:
         except np.linalg.LinAlgError:
             cov_z = np.full((res.x.size, res.x.size), np.nan)
         # natural units: d p / d z is p for log parameters, the scale for linear ones
-        scale = np.array([(_from_z(n, z) if BOUNDS[n][0] == "log" else _LIN_SCALE.get(n, 1.0))
-                          for n, z in zip(self.free, res.x[:n_p])])
+        scale = np.array([(sp.from_z(z) if sp.scale == "log" else sp.lin_scale)
+                          for sp, z in zip(self.specs, res.x[:n_p])])
         cov = cov_z[:n_p, :n_p] * np.outer(scale, scale)
         sd = np.sqrt(np.clip(np.diag(cov), 0, None))
         for j, name in enumerate(self.free):

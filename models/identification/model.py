@@ -13,9 +13,8 @@ from models.time_grid import TimeGrid
 from models.plant import SASPlant
 from models.simulation import simulate_batch
 
-#: Parameter names that are not plant fields.
-ACTUATOR_DELAY = "actuator_delay_s"
-SENSOR_DELAY = "sensor_delay_s"
+#: Parameter names that are not plant fields: dead times on the command and on the angle reading.
+DELAYS = ("actuator_delay_s", "sensor_delay_s")
 
 
 @dataclass(frozen=True)
@@ -27,16 +26,16 @@ class SystemModel:
     sensor_delay_s: float = 0.0
 
     def get(self, name: str) -> float:
-        if name in (ACTUATOR_DELAY, SENSOR_DELAY):
+        if name in DELAYS:
             return getattr(self, name)
         return float(self.plant.to_vector([name])[0])
 
     def with_values(self, names, values) -> SystemModel:
-        plant_names = [n for n in names if n not in (ACTUATOR_DELAY, SENSOR_DELAY)]
-        plant_vals = [v for n, v in zip(names, values) if n not in (ACTUATOR_DELAY, SENSOR_DELAY)]
+        plant_names = [n for n in names if n not in DELAYS]
+        plant_vals = [v for n, v in zip(names, values) if n not in DELAYS]
         out = replace(self, plant=self.plant.from_vector(plant_names, plant_vals) if plant_names else self.plant)
         for n, v in zip(names, values):
-            if n in (ACTUATOR_DELAY, SENSOR_DELAY):
+            if n in DELAYS:
                 out = replace(out, **{n: max(float(v), 0.0)})
         return out
 

@@ -1,0 +1,83 @@
+"""A candidate mechanism of the rig-level diagnosis, declared once: name, physics, parameters, and what the
+data must contain for it to be testable. Declarations are checked when the library is built
+(:mod:`models.identification.rig_mechanisms`), so an incomplete one fails at import, never silently.
+
+How a mechanism enters the rig model follows from its parameter names: a ``extensions.*`` path is a plant
+extension integrated by the kernel, ``actuator_delay_s`` and ``sensor_delay_s`` are dead times on the
+command and on the reading (:class:`models.identification.model.SystemModel`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from models.errors import ParameterError
+from models.identification.params import ParamSpec
+
+
+@dataclass(frozen=True)
+class RigMechanism:
+    """One candidate: ``testable(tests) -> None | reason`` says whether the tests can show it."""
+
+    name: str
+    description: str
+    params: tuple[ParamSpec, ...]
+    testable: Callable[[Sequence], str | None]
+
+    def __post_init__(self):
+        where = f"rig mechanism {self.name!r}"
+        if not self.name.isidentifier():
+            raise ParameterError(f"{where}: the name must be an identifier")
+        if len(self.description.strip()) < 10:
+            raise ParameterError(f"{where}: no description")
+        if not self.params or not all(isinstance(p, ParamSpec) for p in self.params):
+            raise ParameterError(f"{where}: params must be a non-empty tuple of ParamSpec")
+        counts = {len(p.starts) for p in self.params}
+        if 0 in counts or len(counts) != 1:
+            raise ParameterError(f"{where}: every parameter needs the same number (>= 1) of starting values")
+        if not callable(self.testable):
+            raise ParameterError(f"{where}: testable is not callable")
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.params)
+
+    def start_points(self) -> list[tuple[float, ...]]:
+        """The multi-start points of the screening fit, one value per parameter each."""
+        return list(zip(*(p.starts for p in self.params)))
+
+
+# ------------------------------------------------------------------------------------------ testability
+def always(tests) -> str | None:
+    return None
+
+
+def needs_switching(name: str):
+    def rule(tests) -> str | None:
+        if any(t.switches_while_moving for t in tests):
+            return None
+        return (f"{name}: no test switches the current while the arm moves; constant-current drops carry no "
+                f"information about the current path")
+    return rule
+
+
+def needs_three_currents(name: str):
+    def rule(tests) -> str | None:
+        levels = set().union(*(t.current_levels for t in tests))
+        if len(levels) >= 3:
+            return None
+        return (f"{name}: only {len(levels)} current level(s) {sorted(levels)}; a non-affine dependence needs "
+                f"at least three")
+    return rule
+
+
+def needs_two_amplitudes(name: str):
+    def rule(tests) -> str | None:
+        amps = {round(float(np.max(np.abs(t.theta_rad[: max(2, t.n // 20)]))), 3) for t in tests}
+        if len(amps) >= 2:
+            return None
+        return f"{name}: all tests start from one amplitude; stiffening needs two"
+    return rule

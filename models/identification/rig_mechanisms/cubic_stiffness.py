@@ -1,0 +1,10 @@
+"""A spring stiffening with angle: the frequency depends on the amplitude (needs two amplitudes)."""
+
+from models.identification.params import ParamSpec
+from models.identification.rig_mechanism import RigMechanism, needs_two_amplitudes
+
+MECHANISM = RigMechanism(
+    "cubic_stiffness", "a spring stiffening with angle: the frequency depends on the amplitude",
+    (ParamSpec("extensions.cubic_stiffness_nm_per_rad3", "N m/rad^3", -2e5, 2e5, "lin", 1000.0, (2000.0, -2000.0),
+               "k3 in k1 theta + k3 theta^3"),),
+    needs_two_amplitudes("cubic_stiffness"))
