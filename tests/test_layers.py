@@ -1,0 +1,39 @@
+"""The layers contract (rig -> control -> models) is enforced by import-linter, from pyproject.toml."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _lint(cwd: Path, pythonpath: Path) -> subprocess.CompletedProcess:
+    exe = shutil.which("lint-imports") or str(Path(sys.executable).with_name("lint-imports"))
+    if not Path(exe).exists():
+        pytest.fail("lint-imports is missing: install the test extras (pip install -e '.[test]')")
+    env = {**os.environ, "PYTHONPATH": str(pythonpath)}
+    return subprocess.run([exe, "--config", str(cwd / "pyproject.toml"), "--no-cache"], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_the_project_keeps_its_layers():
+    r = _lint(ROOT, ROOT)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "KEPT" in r.stdout and "BROKEN" not in r.stdout
+
+
+def test_a_wrong_way_import_breaks_the_contract(tmp_path):
+    """The same contract on a copy where models imports rig: it must fail."""
+    for pkg, body in (("rig", "import control\n"), ("control", "import models\n"), ("models", "import rig\n")):
+        (tmp_path / pkg).mkdir()
+        (tmp_path / pkg / "__init__.py").write_text(body)
+    config = (ROOT / "pyproject.toml").read_text()
+    (tmp_path / "pyproject.toml").write_text(config[config.index("[tool.importlinter]"):])
+    r = _lint(tmp_path, tmp_path)
+    assert r.returncode != 0 and "BROKEN" in r.stdout
