@@ -20,12 +20,16 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.stats import wilcoxon
+from scipy.stats import ttest_1samp, wilcoxon
 
 from models.errors import InputDataError, ParameterError
 
 #: Fewest blocks for which the test is run at all.
 MIN_BLOCKS = 3
+#: From this many blocks on, the distribution-free Wilcoxon signed-rank test; below it, whose smallest
+#: reachable p-value (2^-n) is above any useful alpha, a one-sample t-test on the log ratios (per-block
+#: mean squared errors over blocks much longer than the correlation time are close to log-normal).
+WILCOXON_MIN_BLOCKS = 10
 
 
 @dataclass(frozen=True)
@@ -122,7 +126,8 @@ def paired_gain(mse_before: np.ndarray, mse_after: np.ndarray, *, alpha: float =
         Per-block mean squared errors of the current model and the candidate, from
         :func:`segment_errors` on the same tests and block length.
     alpha : float
-        Significance level of the one-sided Wilcoxon signed-rank test on log(after / before).
+        Significance level of the one-sided test on log(after / before): Wilcoxon signed-rank from
+        ``WILCOXON_MIN_BLOCKS`` blocks on, a t-test below.
     min_relative_gain : float
         Smallest relative gain (1 - sum(after) / sum(before)) worth accepting, however significant.
 
@@ -132,8 +137,8 @@ def paired_gain(mse_before: np.ndarray, mse_after: np.ndarray, *, alpha: float =
 
     Notes
     -----
-    Fewer than ``MIN_BLOCKS`` blocks are never significant. With n blocks the smallest p-value the test
-    can reach is 2^-n (7 blocks for alpha = 0.01). Blocks where both errors are zero carry no
+    Fewer than ``MIN_BLOCKS`` blocks are never significant. With n blocks the smallest p-value the
+    Wilcoxon test can reach is 2^-n, which is why few blocks use the t-test. Blocks where both errors are zero carry no
     information and are dropped by the test; a single zero is replaced by a number far below the
     others, so that block counts fully as a win or a loss.
 
@@ -174,16 +179,22 @@ def paired_gain(mse_before: np.ndarray, mse_after: np.ndarray, *, alpha: float =
     if np.count_nonzero(log_ratio) < MIN_BLOCKS:
         return result(math.nan, 1.0, f"Not significant: fewer than {MIN_BLOCKS} of {n} blocks differ between "
                                      f"the models.")
-    test = wilcoxon(log_ratio, alternative="less")
-    statistic, p = float(test.statistic), float(test.pvalue)
+    if np.count_nonzero(log_ratio) >= WILCOXON_MIN_BLOCKS:
+        test = wilcoxon(log_ratio, alternative="less")
+        statistic, p = float(test.statistic), float(test.pvalue)
+    elif np.ptp(log_ratio) <= 1e-12 * max(1.0, float(np.max(np.abs(log_ratio)))):
+        # every block changed by the same factor: no spread to test against, the sign decides
+        statistic, p = (-math.inf, 0.0) if log_ratio[0] < 0 else (math.inf, 1.0)
+    else:  # too few blocks for a rank test to reach alpha: a t-test on the log ratios still can
+        test = ttest_1samp(log_ratio, 0.0, alternative="less")
+        statistic, p = float(test.statistic), float(test.pvalue)
     significant = bool(p < alpha and gain >= min_relative_gain)
     change = (f"held-out error {100 * gain:.1f} % lower" if gain >= 0
               else f"held-out error {-100 * gain:.1f} % higher")
     if significant:
         verdict = f"significant (p = {p:.2g} < {alpha:g})"
     elif p >= alpha:
-        verdict = f"not significant (p = {p:.2g} >= {alpha:g}"
-        verdict += f"; {n} blocks cannot reach p below {2.0 ** -n:.2g})" if 2.0 ** -n >= alpha else ")"
+        verdict = f"not significant (p = {p:.2g} >= {alpha:g})"
     else:
         verdict = (f"not accepted: p = {p:.2g} but the gain is below the required "
                    f"{100 * min_relative_gain:.0f} %")

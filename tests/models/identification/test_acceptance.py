@@ -155,3 +155,18 @@ def test_bad_input_is_rejected():
         segment_errors([np.ones(10)], 1e-3, block_s=0.0)
     with pytest.raises(ParameterError):
         paired_gain(np.ones(4), np.ones(4), alpha=1.5)
+
+
+def test_few_long_blocks_use_a_t_test_that_can_still_decide():
+    """Six held-out blocks: a rank test cannot reach p < 0.01 (2^-6 = 0.016), the t-test on log ratios can,
+    and its false-alarm rate on equally good models stays near alpha."""
+    rng = np.random.default_rng(7)
+    before = rng.uniform(1.0, 2.0, 6)
+    clear = paired_gain(before, before * rng.uniform(0.02, 0.04, 6))
+    assert clear.significant and clear.p_value < 1e-4
+    alarms = 0
+    for _ in range(2000):
+        b = rng.chisquare(40, 6) / 40  # block MSEs of two equally good models
+        a = rng.chisquare(40, 6) / 40
+        alarms += paired_gain(b, a, min_relative_gain=0.0).significant
+    assert alarms / 2000 < 0.02
