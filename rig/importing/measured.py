@@ -65,6 +65,10 @@ def level_of(test) -> str:
 def load_test(path, options: ImportOptions = ImportOptions()) -> SystemTest | ElementTest:
     """One test from an MCAP run log, a UTFSM bench file, a text table or a .mat file."""
     path = Path(path)
+    if path.is_dir():
+        raise InputDataError(f"{path}: a folder, not a test file; give its files (e.g. {path}/*.mcap)")
+    if not path.is_file():
+        raise InputDataError(f"{path}: no such file")
     if path.suffix.lower() == ".mcap":
         if options.level == "element":
             raise InputDataError(f"{path}: a run log holds rig (system-level) tests, not bench tests")

@@ -147,3 +147,10 @@ def test_mat_without_time_takes_rate(tmp_path, capsys):
                  "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert r["time_grids"]["drop.mat"] == "1 kHz grid"
+
+
+def test_missing_files_and_folders(tmp_path, capsys):
+    code, err, lines = _run("fit", [tmp_path / "nothere.mcap"], capsys)
+    assert code == 4 and "nothere.mcap: no such file" in lines[0]
+    code, err, lines = _run("diagnose", [tmp_path], capsys)
+    assert code == 4 and "a folder, not a test file" in lines[0]
