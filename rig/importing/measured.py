@@ -22,6 +22,8 @@ from rig.importing.columns import check_magnitude
 from rig.importing.tables import Table, read_table
 
 LEVELS = ("system", "element")
+#: A median sample step this long is a time column in the wrong unit (ms taken as s), not a record.
+SLOWEST_STEP_S = 0.5
 _UTFSM = re.compile(r"(\d+(?:x\d+)?)mm(\d+(?:x\d+)?)Hz(\d+(?:x\d+)?)A\.txt$")
 
 
@@ -141,6 +143,11 @@ class _Columns:
                 raise InputDataError(f"{self.path}: has a time column {self.source('t')!r}; --rate is for files "
                                      f"without one")
             t = self.get("t")
+            step = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+            if step >= SLOWEST_STEP_S:
+                raise InputDataError(f"{self.path}: column {self.source('t')!r} (t): samples {step:.4g} s apart, "
+                                     f"slower than any rig or bench record; is it in ms? (map it with --columns "
+                                     f"t={self.source('t')}:ms)")
             return t - t[0]
         if rate is None:
             raise InputDataError(f"{self.path}: no time column {self.source('t')!r} (columns are "
