@@ -46,7 +46,7 @@ TEXT_CASES = {
     "x in mm, v in m/s": (("t,x,v,force,current\n" + "".join(
         f"{k * 5e-3},{0.5 * np.sin(k * 5e-3 * 2 * np.pi)},{0.5e-3 * 2 * np.pi * np.cos(k * 5e-3 * 2 * np.pi)},{k},0.5\n"
         for k in range(400))).encode(), "'v' (v) is 0.001 times the rate of change of 'x'"),
-    "time in ms": (("t,theta,current\n" + "".join(f"{k},{0.01 * np.cos(k / 5)!r},0.0\n" for k in range(40))).encode(),
+    "time in ms": (("t,theta,current\n" + "".join(f"{k},{float(0.01 * np.cos(k / 5))!r},0.0\n" for k in range(40))).encode(),
                    "samples 1 s apart, slower than any rig or bench record; is it in ms?"),
     "no time column": (("theta,current\n" + "".join("0.01,0\n" for _ in range(40))).encode(),
                        "no time column 't'"),
