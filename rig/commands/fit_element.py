@@ -8,6 +8,7 @@ def run_element(args, split) -> int:
     from models.identification.element_fit import ElementFit
     from rig.params_file import write_params
 
+    from rig.commands.measured_args import force_floor
     from rig.progress import ProgressLine
 
     train, held = split.train, split.held
@@ -15,8 +16,9 @@ def run_element(args, split) -> int:
     fit = ElementFit(args.model, progress=line.say).fit(train)
     line.clear()
     held_scores = {t.name: fit.score(t) for t in held}
+    floor = force_floor(args, train + held)
     result = {"level": "element", "model": args.model, "params": fit.params(), "nrmse_train": fit.nrmse_train_,
-              "nrmse_held_out": held_scores, "split": split.to_dict(),
+              "nrmse_held_out": held_scores, "split": split.to_dict(), "force_floor": floor,
               "note": "NRMSE = RMSE of the force over its standard deviation, after a 15 % burn-in per test"}
     if args.output:
         write_params(args.output, level="element", model=args.model, payload={"damper": fit.params()}, report=result)
@@ -30,6 +32,8 @@ def run_element(args, split) -> int:
     for name, scores in (("training", fit.nrmse_train_), ("held out", held_scores)):
         for k, v in scores.items():
             print(f"  NRMSE {name:9s} {k:18s} {v:.4f}")
+    print(f"  force sensor floor {floor['floor']:.3g} N ({floor['method']}): NRMSE {floor['nrmse_floor']:.4f} is the "
+          f"best a perfect model could reach (a lower bound if the force was filtered before it was saved)")
     if "output" in result:
         print(f"  parameters written to {result['output']}")
     return 0

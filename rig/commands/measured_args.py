@@ -27,6 +27,8 @@ def add_data_arguments(p: argparse.ArgumentParser) -> None:
                    help="system level: angle noise [deg] (default: measured from the data)")
     p.add_argument("--encoder-counts", type=int, default=None,
                    help="system level: encoder counts per revolution (default: measured from the data)")
+    p.add_argument("--force-noise-n", type=float, default=None,
+                   help="element level: force sensor noise [N] (default: measured from the data)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
 
@@ -73,3 +75,15 @@ def system_floor(args, tests):
     quantum = 2 * math.pi / args.encoder_counts if args.encoder_counts else None
     noise = math.radians(args.noise_deg) if args.noise_deg is not None else None
     return measure_floor([t.theta_rad for t in tests], quantum=quantum, noise_sd=noise)
+
+
+def force_floor(args, tests) -> dict:
+    """The force sensor's floor, measured from the recorded forces unless --force-noise-n says, and what it
+    means as an NRMSE (the best a perfect model could score on these tests)."""
+    import numpy as np
+
+    from models.identification.noise_floor import measure_floor
+
+    f = measure_floor([t.force for t in tests], noise_sd=args.force_noise_n)
+    nrmse = float(np.sqrt(np.mean([(f.floor / np.std(t.force)) ** 2 for t in tests])))
+    return {**f.to_dict(), "nrmse_floor": nrmse}
