@@ -1,15 +1,130 @@
-"""Velocity estimation from quantised encoder angles."""
+"""Velocity estimation from quantised encoder angles.
+
+:class:`VelocityEstimator` (the loop's) is a steady-state Kalman filter on the angle: a kinematic model
+(angle, velocity, acceleration driven by white jerk) and the encoder's error (a quantum of 2 pi / counts,
+uniform, plus Gaussian noise). Its gains are fixed once from the Riccati equation, so a tick costs a dozen
+multiplications. Against :class:`DifferenceLowPass` (the loop's estimator before it: a backward difference
+through a 40 Hz first-order low-pass) it has less delay and less noise at once, because it does not
+differentiate the quantisation steps and it predicts through accelerations instead of averaging behind
+them (``python benchmarks/velocity_estimator.py`` measures both against the true velocity).
+"""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 
-class VelocityEstimator:
-    """Backward difference of the angle through a first-order low-pass at ``cutoff_hz``.
+from control.errors import ConfigError
+
+#: Default jerk spectral density [rad^2 / s^5] of the kinematic model. benchmarks/velocity_estimator.py
+#: sweeps it: 300 is the best for resonant swings of several degrees and within 0.005 rad/s of the best for
+#: road motion of tenths of a degree at 0 A and 1 A (lower values lag by 5 to 9 ms there).
+JERK_PSD = 300.0
+
+
+def encoder_variance(counts_per_rev: int, noise_rad: float) -> float:
+    """Variance [rad^2] of an angle read by a ``counts_per_rev`` encoder with Gaussian ``noise_rad``
+    before quantisation: a uniform error of one quantum (q^2 / 12) plus the noise."""
+    q = 2 * math.pi / counts_per_rev
+    return q * q / 12.0 + noise_rad * noise_rad
+
+
+def steady_state_gain(period_s: float, measurement_var: float, jerk_psd: float) -> np.ndarray:
+    """Kalman gain (3,) of the constant-acceleration model sampled at ``period_s`` with white jerk of
+    spectral density ``jerk_psd`` and an angle measurement of variance ``measurement_var``.
+
+    The a priori covariance is iterated to its fixed point (a 3 x 3 Riccati recursion converges in a few
+    hundred steps here).
+    """
+    dt = period_s
+    F = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    # Discretised white jerk: the exact covariance of the integrated noise over one period.
+    Q = jerk_psd * np.array([[dt**5 / 20, dt**4 / 8, dt**3 / 6],
+                             [dt**4 / 8, dt**3 / 3, dt**2 / 2],
+                             [dt**3 / 6, dt**2 / 2, dt]])
+    P = np.diag([measurement_var, 1.0, 1e4])
+    K = np.zeros(3)
+    for _ in range(100_000):
+        s = P[0, 0] + measurement_var
+        K_new = P[:, 0] / s
+        post = P - np.outer(K_new, P[0, :])
+        P_new = F @ post @ F.T + Q
+        done = np.allclose(K_new, K, rtol=1e-12, atol=0.0)
+        P, K = P_new, K_new
+        if done:
+            return K
+    raise ConfigError("velocity estimator: the Kalman gain did not converge")  # pragma: no cover
+
+
+class KalmanVelocityEstimator:
+    """Steady-state Kalman filter of angle, velocity and acceleration on the measured angle.
+
+    Parameters
+    ----------
+    period_s : float
+        Sampling period [s].
+    counts_per_rev : int
+        Encoder resolution (the rig's arm encoder has 4096).
+    noise_rad : float
+        Standard deviation of the angle noise before quantisation [rad] (0.02 deg by default).
+    jerk_psd : float
+        Spectral density of the white jerk that drives the kinematic model [rad^2/s^5]: larger is faster
+        and noisier.
+
+    Examples
+    --------
+    >>> est = VelocityEstimator(1e-3)
+    >>> q = 2 * math.pi / 4096
+    >>> w = [est.update(round(0.5 * k * 1e-3 / q) * q) for k in range(400)]   # 0.5 rad/s, quantised
+    >>> abs(w[-1] - 0.5) < 0.02
+    True
+    """
+
+    def __init__(self, period_s: float, *, counts_per_rev: int = 4096, noise_rad: float = math.radians(0.02),
+                 jerk_psd: float = JERK_PSD):
+        if not (math.isfinite(period_s) and period_s > 0):
+            raise ConfigError(f"velocity estimator: period {period_s!r} s: expected a positive number")
+        if not (math.isfinite(jerk_psd) and jerk_psd > 0):
+            raise ConfigError(f"velocity estimator: jerk_psd {jerk_psd!r}: expected a positive number")
+        self.period_s = period_s
+        self.measurement_var = encoder_variance(counts_per_rev, noise_rad)
+        self.gain = steady_state_gain(period_s, self.measurement_var, jerk_psd)
+        self._k = tuple(float(g) for g in self.gain)
+        self.reset()
+
+    def reset(self) -> None:
+        self._started = False
+        self.theta_rad = 0.0
+        self.omega_rad_s = 0.0
+        self.accel_rad_s2 = 0.0
+
+    def update(self, theta_rad: float) -> float:
+        """Feed the newest angle; returns the velocity estimate [rad/s]."""
+        if not self._started:
+            if math.isfinite(theta_rad):
+                self.theta_rad, self._started = theta_rad, True
+            return self.omega_rad_s
+        dt = self.period_s
+        a = self.accel_rad_s2
+        w = self.omega_rad_s + dt * a
+        th = self.theta_rad + dt * (self.omega_rad_s + 0.5 * dt * a)
+        if math.isfinite(theta_rad):  # a lost sample: predict only
+            e = theta_rad - th
+            k0, k1, k2 = self._k
+            th += k0 * e
+            w += k1 * e
+            a += k2 * e
+        self.theta_rad, self.omega_rad_s, self.accel_rad_s2 = th, w, a
+        return w
+
+
+class DifferenceLowPass:
+    """Backward difference of the angle through a first-order low-pass at ``cutoff_hz`` (the loop's
+    estimator before :class:`KalmanVelocityEstimator`; kept as the baseline it is measured against).
 
     A raw difference of a 4096-count encoder at 1 kHz jumps in steps of 1.5 rad/s; the filter trades a few
-    milliseconds of lag for a usable signal (the damper laws need the sign of the velocity most).
+    milliseconds of lag for a usable signal.
     """
 
     def __init__(self, period_s: float, cutoff_hz: float = 40.0):
@@ -28,3 +143,7 @@ class VelocityEstimator:
             self.omega_rad_s += self._a * (raw - self.omega_rad_s)
         self._last = theta_rad
         return self.omega_rad_s
+
+
+#: The loop's estimator: ``VelocityEstimator(period_s)`` is what ``control.loop.run_loop`` builds.
+VelocityEstimator = KalmanVelocityEstimator
