@@ -32,9 +32,9 @@ from models.identification.element_evidence import residual_correlations
 from models.identification.element_fit import BURN_IN, ElementFit, _simulate_on_test, kept, rms
 from models.identification.element_library import CANDIDATES, MECHANISMS, Candidate, structure
 from models.identification.element_model import BenchModel
+from models.identification.element_screen import basis, fit_own, place, screen, simplest_good
 
-#: Optimiser budgets (cost evaluations, Jacobians not counted) of the screening and the nested fits.
-SCREEN_NFEV = 8
+#: Optimiser budget (cost evaluations, Jacobians not counted) of the nested fits.
 NESTED_NFEV = 40
 #: Candidates refitted nested in each round.
 SHORTLIST = 3
@@ -102,91 +102,132 @@ def held_residuals(model: BenchModel, held) -> dict[str, np.ndarray]:
     return out
 
 
-def _start_points(c: Candidate) -> list[dict]:
-    n = max(len(p.starts) for p in c.params)
-    return [{p.name: p.starts[k % len(p.starts)] for p in c.params} for k in range(n)]
+def sort_library(model: str, candidates: Sequence[Candidate], train, held) -> tuple[list, list, list]:
+    """(candidates to try, untestable, absorbed): each mechanism's testability on the training and on the
+    held-out tests, and whether the structure already contains it."""
+    absorbed, untestable, tried = [], [], []
+    for m in MECHANISMS:
+        if not any(c.mechanism is m for c in candidates):
+            continue
+        if model in m.absorbed_by:
+            absorbed.append({"effect": m.name, "reason": f"part of the {model} structure"})
+            continue
+        why, where = m.testable(train), "training"
+        if why is None:
+            why, where = m.testable(held), "held-out"
+        if why is not None:
+            untestable.append({"effect": m.name, "reason": f"{why} (in the {where} tests)"})
+            continue
+        tried.append(m)
+    return [c for c in candidates if c.mechanism in tried], untestable, absorbed
 
 
-def _base_for(c: Candidate, model: BenchModel) -> tuple[BenchModel, tuple[str, ...]] | None:
-    """The model a candidate is added to, and the active forms it replaces; None when it cannot be added.
+class _Search:
+    """The state of a diagnosis between rounds: the current fit, its held-out figures, what was found."""
 
-    A candidate that contains an accepted mechanism (a spring k0 (x - x0) contains an offset) replaces it,
-    so an early, simpler explanation does not block the fuller one."""
-    if c.key in model.active:
-        return None
-    replaced = []
-    for a in model.candidates:
-        if a.mechanism.name == c.mechanism.name and a.form.channel == c.form.channel:
-            return None
-        if c.mechanism.name in a.mechanism.overlaps:
-            return None
-        if a.mechanism.name in c.mechanism.overlaps:
-            replaced.append(a.key)
-    for key in replaced:
-        model = model.without(key)
-    return model, tuple(replaced)
+    def __init__(self, model: str, base: ElementFit, train, held, min_gain: float, progress):
+        self.model, self.train, self.held, self.min_gain, self.progress = model, train, held, min_gain, progress
+        self.say = progress or (lambda s: None)
+        self.dts = {t.name: float(t.dt_s) for t in held}
+        self.blocks = {t.name: block_length(t) for t in held}
+        self.pinned: set[str] = set()
+        self.findings: list[dict] = []
+        self.log: list[dict] = []
+        self._set(base, {t.name: base.score(t) for t in held})
 
+    def _set(self, fit: ElementFit, held_scores: dict) -> None:
+        self.current, self.held_scores = fit, held_scores
+        self.residuals = held_residuals(fit.model_, self.held)
 
-def _basis(fit: ElementFit) -> np.ndarray | None:
-    """Orthonormal basis of what the fit's free parameters can change in its residual."""
-    if fit.jac_ is None or fit.jac_.size == 0:
-        return None
-    q, r = np.linalg.qr(fit.jac_)
-    keep = np.abs(np.diag(r)) > 1e-10 * max(float(np.max(np.abs(np.diag(r)))), 1e-300)
-    return q[:, keep]
+    def _nested(self, start: BenchModel) -> tuple[ElementFit, dict]:
+        free = [n for n in start.table.names if n not in self.pinned]
+        f = ElementFit(self.model, start=start, free=free, max_nfev=NESTED_NFEV, progress=self.progress).fit(self.train)
+        return f, {t.name: f.score(t) for t in self.held}
 
+    def _finding(self, c: Candidate, f: ElementFit, how: str, after: float, gain: float, text: str,
+                 replaced=()) -> dict:
+        names = [p.name for p in c.params]
+        return {"effect": c.mechanism.name, "form": c.form.name, "key": c.key, "how": how,
+                "params": {n: f.model_.values[n] for n in names}, "table": f.model_.rows(names),
+                "nrmse_before": rms(self.held_scores.values()), "nrmse_after": after, "relative_gain": gain,
+                "verdict": text, "description": c.mechanism.description, "replaces": list(replaced)}
 
-def score_candidate(current: ElementFit, basis: np.ndarray | None, model: BenchModel) -> float:
-    """Fraction of the current cost that ``model`` (the current model plus a candidate at some values) can
-    remove beyond what the current parameters can: the score test of the candidate's direction."""
-    r = current.residuals_
-    d = current.residuals_for(model) - r
-    if not np.all(np.isfinite(d)):
-        return 0.0
-    if basis is not None:
-        d = d - basis @ (basis.T @ d)
-        r = r - basis @ (basis.T @ r)
-    den = float(d @ d)
-    total = float(current.residuals_ @ current.residuals_)
-    if den <= 0 or total <= 0:
-        return 0.0
-    return float((d @ r) ** 2 / den / total)
-
-
-def _screen(current: ElementFit, basis, c: Candidate, base: BenchModel, train) -> tuple[float, dict | None, str]:
-    """(score, starting values, how) of a candidate added to ``base``: its best start by the score test,
-    or its values measured from the data."""
-    if c.form.estimate is not None:
-        est = c.form.estimate(train)
+    def apply_measured(self, c: Candidate) -> None:
+        """Round 0: a form whose values the data show directly, applied when the held-out error does not
+        get worse (a fact of the file, measured to many digits, not a hypothesis to be judged)."""
+        entry = {"round": 0, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
+                 "how": "measured from the data"}
+        est = c.form.estimate(self.train)
         if est is None:
-            return 0.0, None, "nothing to measure in the data"
-        return score_candidate(current, basis, base.with_candidate(c.key, est)), est, "measured from the data"
-    best = (-1.0, None)
-    for start in _start_points(c):
-        sc = score_candidate(current, basis, base.with_candidate(c.key, start))
-        if sc > best[0]:
-            best = (sc, start)
-    return best[0], best[1], "fitted"
+            self.log.append({**entry, "note": "nothing to measure in the data"})
+            return
+        self.say(f"{self.model}: refitting with {c.key} measured from the data")
+        self.pinned |= set(est)
+        f, h = self._nested(self.current.model_.with_candidate(c.key, est))
+        before, after = rms(self.held_scores.values()), rms(h.values())
+        ok = after < before
+        text = (f"measured from the data; held-out NRMSE {before:.4f} -> {after:.4f}: "
+                f"{'applied' if ok else 'not applied (no better)'}")
+        self.log.append({**entry, "nrmse_train": rms(f.nrmse_train_.values()), "nrmse_held_out": after,
+                         "params": dict(est), "verdict": text})
+        if not ok:
+            self.pinned -= set(est)
+            return
+        self.findings.append(self._finding(c, f, "measured from the data", after, 1.0 - (after / before) ** 2, text))
+        self._set(f, h)
 
+    def round(self, round_no: int, pool: Sequence[Candidate], shortlist: int) -> bool:
+        """Screen, refit the shortlist nested, judge the best; True when a mechanism was accepted."""
+        q = basis(self.current)
+        screened = []
+        for c in pool:
+            placed = place(c, self.current.model_)
+            if placed is None:
+                continue
+            base_model, replaced = placed
+            self.say(f"{self.model}, round {round_no}: screening {c.key}")
+            sc, start = screen(self.current, q, c, base_model)
+            entry = {"round": round_no, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
+                     "how": "fitted", "score": sc}
+            if replaced:
+                entry["replaces"] = list(replaced)
+            screened.append((sc, c, start, entry, base_model, replaced))
+        screened.sort(key=lambda x: -x[0])
+        results = []
+        for rank, (_, c, start, entry, base_model, replaced) in enumerate(screened):
+            # one that would replace an accepted, simpler mechanism cannot be ranked against the current
+            # residual (it first undoes what that one explains): it is always refitted
+            if rank < shortlist or replaced:
+                self.say(f"{self.model}, round {round_no}: fitting {c.key}")
+                s = fit_own(self.current, c, base_model, start, self.train, self.progress)
+                f, h = self._nested(s.model_)
+                results.append((rms(h.values()), c, f, h, replaced))
+                entry.update(params_screened={p.name: s.model_.values[p.name] for p in c.params},
+                             nrmse_train=rms(f.nrmse_train_.values()), nrmse_held_out=rms(h.values()),
+                             params={p.name: f.model_.values[p.name] for p in c.params})
+            self.log.append(entry)
+        if not results:
+            return False
+        after, c, f, h, replaced = simplest_good(results)
+        res = held_residuals(f.model_, self.held)
+        verdict = judge(self.residuals, res, self.dts, self.blocks, min_gain=self.min_gain)
+        self.log.append({"round": round_no, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
+                         "verdict": verdict.text})
+        if not verdict.accepted:
+            return False
+        self.findings = [fd for fd in self.findings if fd["key"] not in replaced]
+        self.findings.append(self._finding(c, f, "fitted", after, verdict.relative_gain, verdict.text, replaced))
+        self._set(f, h)
+        return True
 
-def _fit_own(current: ElementFit, c: Candidate, base: BenchModel, start: dict, how: str, train,
-             progress) -> ElementFit:
-    """The candidate's own parameters fitted with the rest frozen (or kept, when measured)."""
-    m = base.with_candidate(c.key, start)
-    free = [p.name for p in c.params] if how == "fitted" else []
-    return ElementFit(current.model, start=m, free=free, max_nfev=SCREEN_NFEV, progress=progress).fit(train)
-
-
-#: A shortlisted candidate with fewer parameters is preferred when its held-out NRMSE is within this
-#: fraction of the best one (a spring k0 (x - x0) also fits a pure offset, with a weak spring far away).
-OCCAM_MARGIN = 0.02
-
-
-def _simplest_good(results):
-    """The candidate with the fewest parameters among those within :data:`OCCAM_MARGIN` of the best."""
-    best = min(r[0] for r in results)
-    good = [r for r in results if r[0] <= best * (1.0 + OCCAM_MARGIN)]
-    return min(good, key=lambda r: (len(r[1].params), r[0]))
+    def final_findings(self) -> list[dict]:
+        """The findings with their values in the final model (every round refits all of them)."""
+        m = self.current.model_
+        for fd in self.findings:
+            fd["params_when_found"] = fd["params"]
+            fd["params"] = {k: m.values[k] for k in fd["params"]}
+            fd["table"] = m.rows(list(fd["params"]))
+        return self.findings
 
 
 def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates: Sequence[Candidate] = CANDIDATES,
@@ -203,11 +244,12 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     candidates : sequence of Candidate
         The library to try (default: every form of every mechanism).
     max_effects : int
-        Most mechanisms to accept.
+        Most mechanisms to accept by search (forms measured from the data come on top).
     shortlist : int
         Candidates refitted nested per round.
     min_gain : float
-        Relative held-out gain a candidate needs (see :func:`~models.identification.element_accept.judge`).
+        Relative held-out NRMSE gain a candidate needs (see
+        :func:`~models.identification.element_accept.judge`).
     progress : callable, optional
         Called with a short text at each step.
 
@@ -224,138 +266,26 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     say(f"{model}: fitting the baseline")
     base = ElementFit(model, progress=progress).fit(train)
     baseline = _summary(base, held)
-
-    absorbed, untestable, tried = [], [], []
-    for m in MECHANISMS:
-        if not any(c.mechanism is m for c in candidates):
-            continue
-        if model in m.absorbed_by:
-            absorbed.append({"effect": m.name, "reason": f"part of the {model} structure"})
-            continue
-        why = m.testable(train)
-        where = "training"
-        if why is None:
-            why, where = m.testable(held), "held-out"
-        if why is not None:
-            untestable.append({"effect": m.name, "reason": f"{why} (in the {where} tests)"})
-            continue
-        tried.append(m)
-    pool = [c for c in candidates if c.mechanism in tried]
+    pool, untestable, absorbed = sort_library(model, candidates, train, held)
+    search = _Search(model, base, train, held, min_gain, progress)
+    for c in pool:
+        if c.form.estimate is not None:
+            search.apply_measured(c)
     searched = [c for c in pool if c.form.estimate is None]
-
-    dts = {t.name: float(t.dt_s) for t in held}
-    blocks = {t.name: block_length(t) for t in held}
-    current, current_held = base, baseline["nrmse_held_out"]
-    current_res = held_residuals(base.model_, held)
-    pinned: set[str] = set()
-    findings, log = [], []
-    # Round 0: what the data show directly (a velocity channel that is a backward difference of the
-    # displacement is a fact of the file, measured to many digits, not a hypothesis): applied when it
-    # does not make the held-out error worse, before any mechanism is searched for.
-    for c in [c for c in pool if c.form.estimate is not None]:
-        est = c.form.estimate(train)
-        if est is None:
-            log.append({"round": 0, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
-                        "how": "measured from the data", "note": "nothing to measure in the data"})
-            continue
-        say(f"{model}: refitting with {c.key} measured from the data")
-        free = [n for n in current.model_.table.names if n not in pinned]
-        f = ElementFit(model, start=current.model_.with_candidate(c.key, est), free=free, max_nfev=NESTED_NFEV,
-                       progress=progress).fit(train)
-        h = {t.name: f.score(t) for t in held}
-        before, after = rms(current_held.values()), rms(h.values())
-        text = (f"measured from the data; held-out NRMSE {before:.4f} -> {after:.4f}: "
-                f"{'applied' if after < before else 'not applied (no better)'}")
-        log.append({"round": 0, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
-                    "how": "measured from the data", "nrmse_train": rms(f.nrmse_train_.values()),
-                    "nrmse_held_out": after, "params": est, "verdict": text})
-        if after < before:
-            findings.append({"effect": c.mechanism.name, "form": c.form.name, "key": c.key,
-                             "how": "measured from the data", "params": dict(est),
-                             "table": f.model_.rows(list(est)), "nrmse_before": before, "nrmse_after": after,
-                             "relative_gain": 1.0 - (after / before) ** 2, "verdict": text,
-                             "description": c.mechanism.description, "replaces": []})
-            pinned |= set(est)
-            current, current_held = f, h
-            current_res = held_residuals(f.model_, held)
     for round_no in range(1, max_effects + 1):
-        screened = []
-        basis = _basis(current)
-        for c in searched:
-            placed = _base_for(c, current.model_)
-            if placed is None:
-                continue
-            base_model, replaced = placed
-            say(f"{model}, round {round_no}: screening {c.key}")
-            score, start, how = _screen(current, basis, c, base_model, train)
-            entry = {"round": round_no, "effect": c.mechanism.name, "form": c.form.name, "key": c.key, "how": how,
-                     "score": score}
-            if replaced:
-                entry["replaces"] = list(replaced)
-            if start is None:
-                log.append({**entry, "note": how})
-                continue
-            screened.append((-score, c, start, how, entry, base_model, replaced))
-        screened.sort(key=lambda x: x[0])
-        results = []
-        for rank, (_, c, start, how, entry, base_model, replaced) in enumerate(screened):
-            # a form measured from the data costs no search, and one that would replace an accepted,
-            # simpler mechanism cannot be ranked against the current residual: both are always refitted
-            if rank < shortlist or how != "fitted" or replaced:
-                say(f"{model}, round {round_no}: fitting {c.key}")
-                s = _fit_own(current, c, base_model, start, how, train, progress)
-                entry.update(params_screened={p.name: s.model_.values[p.name] for p in c.params})
-                keep = pinned | ({p.name for p in c.params} if how != "fitted" else set())
-                free = [n for n in s.model_.table.names if n not in keep]
-                f = ElementFit(model, start=s.model_, free=free, max_nfev=NESTED_NFEV, progress=progress).fit(train)
-                h = {t.name: f.score(t) for t in held}
-                results.append((rms(h.values()), c, f, how, h, replaced))
-                entry.update(nrmse_train=rms(f.nrmse_train_.values()), nrmse_held_out=rms(h.values()),
-                             params={p.name: f.model_.values[p.name] for p in c.params})
-            log.append(entry)
-        if not results:
+        if not search.round(round_no, searched, shortlist):
             break
-        h_rms, c, f, how, h, replaced = _simplest_good(results)
-        res = held_residuals(f.model_, held)
-        verdict = judge(current_res, res, dts, blocks, min_gain=min_gain)
-        log.append({"round": round_no, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
-                    "verdict": verdict.text})
-        if not verdict.accepted:
-            break
-        findings = [fd for fd in findings if fd["key"] not in replaced]
-        findings.append({"effect": c.mechanism.name, "form": c.form.name, "key": c.key, "how": how,
-                         "params": {p.name: f.model_.values[p.name] for p in c.params},
-                         "table": f.model_.rows([p.name for p in c.params]),
-                         "nrmse_before": rms(current_held.values()), "nrmse_after": h_rms,
-                         "relative_gain": verdict.relative_gain, "verdict": verdict.text,
-                         "description": c.mechanism.description, "replaces": list(replaced)})
-        if how != "fitted":
-            pinned |= {p.name for p in c.params}
-        current, current_held, current_res = f, h, res
-    for fd in findings:  # values in the final model (every round refits all of them)
-        fd["params_when_found"] = fd["params"]
-        fd["params"] = {k: current.model_.values[k] for k in fd["params"]}
-        fd["table"] = current.model_.rows(list(fd["params"]))
-    extended = _summary(current, held)
+    findings = search.final_findings()
+    final = search.current
     say(f"{model}: residual evidence")
-    corr = residual_correlations(train + held, lambda t: _simulate_on_test(current.model_, t), BURN_IN)
+    corr = residual_correlations(train + held, lambda t: _simulate_on_test(final.model_, t), BURN_IN)
     warnings = []
     if not findings and corr:
         top = corr[0]
         lag = f" at a lag of {1e3 * top['lag_s']:+.0f} ms" if top["lag_s"] else ""
         warnings.append(f"no mechanism in the library clearly lowers the held-out error; the residual correlates "
                         f"most with {top['signal']}{lag} ({top['correlation']:+.2f})")
-    return ElementDiagnosis(model=st.name, baseline=baseline, findings=findings, candidates=log, extended=extended,
-                            untestable=untestable, absorbed=absorbed, residual_correlations=corr,
-                            warnings=warnings, seconds=time.perf_counter() - t_start,
-                            baseline_model=base.model_, extended_model=current.model_)
-
-
-def nrmse_table(d: ElementDiagnosis) -> dict:
-    """Train and held-out NRMSE before and after the diagnosis, as one flat dict."""
-    return {"nrmse_train_before": d.baseline["nrmse_train_rms"], "nrmse_held_out_before": d.baseline["nrmse_held_out_rms"],
-            "nrmse_train_after": d.extended["nrmse_train_rms"], "nrmse_held_out_after": d.extended["nrmse_held_out_rms"],
-            "found": [f["key"] for f in d.findings]}
-
-
-__all__ = ["ElementDiagnosis", "diagnose_element", "nrmse_table"]
+    return ElementDiagnosis(model=st.name, baseline=baseline, findings=findings, candidates=search.log,
+                            extended=_summary(final, held), untestable=untestable, absorbed=absorbed,
+                            residual_correlations=corr, warnings=warnings, seconds=time.perf_counter() - t_start,
+                            baseline_model=base.model_, extended_model=final.model_)

@@ -88,7 +88,7 @@ def _weights(tests, burn_in):
     return out
 
 
-def default_model(structure_name: str, mechanisms: Sequence[str], tests) -> list[BenchModel]:
+def start_models(structure_name: str, mechanisms: Sequence[str], tests) -> list[BenchModel]:
     """Candidate starting models scaled to ``tests`` (mechanisms at their first starting value)."""
     st = structure(structure_name)
     levels = data_levels(tests)
@@ -173,7 +173,7 @@ class ElementFit:
     # ---------------------------------------------------------------- helpers
     def _start_models(self, tests) -> list[BenchModel]:
         if self.start is None:
-            return default_model(self.model, self.mechanisms, tests)
+            return start_models(self.model, self.mechanisms, tests)
         m = self.start
         for key in self.mechanisms:
             if key not in m.active:

@@ -123,3 +123,18 @@ def test_spencer_model_is_diagnosed_like_the_others():
     assert abs(d.findings[0]["params"]["lag_eta"] - 150.0) < 15.0
     # its accumulator spring is a stiffness already: not a candidate, and said so
     assert {a["effect"] for a in d.absorbed} == {"stiffness", "force_offset"}
+
+
+def test_the_score_test_ranks_the_hidden_mechanism_first():
+    from models.identification.element_fit import ElementFit
+    from models.identification.element_library import candidate
+    from models.identification.element_screen import basis, screen
+
+    train, _ = _data(TRUTH.with_candidate("force_offset", {"force_offset": 30.0}), switching=False)
+    fit = ElementFit("bouc-wen").fit(train)
+    q = basis(fit)
+    scores = {key: screen(fit, q, candidate(key), fit.model_)[0]
+              for key in ("force_offset", "inertia", "measurement_filter/force_lowpass", "shear_thinning")}
+    # an offset is all the baseline misses: adding one explains nearly all of its cost, the others little
+    assert scores["force_offset"] > 0.9
+    assert max(v for k, v in scores.items() if k != "force_offset") < 0.1

@@ -1,0 +1,101 @@
+"""Screening candidate mechanisms cheaply before the nested fits of the element diagnosis.
+
+A candidate's *score* is the score (Lagrange-multiplier) test of its direction: the change of the
+current model's residual when the candidate is added at one of its starting values, projected
+orthogonally to what the current model's own parameters can change (their Jacobian at the fit). The part
+of the residual it explains beyond that, as a fraction of the cost, ranks candidates with one simulation
+per start, so a mechanism the baseline would absorb is not ranked high, and one that needs the baseline to
+move with it is not ranked low.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from models.identification.element_fit import ElementFit
+from models.identification.element_library import Candidate
+from models.identification.element_model import BenchModel
+
+#: Optimiser budget of a candidate's own-parameter fit (the rest frozen).
+SCREEN_NFEV = 8
+#: A shortlisted candidate with fewer parameters is preferred when its held-out NRMSE is within this
+#: fraction of the best one (a spring k0 (x - x0) also fits a pure offset, with a weak spring far away).
+OCCAM_MARGIN = 0.02
+
+
+def start_points(c: Candidate) -> list[dict]:
+    """The candidate's starting values, one dict per start (shorter lists of starts repeat)."""
+    n = max(len(p.starts) for p in c.params)
+    return [{p.name: p.starts[k % len(p.starts)] for p in c.params} for k in range(n)]
+
+
+def place(c: Candidate, model: BenchModel) -> tuple[BenchModel, tuple[str, ...]] | None:
+    """The model a candidate is added to and the active forms it replaces; None when it cannot be added
+    (already there, a form on a channel that is taken, or contained in an accepted mechanism).
+
+    A candidate that contains an accepted mechanism (a spring k0 (x - x0) contains an offset) replaces it,
+    so an early, simpler explanation does not block the fuller one."""
+    if c.key in model.active:
+        return None
+    replaced = []
+    for a in model.candidates:
+        if a.mechanism.name == c.mechanism.name and a.form.channel == c.form.channel:
+            return None
+        if c.mechanism.name in a.mechanism.overlaps:
+            return None
+        if a.mechanism.name in c.mechanism.overlaps:
+            replaced.append(a.key)
+    for key in replaced:
+        model = model.without(key)
+    return model, tuple(replaced)
+
+
+def basis(fit: ElementFit) -> np.ndarray | None:
+    """Orthonormal basis of what the fit's free parameters can change in its residual."""
+    if fit.jac_ is None or fit.jac_.size == 0:
+        return None
+    q, r = np.linalg.qr(fit.jac_)
+    diag = np.abs(np.diag(r))
+    return q[:, diag > 1e-10 * max(float(diag.max()), 1e-300)]
+
+
+def score(current: ElementFit, q: np.ndarray | None, model: BenchModel) -> float:
+    """Fraction of the current cost that ``model`` (the current model with a candidate at some values)
+    can remove beyond what the current parameters can."""
+    r = current.residuals_
+    d = current.residuals_for(model) - r
+    if not np.all(np.isfinite(d)):
+        return 0.0
+    if q is not None:
+        d = d - q @ (q.T @ d)
+        r = r - q @ (q.T @ r)
+    den = float(d @ d)
+    total = float(current.residuals_ @ current.residuals_)
+    if den <= 0 or total <= 0:
+        return 0.0
+    return float((d @ r) ** 2 / den / total)
+
+
+def screen(current: ElementFit, q, c: Candidate, base: BenchModel) -> tuple[float, dict]:
+    """(score, starting values) of the candidate's best start added to ``base``."""
+    best = (-1.0, start_points(c)[0])
+    for start in start_points(c):
+        s = score(current, q, base.with_candidate(c.key, start))
+        if s > best[0]:
+            best = (s, start)
+    return best
+
+
+def fit_own(current: ElementFit, c: Candidate, base: BenchModel, start: dict, train, progress) -> ElementFit:
+    """The candidate's own parameters fitted with everything else frozen."""
+    m = base.with_candidate(c.key, start)
+    return ElementFit(current.model, start=m, free=[p.name for p in c.params], max_nfev=SCREEN_NFEV,
+                      progress=progress).fit(train)
+
+
+def simplest_good(results: list[tuple]) -> tuple:
+    """Of ``(held-out NRMSE, candidate, ...)`` tuples, the one with the fewest parameters among those within
+    :data:`OCCAM_MARGIN` of the best."""
+    best = min(r[0] for r in results)
+    good = [r for r in results if r[0] <= best * (1.0 + OCCAM_MARGIN)]
+    return min(good, key=lambda r: (len(r[1].params), r[0]))
