@@ -29,7 +29,7 @@ import numpy as np
 from models.errors import InputDataError
 from models.identification.element_accept import MIN_GAIN, block_length, judge
 from models.identification.element_evidence import residual_correlations
-from models.identification.element_fit import BURN_IN, ElementFit, _simulate_on_test, kept, rms
+from models.identification.element_fit import BURN_IN, ElementFit, simulate_on_test, kept, rms
 from models.identification.element_library import CANDIDATES, MECHANISMS, Candidate, structure
 from models.identification.element_model import BenchModel
 from models.identification.element_screen import basis, fit_own, place, screen, simplest_good
@@ -98,7 +98,7 @@ def held_residuals(model: BenchModel, held) -> dict[str, np.ndarray]:
     for t in held:
         keep = kept(t)
         f = np.asarray(t.force)[keep]
-        out[t.name] = (_simulate_on_test(model, t)[keep] - f) / float(np.std(f))
+        out[t.name] = (simulate_on_test(model, t)[keep] - f) / float(np.std(f))
     return out
 
 
@@ -278,7 +278,7 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     findings = search.final_findings()
     final = search.current
     say(f"{model}: residual evidence")
-    corr = residual_correlations(train + held, lambda t: _simulate_on_test(final.model_, t), BURN_IN)
+    corr = residual_correlations(train + held, lambda t: simulate_on_test(final.model_, t), BURN_IN)
     warnings = []
     if not findings and corr:
         top = corr[0]

@@ -35,15 +35,18 @@ DIVERGED = 10.0
 MAX_ROWS_PER_TEST = 3000
 
 
-def _simulate_on_test(model: BenchModel, test) -> np.ndarray:
+def simulate_on_test(model: BenchModel, test) -> np.ndarray:
     """The model's force [N] at the test's samples: the one place where a test meets a simulation.
 
     The test is simulated on its uniform grid (``test.grid``: missed samples filled, rounded stamps
     undone), the motion linear and the current held between samples, and read back at the samples.
     """
-    g = test.grid
-    inputs = BenchInputs(g.interp(test.x), g.interp(test.velocity), g.hold(test.current_a), g.dt_s)
-    return g.sample(model.force(inputs))
+    return force_on_grid(model, test.grid, test.x, test.velocity, test.current_a)
+
+
+def force_on_grid(model: BenchModel, grid, x, v, current_a) -> np.ndarray:
+    """The model's force [N] at the samples of a motion ``x``, ``v`` and current given on ``grid``'s samples."""
+    return grid.sample(model.force(BenchInputs(grid.interp(x), grid.interp(v), grid.hold(current_a), grid.dt_s)))
 
 
 def kept(test, burn_in: float = BURN_IN) -> slice:
@@ -184,7 +187,7 @@ class ElementFit:
         parts = []
         for t, w in zip(tests, weights):
             keep = _rows(t, self.burn_in)
-            r = (_simulate_on_test(model, t)[keep] - np.asarray(t.force)[keep]) * w
+            r = (simulate_on_test(model, t)[keep] - np.asarray(t.force)[keep]) * w
             parts.append(np.where(np.isfinite(r), r, DIVERGED * w))
         return np.concatenate(parts)
 
@@ -194,7 +197,7 @@ class ElementFit:
 
     def predict(self, test) -> np.ndarray:
         """The fitted model's force for ``test``, N."""
-        return _simulate_on_test(self.model_, test)
+        return simulate_on_test(self.model_, test)
 
     def score(self, test) -> float:
         """NRMSE of the fitted model on ``test`` after the burn-in."""
@@ -272,7 +275,7 @@ class ElementModel:
 
     def predict(self, test, substeps: int | None = None) -> np.ndarray:
         """Force for ``test`` (``substeps`` is ignored: the integrators choose their own steps)."""
-        return _simulate_on_test(self.bench, test)
+        return simulate_on_test(self.bench, test)
 
 
 def _bench_from_damper(damper, offset, mass, aq, cq) -> BenchModel:

@@ -25,8 +25,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", default=None,
                    help="system level: the nominal plant, a preset or a parameter file (default: the bouc-wen "
                         "preset, or --model's)")
-    p.add_argument("--model", choices=("bouc-wen", "dahl", "lugre", "bingham"), default="bouc-wen",
-                   help="the damper model to diagnose (default bouc-wen)")
+    from rig.commands.fit import MODELS
+
+    p.add_argument("--model", choices=MODELS, default="bouc-wen", help="the damper model to diagnose (default bouc-wen)")
     p.add_argument("--report", type=Path, default=None, help="write residual plots and a markdown summary here")
     p.add_argument("-o", "--output", type=Path, default=None,
                    help="write the extended model as a parameter file (for rig simulate, rig run --plant, "
@@ -48,7 +49,9 @@ def _require_held(split) -> None:
 
 
 def run_element(args, split) -> int:
-    from models.identification.element_fit import diagnose_element
+    from models.identification.element_diagnose import diagnose_element
+    from rig.commands.measured_args import force_floor
+    from rig.bench_params import bench_payload
     from rig.params_file import write_params
 
     _require_held(split)
@@ -56,15 +59,14 @@ def run_element(args, split) -> int:
     progress, clear = _progress_printer(args)
     d = diagnose_element(args.model, train, held, progress=progress)
     clear()
-    out = {"level": "element", "model": args.model, "baseline": d.baseline, "findings": d.findings,
-           "extended": d.extended, "candidates": d.candidates, "untestable": getattr(d, "untestable", []),
+    out = {"level": "element", **d.to_dict(), "force_floor": force_floor(args, train + held),
            "split": split.to_dict(), "train": [t.name for t in train], "held_out": [t.name for t in held]}
     if args.report:
         from rig.reports.element_diagnosis import write_element_report
 
         out["report"] = str(write_element_report(args.report, args.model, d, train, held))
     if args.output:
-        write_params(args.output, level="element", model=args.model, payload={"damper": d.extended["params"]},
+        write_params(args.output, level="element", model=args.model, payload=bench_payload(d.extended_model),
                      report=out)
         out["output"] = str(args.output)
     if args.json:
@@ -73,13 +75,16 @@ def run_element(args, split) -> int:
     print(f"rig diagnose: {args.model} element, {len(train)} training and {len(held)} held-out bench tests")
     print(f"  baseline held-out NRMSE {d.baseline['nrmse_held_out_rms']:.4f}")
     for f in d.findings:
-        params = ", ".join(f"{k} = {v:.4g}" for k, v in f["params"].items())
-        print(f"  FOUND {f['effect']}: {params}; held-out NRMSE {f['nrmse_before']:.4f} -> {f['nrmse_after']:.4f}")
+        params = ", ".join(f"{r['name']} = {r['value']:.4g} {r['unit']}" for r in f["table"])
+        print(f"  FOUND {f['effect']} ({f['form']}): {params}; held-out NRMSE {f['nrmse_before']:.4f} -> "
+              f"{f['nrmse_after']:.4f}")
     if not d.findings:
         print("  nothing found: no candidate lowers the held-out error significantly")
     print(f"  extended model: held-out NRMSE {d.extended['nrmse_held_out_rms']:.4f}")
-    for u in out["untestable"]:
-        print(f"  cannot test {u}")
+    for u in d.untestable:
+        print(f"  cannot test {u['effect']}: {u['reason']}")
+    for w in d.warnings:
+        print(f"  WARNING: {w}")
     for k in ("report", "output"):
         if k in out:
             print(f"  {k}: {out[k]}")
@@ -105,8 +110,10 @@ def run_system(args: argparse.Namespace, split) -> int:
     from rig.params_file import write_params
     from rig.plants import load_plant
 
-    if args.model == "bingham":
-        raise ConfigError("the Bingham model has no plant form; diagnose bench data with it (element level)")
+    from rig.commands.fit import ELEMENT_ONLY
+
+    if args.model in ELEMENT_ONLY:
+        raise ConfigError(f"the {args.model} model has no plant form here; it diagnoses bench data (element level)")
     _require_held(split)
     train, held = split.train, split.held
     floor = system_floor(args, train + held)

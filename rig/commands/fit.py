@@ -18,7 +18,9 @@ EXAMPLES = """examples:
   rig fit train.csv --current-a 0 --interp bandlimited -o p.json          # Noel-Schoukens benchmark
 """
 
-MODELS = ("bouc-wen", "dahl", "lugre", "bingham")
+#: Damper models: the first four at both levels (Bingham only on a bench), Spencer's on a bench.
+MODELS = ("bouc-wen", "dahl", "lugre", "bingham", "spencer")
+ELEMENT_ONLY = ("bingham", "spencer")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -60,9 +62,8 @@ def _run_system(args: argparse.Namespace, split) -> int:
     from rig.plants import load_plant
     from rig.progress import ProgressLine
 
-    if args.model == "bingham":
-        raise ConfigError("the Bingham model has no memory and no plant form; fit it at element level "
-                          "(--level element)")
+    if args.model in ELEMENT_ONLY:
+        raise ConfigError(f"the {args.model} model has no plant form here; it fits bench data (element level)")
     if args.substeps is not None and not 1 <= args.substeps <= 1000:
         raise ConfigError(f"--substeps {args.substeps}: expected an integer in [1, 1000]")
     train, held = split.train, split.held

@@ -6,6 +6,7 @@ import json
 
 def run_element(args, split) -> int:
     from models.identification.element_fit import ElementFit
+    from rig.bench_params import bench_payload
     from rig.params_file import write_params
 
     from rig.commands.measured_args import force_floor
@@ -21,7 +22,7 @@ def run_element(args, split) -> int:
               "nrmse_held_out": held_scores, "split": split.to_dict(), "force_floor": floor,
               "note": "NRMSE = RMSE of the force over its standard deviation, after a 15 % burn-in per test"}
     if args.output:
-        write_params(args.output, level="element", model=args.model, payload={"damper": fit.params()}, report=result)
+        write_params(args.output, level="element", model=args.model, payload=bench_payload(fit.model_), report=result)
         result["output"] = str(args.output)
     if args.json:
         print(json.dumps(result, default=float))

@@ -98,18 +98,21 @@ def _system(args, data, cols, t):
 
 
 def _element(args, data, cols, t):
-    from models.identification.data import ElementTest
-    from rig.params_file import element_model_from_params
-
     import numpy as np
 
-    model = element_model_from_params(data, args.params)
+    from models.identification.element_fit import force_on_grid
+    from models.time_grid import TimeGrid
+    from rig.bench_params import bench_model_from_params
+
+    model = bench_model_from_params(data, args.params)
     x, v = cols.get("x"), cols.get("v")
     if x is None and v is None:
         cols.require("x", "a bench prediction (or give v)")
     if x is None:
         x = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    if v is None:
+        v = np.gradient(x, t)
     current = cols.current(t.size)
     cols.same_length({"t": t, "x": x, "v": v, "current": current})
-    test = ElementTest(args.input.stem, t, x, np.zeros_like(t), current, v=v)
-    return model.predict(test, args.substeps or 4)
+    # the motion on its own grid, as a fit simulates it
+    return force_on_grid(model, TimeGrid.from_times(t, str(args.input)), x, v, current)

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from models.identification.element_fit import BURN_IN, _simulate_on_test  # noqa: E402
+from models.identification.element_fit import BURN_IN, simulate_on_test  # noqa: E402
 
 
 def _fmt(v) -> str:
@@ -81,8 +81,8 @@ def _figure_loops(path: Path, d, train, held) -> None:
     fig, axes = plt.subplots(len(tests), 2, figsize=(11, 2.0 * len(tests)), squeeze=False)
     held_names = {t.name for t in held}
     for (a_loop, a_res), t in zip(axes, tests):
-        base = _simulate_on_test(d.baseline_model, t)
-        ext = _simulate_on_test(d.extended_model, t)
+        base = simulate_on_test(d.baseline_model, t)
+        ext = simulate_on_test(d.extended_model, t)
         a_loop.plot(t.velocity, t.force, ".", ms=1, color="k", label="measured")
         a_loop.plot(t.velocity, ext, lw=0.8, label="model")
         a_loop.set_title(f"{t.name} ({'held out' if t.name in held_names else 'training'})", fontsize=8)

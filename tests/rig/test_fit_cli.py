@@ -137,11 +137,23 @@ def test_element_fit_on_the_utfsm_bench_data(shared_data, tmp_path, capsys):
 def test_element_diagnosis_on_the_utfsm_data_writes_its_report(shared_data, tmp_path, capsys):
     files = sorted((shared_data / "mr-damper-utfsm").glob("*.txt"))
     report = tmp_path / "report"
-    assert main(["diagnose", *map(str, files), "--model", "dahl", "--json", "--report", str(report)]) == 0
+    ext = tmp_path / "bouc_wen_extended.json"
+    assert main(["diagnose", *map(str, files), "--model", "bouc-wen", "--json", "--report", str(report),
+                 "-o", str(ext)]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["level"] == "element" and len(d["held_out"]) == 7
-    # the Dahl model's affine current dependence is what it misses most on this damper
-    assert [f["effect"] for f in d["findings"]][:1] == ["current_nonlinearity"]
-    assert d["extended"]["nrmse_held_out_rms"] < 0.9 * d["baseline"]["nrmse_held_out_rms"]
-    assert "current_nonlinearity" in (report / "diagnosis.md").read_text()
+    # this damper's velocity column is a backward difference of x (half a sample late) and its viscous
+    # force thins with speed: both are named, and the held-out error falls
+    found = {f["effect"] for f in d["findings"]}
+    assert found >= {"measurement_filter", "shear_thinning"}, d["findings"]
+    assert d["extended"]["nrmse_held_out_rms"] < 0.85 * d["baseline"]["nrmse_held_out_rms"]
+    assert any(u["effect"] == "current_lag" for u in d["untestable"])  # constant current in every file
+    md = (report / "diagnosis.md").read_text()
+    assert "shear_thinning" in md and "current_lag" in md
     assert (report / "element_residuals.png").stat().st_size > 20_000
+    # the extended model is a parameter file that predicts the force of new motion
+    t = np.arange(1000) * 5e-3
+    inp = write_csv(tmp_path / "motion.csv", {"t": t, "x": 0.01 * np.sin(2 * np.pi * t), "current": np.full(t.size, 0.5)})
+    assert main(["simulate", "--params", str(ext), "--input", str(inp), "-o", str(tmp_path / "f.csv")]) == 0
+    force = np.array([float(r["force"]) for r in csv.DictReader(open(tmp_path / "f.csv"))])
+    assert 100 < np.abs(force).max() < 3000
