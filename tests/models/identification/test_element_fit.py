@@ -15,7 +15,7 @@ from models.element_sim import simulate_element
 from models.elements import BoucWenDamper, LuGreDamper
 from models.errors import InputDataError, ParameterError
 from models.identification.data import ElementTest
-from models.identification.element_fit import ElementFit, ElementModel, _simulate_on_test, nrmse, rms
+from models.identification.element_fit import ElementFit, ElementModel, simulate_on_test, nrmse, rms
 from models.identification.element_inputs import BenchInputs, bent_affine, lagged_current, sheared
 from models.identification.element_mechanisms import advance, first_order_lowpass, moving_average
 from models.identification.element_model import BenchModel
@@ -198,7 +198,7 @@ def test_a_test_with_missed_samples_is_simulated_on_its_grid():
     keep[[100, 101, 400, 700]] = False
     gappy = ElementTest("gappy", t[keep], x[keep], np.zeros(keep.sum()), np.full(keep.sum(), 0.5), v=v[keep])
     assert gappy.grid.kind == "gaps"
-    f_full, f_gappy = _simulate_on_test(truth, full), _simulate_on_test(truth, gappy)
+    f_full, f_gappy = simulate_on_test(truth, full), simulate_on_test(truth, gappy)
     assert f_gappy.shape == (keep.sum(),)
     # the missed samples' motion is interpolated: a small difference where they were, none elsewhere
     assert np.max(np.abs(f_gappy[:90] - f_full[:90])) < 1e-9
