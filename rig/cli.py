@@ -37,12 +37,19 @@ EPILOG = """examples:
 """
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line usage errors: ``rig run: error: ... (see rig run --help)``, exit 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="rig", description="Controller and modelling toolkit for the INTECO SAS rig with a rotary MR damper.",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, module_name in COMMANDS.items():
         module = importlib.import_module(module_name)
         p = sub.add_parser(name, help=module.HELP, description=module.HELP, epilog=module.EXAMPLES,
@@ -55,7 +62,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the ``rig`` command line; returns the process exit code."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # a usage error (2, one line on stderr) or --help/--version (0)
+        return exc.code if isinstance(exc.code, int) else 2
     if not getattr(args, "_run", None):
         parser.print_help()
         return 2
@@ -71,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"rig {args.command}: terminated (SIGTERM)", file=sys.stderr)
         return 143
     except RigError as exc:
-        print(f"rig {args.command}: error: {exc}", file=sys.stderr)
+        print(f"rig {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print(f"rig {args.command}: interrupted", file=sys.stderr)
@@ -81,8 +91,27 @@ def main(argv: list[str] | None = None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:  # a file system error nobody turned into a project error: still one line
+        from rig.errors import StorageError, why
+
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        print(f"rig {args.command}: error: {why(exc)}{where}", file=sys.stderr)
+        return StorageError.exit_code
+    except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback on request
+        import os
+
+        if os.environ.get("RIG_TRACEBACK"):
+            raise
+        print(f"rig {args.command}: internal error: {type(exc).__name__}: {_one_line(exc)} (set RIG_TRACEBACK=1 to see "
+              f"where)", file=sys.stderr)
+        return 1
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+def _one_line(exc: BaseException) -> str:
+    lines = [x.strip() for x in str(exc).splitlines() if x.strip()]
+    return "; ".join(lines) if len(lines) <= 3 else "; ".join(lines[:3]) + " ..."
 
 
 if __name__ == "__main__":  # pragma: no cover

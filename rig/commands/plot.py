@@ -20,21 +20,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resimulate", action="store_true", help="also re-simulate and plot the residuals")
     p.add_argument("--params", default=None, help="plant for --resimulate (default: the log's own model)")
     p.add_argument("--json", action="store_true", help="print the written paths as one JSON object")
+    p.add_argument("--force", action="store_true", help="replace figures that exist already")
 
 
 def run(args: argparse.Namespace) -> int:
     from rig.figures import run_plots
+    from rig.outputs import check_new_files
     from rig.recording.reader import read_log
     from rig.resimulate import resimulate
 
     log = read_log(args.log)
     stem = args.log.stem
-    out = {"traces": run_plots.traces(log, args.out_dir / f"{stem}_traces.png"),
-           "hysteresis": run_plots.hysteresis(log, args.out_dir / f"{stem}_hysteresis.png"),
-           "lateness": run_plots.lateness(log, args.out_dir / f"{stem}_lateness.png")}
-    if args.resimulate:
-        sim = resimulate(log, args.params)
-        out["residuals"] = run_plots.residuals(log, sim, args.out_dir / f"{stem}_residuals.png")
+    kinds = ["traces", "hysteresis", "lateness"] + (["residuals"] if args.resimulate else [])
+    # every figure checked before any is drawn: an existing file is never replaced without --force
+    paths = dict(zip(kinds, check_new_files(args.out_dir, [f"{stem}_{k}.png" for k in kinds], force=args.force,
+                                            inputs=[args.log], what="figure")))
+    sim = resimulate(log, args.params) if args.resimulate else None
+    out = {"traces": run_plots.traces(log, paths["traces"]),
+           "hysteresis": run_plots.hysteresis(log, paths["hysteresis"]),
+           "lateness": run_plots.lateness(log, paths["lateness"])}
+    if sim is not None:
+        out["residuals"] = run_plots.residuals(log, sim, paths["residuals"])
         out["residual_rmse_deg"] = sim.rmse_deg
     written = {k: (str(v) if isinstance(v, Path) else v) for k, v in out.items() if v is not None}
     if args.json:

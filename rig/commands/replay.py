@@ -25,6 +25,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="re-run the logged current through the plant model and show the residual")
     p.add_argument("--params", default=None, help="plant for --resimulate: a preset or a parameter file "
                                                    "(default: the log's own model)")
+    p.add_argument("--force", action="store_true", help="replace an existing --save file (never one of the logs)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,6 +45,18 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"--speed {args.speed!r}: expected a positive number or max") from None
         if not speed > 0:
             raise ConfigError(f"--speed {args.speed!r}: expected a positive number or max")
+    from rig.viewing.viewer import check_view, parse_view
+
+    if args.save:
+        from rig.outputs import check_new_file
+
+        check_new_file(args.save, force=True, inputs=args.logs, what="--save file")  # never over a log it reads
+        target = parse_view(f"save={args.save}", "--save")
+    elif args.connect:
+        target = parse_view(f"connect={args.connect}", "--connect")
+    else:
+        target = parse_view("spawn", "rig replay (no --save or --connect)")
+    check_view(target, force=args.force, inputs=args.logs)  # before reading anything: fail fast
     logs = [read_log(p) for p in args.logs]
     for log in logs:
         if log.truncated:
@@ -51,8 +64,7 @@ def run(args: argparse.Namespace) -> int:
                   f"{log.ticks} readable ticks")
     multi = len(logs) > 1
     prefixes = [f"log{k}_{log.path.stem.split('_')[-1]}" if multi else "" for k, log in enumerate(logs)]
-    mode = f"save={args.save}" if args.save else (f"connect={args.connect}" if args.connect else "spawn")
-    rec = dashboard.open_recording(mode, application="sas_rig_replay")
+    rec = dashboard.open_recording(target.mode, application="sas_rig_replay")
     rec.send_blueprint(dashboard.blueprint([p for p in prefixes]) if multi else dashboard.blueprint())
     for log, prefix in zip(logs, prefixes):
         dashboard.log_static(rec, prefix, label=prefix)
@@ -79,11 +91,12 @@ def run(args: argparse.Namespace) -> int:
                 if prefix in sims:
                     sim = sims[prefix]
                     base = f"{prefix}/" if prefix else ""
-                    tt = ts[sl]
-                    rec.send_columns(f"{base}angle/simulated_deg", indexes=[dashboard.time_column(tt)], columns=dashboard.rr.Scalars.columns(
-                        scalars=np.degrees(sim.theta_sim_rad[sl])))
-                    rec.send_columns(f"{base}residual/theta_deg", indexes=[dashboard.time_column(tt)], columns=dashboard.rr.Scalars.columns(
-                        scalars=np.degrees(sim.residual_rad[sl])))
+                    for entity, values in (("angle/simulated_deg", sim.theta_sim_rad[sl]),
+                                           ("residual/theta_deg", sim.residual_rad[sl])):
+                        ok = np.isfinite(values)  # the closing row has no measured angle
+                        if ok.any():
+                            rec.send_columns(f"{base}{entity}", indexes=[dashboard.time_column(ts[sl][ok])],
+                                             columns=dashboard.rr.Scalars.columns(scalars=np.degrees(values[ok])))
             while sent_events[k] < len(log.events) and log.events[sent_events[k]]["t_s"] < t + step:
                 ev = log.events[sent_events[k]]
                 dashboard.send_event(rec, ev["t_s"], ev["kind"], ev["detail"], prefix)
@@ -93,7 +106,15 @@ def run(args: argparse.Namespace) -> int:
             wait = t0_wall + t / speed - time.monotonic()
             if wait > 0:
                 time.sleep(wait)
-    rec.flush()
+    try:
+        rec.flush()
+    except Exception as exc:  # noqa: BLE001 - rerun raises RuntimeError when the viewer is gone
+        from rig.errors import StorageError, ViewerError
+
+        why = str(exc).splitlines()[0] if str(exc) else repr(exc)
+        if target.kind == "save":
+            raise StorageError(f"cannot write {str(args.save)!r}: {why}") from None
+        raise ViewerError(f"the viewer did not take the replay ({why})") from None
     where = f"written to {args.save}" if args.save else "sent to the viewer"
     print(f"rig replay: {sum(log.ticks for log in logs)} ticks from {len(logs)} log(s) {where}")
     return 0

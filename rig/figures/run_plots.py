@@ -12,10 +12,16 @@ import numpy as np  # noqa: E402
 
 
 def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    from rig.errors import storage_error
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+    except OSError as exc:
+        raise storage_error(exc, f"figure {str(path)!r}") from None
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -73,6 +79,7 @@ def hysteresis(log, path: Path) -> Path | None:
 
 def lateness(log, path: Path) -> Path | None:
     late = log.state["lateness_us"]
+    late = late[np.isfinite(late)]  # the closing row has none
     if late.size == 0 or not np.any(late > 0):
         return None
     fig, ax = plt.subplots(figsize=(7, 4))

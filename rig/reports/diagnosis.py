@@ -14,10 +14,18 @@ import numpy as np  # noqa: E402
 from models.identification.model import simulate_rows  # noqa: E402
 
 
-def write_report(folder: Path, d, train, held) -> Path:
-    """Residuals of the baseline and extended models on every test, and ``diagnosis.md``."""
+#: The files a report consists of; a folder that holds one of them holds a report already.
+REPORT_FILES = ("diagnosis.md", "residuals.png", "residual_vs_state.png", "residual_leads.png")
+
+
+def write_report(folder: Path, d, train, held, *, force: bool = False) -> Path:
+    """Residuals of the baseline and extended models on every test, and ``diagnosis.md``.
+
+    A folder that already holds a report is refused (``OutputExistsError``) unless ``force``."""
+    from rig.outputs import check_new_files
+
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    check_new_files(folder, REPORT_FILES, force=force, what="report file")
     from models.identification.fit import estimate_theta0
     from models.identification.model import SystemModel
     from rig.plants import plant_from_dict

@@ -107,17 +107,18 @@ def send_event(rec: rr.RecordingStream, t_s: float, kind: str, detail: str, pref
 
 def open_recording(mode: str, application: str = "sas_rig", recording_id: str | None = None,
                    memory_limit: str = "25%") -> rr.RecordingStream:
-    """A recording stream for ``mode``: ``spawn`` (a viewer window), ``connect=URL`` or ``save=FILE.rrd``."""
-    rec = rr.RecordingStream(application, recording_id=recording_id)
-    if mode == "spawn":
-        rec.spawn(memory_limit=memory_limit)
-    elif mode.startswith("connect"):
-        _, _, url = mode.partition("=")
-        rec.connect_grpc(url or None)
-    elif mode.startswith("save="):
-        rec.save(mode.partition("=")[2])
-    else:
-        from control.errors import ConfigError
+    """A recording stream for ``mode`` (see :func:`rig.viewing.viewer.parse_view`): ``spawn[=HOST:PORT]`` (a
+    viewer window, listening on 127.0.0.1 unless HOST says otherwise), ``connect[=URL]`` or ``save=FILE.rrd``."""
+    from rig.viewing.viewer import parse_view, spawn_viewer
 
-        raise ConfigError(f"--view {mode!r}: expected spawn, connect[=URL] or save=FILE.rrd")
+    target = parse_view(mode)
+    rec = rr.RecordingStream(application, recording_id=recording_id)
+    if target.kind == "spawn":
+        spawn_viewer(target.host, target.port, memory_limit=memory_limit)
+        rec.connect_grpc(f"rerun+http://{'127.0.0.1' if target.host in ('0.0.0.0', '::') else target.host}:"
+                         f"{target.port}/proxy")
+    elif target.kind == "connect":
+        rec.connect_grpc(target.url)
+    else:
+        rec.save(target.path)
     return rec

@@ -59,16 +59,34 @@ def serve(mode: str, stream_fd: int) -> None:
     try:
         rec.flush()
         rec.disconnect()
-    except Exception as exc:  # noqa: BLE001 - no viewer listening: nothing more to do
-        print(f"viewer feed: {exc}", file=sys.stderr)
+    except Exception as exc:  # noqa: BLE001 - the viewer went away or never listened
+        from rig.errors import ViewerError
+
+        raise ViewerError(f"the viewer did not take the data ({str(exc).splitlines()[0] if str(exc) else exc!r})") \
+            from None
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Serve the feed; errors end in one line on stderr and the error's exit code (the parent reports it)."""
+    from models.errors import RigError
+
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 1:
-        print("usage: python -m rig.viewing.feed spawn|connect[=URL]|save=FILE.rrd", file=sys.stderr)
+        print("usage: python -m rig.viewing.feed spawn[=HOST:PORT]|connect[=URL]|save=FILE.rrd", file=sys.stderr)
         return 2
-    serve(argv[0], sys.stdin.fileno())
+    try:
+        serve(argv[0], sys.stdin.fileno())
+    except RigError as exc:
+        print(f"{exc}", file=sys.stderr)
+        return exc.exit_code
+    except OSError as exc:
+        from rig.errors import why
+
+        print(f"viewer feed: {why(exc)}", file=sys.stderr)
+        return 7
+    except Exception as exc:  # noqa: BLE001 - rerun raises RuntimeError and friends; the parent reports it
+        print(f"viewer feed: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}", file=sys.stderr)
+        return 1
     return 0
 
 

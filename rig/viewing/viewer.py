@@ -1,0 +1,159 @@
+"""Where a live view goes (``--view`` of ``rig run``, ``--connect``/``--save`` of ``rig replay``), checked
+before anything starts; and a Rerun viewer that listens on 127.0.0.1 unless told otherwise.
+
+rerun-sdk's ``spawn()`` starts a viewer whose gRPC server listens on 0.0.0.0 (every interface) and has no
+option to change that (rerun-io/rerun#5882), so the viewer is started here with ``--bind``.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from urllib.parse import urlsplit
+
+from control.errors import ConfigError
+from rig.errors import ViewerError
+
+DEFAULT_BIND = "127.0.0.1"
+DEFAULT_PORT = 9876
+MODES = "spawn[=HOST:PORT], connect[=URL] or save=FILE.rrd"
+
+
+@dataclass(frozen=True)
+class ViewTarget:
+    """A parsed ``--view`` value."""
+
+    kind: str  # "spawn", "connect" or "save"
+    host: str = DEFAULT_BIND
+    port: int = DEFAULT_PORT
+    url: str | None = None
+    path: Path | None = None
+
+    @property
+    def mode(self) -> str:
+        """The text the viewer feed process takes."""
+        if self.kind == "spawn":
+            return f"spawn={self.host}:{self.port}"
+        if self.kind == "connect":
+            return f"connect={self.url}"
+        return f"save={self.path}"
+
+
+def _host_port(text: str, what: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep:
+        host, port = text, str(DEFAULT_PORT)
+    host = host.strip("[]") or DEFAULT_BIND
+    try:
+        p = int(port)
+    except ValueError:
+        p = -1
+    if not 1 <= p <= 65535:
+        raise ConfigError(f"{what}: port {port!r}: expected 1 to 65535")
+    return host, p
+
+
+def parse_view(text: str, what: str = "--view") -> ViewTarget:
+    """Parse ``spawn``, ``spawn=HOST:PORT``, ``connect``, ``connect=URL`` or ``save=FILE.rrd``.
+
+    >>> parse_view("spawn").mode
+    'spawn=127.0.0.1:9876'
+    >>> parse_view("connect=rerun+http://10.0.0.2:9000/proxy").port
+    9000
+    """
+    kind, sep, arg = text.partition("=")
+    if kind == "spawn":
+        host, port = _host_port(arg, f"{what} {text!r}") if sep else (DEFAULT_BIND, DEFAULT_PORT)
+        return ViewTarget("spawn", host, port)
+    if kind == "connect":
+        url = arg if sep and arg else f"rerun+http://{DEFAULT_BIND}:{DEFAULT_PORT}/proxy"
+        parts = urlsplit(url)
+        if parts.scheme not in ("rerun+http", "rerun+https", "rerun") or not parts.hostname:
+            raise ConfigError(f"{what} {text!r}: expected a URL like rerun+http://127.0.0.1:9876/proxy")
+        try:
+            port = parts.port or DEFAULT_PORT
+        except ValueError:
+            raise ConfigError(f"{what} {text!r}: bad port in the URL") from None
+        return ViewTarget("connect", parts.hostname, port, url=url)
+    if kind == "save" and sep:
+        if not arg:
+            raise ConfigError(f"{what} {text!r}: give a file, save=FILE.rrd")
+        path = Path(arg)
+        if path.suffix != ".rrd":
+            raise ConfigError(f"{what} {arg!r}: a Rerun recording's name ends in .rrd")
+        return ViewTarget("save", path=path)
+    raise ConfigError(f"{what} {text!r}: expected {MODES}")
+
+
+def listening(host: str, port: int, timeout_s: float = 0.5) -> bool:
+    """True when something accepts TCP connections at ``host:port``."""
+    try:
+        with socket.create_connection((host if host not in ("0.0.0.0", "::") else DEFAULT_BIND, port),
+                                      timeout=timeout_s):
+            return True
+    except OSError:
+        return False
+
+
+def check_view(target: ViewTarget, *, force: bool = False, inputs=()) -> None:
+    """Everything that can be known before a run: the .rrd may be written, the viewer is there, a viewer
+    can be shown at all. Raises OutputExistsError, StorageError or ViewerError with one line."""
+    if target.kind == "save":
+        from rig.outputs import check_new_file
+
+        check_new_file(target.path, force=force, inputs=inputs, what="view file")
+    elif target.kind == "connect":
+        if not listening(target.host, target.port):
+            raise ViewerError(f"no Rerun viewer at {target.url} (start one with: rerun, or use --view spawn "
+                              f"or save=FILE.rrd)")
+    elif target.kind == "spawn" and not listening(target.host, target.port):
+        if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise ViewerError("a viewer window needs a display (neither DISPLAY nor WAYLAND_DISPLAY is set); "
+                              "save to a .rrd file or connect to a viewer elsewhere instead")
+        if viewer_executable() is None:
+            raise ViewerError("the rerun viewer executable is not installed (pip install rerun-sdk)")
+
+
+def viewer_executable() -> str | None:
+    """The ``rerun`` executable: beside this Python first (a virtual environment), then on PATH."""
+    beside = Path(sys.executable).with_name("rerun")
+    if beside.is_file() and os.access(beside, os.X_OK):
+        return str(beside)
+    return shutil.which("rerun")
+
+
+def spawn_viewer(host: str = DEFAULT_BIND, port: int = DEFAULT_PORT, *, memory_limit: str = "25%",
+                 executable: str | None = None, timeout_s: float = 15.0) -> int | None:
+    """Start a Rerun viewer listening on ``host:port`` (127.0.0.1 by default), detached from this process
+    and its terminal; returns its pid, or None when a viewer already listens there. Waits until it accepts
+    connections; raises :class:`ViewerError` when it exits first or does not come up in time."""
+    if listening(host, port):
+        return None
+    exe = executable or viewer_executable()
+    if exe is None:
+        raise ViewerError("the rerun viewer executable is not installed (pip install rerun-sdk)")
+    import tempfile
+
+    cmd = [exe, "--bind", host, "--port", str(port), "--memory-limit", memory_limit]
+    env = dict(os.environ, RERUN_APP_ONLY="true")
+    with tempfile.TemporaryFile() as errors:  # a file, not a pipe: the viewer outlives this function
+        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=errors,
+                                start_new_session=True, env=env)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if listening(host, port, 0.2):
+                return proc.pid
+            if proc.poll() is not None:
+                errors.seek(0)
+                text = errors.read().decode(errors="replace")
+                lines = [x.strip() for x in text.splitlines() if "rror" in x]
+                raise ViewerError(f"the Rerun viewer exited at start ({lines[-1] if lines else proc.returncode})")
+            time.sleep(0.05)
+    proc.kill()
+    raise ViewerError(f"the Rerun viewer did not listen on {host}:{port} within {timeout_s:g} s")
