@@ -26,6 +26,21 @@ class SampleFlag(IntFlag):
     # Host-side judgements, never sent by a device:
     STALE = 1 << 8
     MISSED = 1 << 9
+    #: The closing row of a run log: the 0 A command after the stop, no new sample (never on a sample).
+    FINAL = 1 << 10
+
+
+def flag_names(flags: int) -> str:
+    """The set bits of ``flags`` by name, e.g. ``"SENSOR_FAULT|OUTPUT_ENABLED"`` ("none" when clear).
+
+    >>> flag_names(SampleFlag.SENSOR_FAULT | SampleFlag.OUTPUT_ENABLED)
+    'SENSOR_FAULT|OUTPUT_ENABLED'
+    """
+    names = [f.name for f in SampleFlag if f.value and f.value & int(flags) and f.name]
+    unknown = int(flags) & ~sum(f.value for f in SampleFlag)
+    if unknown:
+        names.append(f"{unknown:#x}")
+    return "|".join(names) or "none"
 
 
 #: Flags that make a sample unusable for control: the supervisor goes to 0 A on any of these.
@@ -99,9 +114,19 @@ class Backend(Protocol):
 
 
 class BackendBase:
-    """Context-manager plumbing shared by the concrete backends."""
+    """Context-manager plumbing shared by the concrete backends, and the optional reports the loop and the
+    run summary use (``fault_name``, ``link_stats``)."""
 
     name = "base"
+
+    def fault_name(self, code: int) -> str:
+        """The name of a device fault code (backends that speak a protocol know their codes)."""
+        return "none" if code == 0 else f"fault code {code}"
+
+    def link_stats(self) -> dict:
+        """Counts of what went wrong on the link (rejected frames, gaps, trips, faults); empty for a
+        simulation."""
+        return {}
 
     def __enter__(self):
         self.open()

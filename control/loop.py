@@ -13,7 +13,7 @@ from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass
 
-from control.backend import Backend, Sample
+from control.backend import Backend, Sample, SampleFlag, flag_names
 from control.controller import ControlOutput, Controller
 from control.errors import BackendError, SensorTimeout
 from control.estimators import VelocityEstimator
@@ -86,6 +86,7 @@ def run_loop(
     duration_s: float,
     publish: Callable[[TickRow], None] | None = None,
     on_event: Callable[[float, str, str], None] | None = None,
+    on_start: Callable[[float], None] | None = None,
 ) -> RunResult:
     """Run ``controller`` on the (already open) ``backend`` for ``duration_s`` at the pacer's rate.
 
@@ -93,6 +94,11 @@ def run_loop(
     0 A, the reason is returned and, through ``on_event(t_s, kind, detail)``, reported (kind "stop" for an
     orderly end, "fault" for a safety stop; controller notes come as "controller"). A failing publisher
     (the log) stops the run too: a run that is not recorded must not go on.
+
+    ``on_start(t0)`` is called once with the clock time of the first deadline (tick 0), before the first
+    read. After the stop, ``publish`` gets one closing row: the next tick's number and nominal time, the
+    0 A command, no sample (angle and the other measurements NaN) and the flag ``SampleFlag.FINAL``; the
+    stop event follows at the same time.
     """
     period = pacer.period_s
     n_ticks = int(round(duration_s / period)) + 1
@@ -100,8 +106,12 @@ def run_loop(
     controller.reset()
     clock = pacer.clock
     reason, detail = StopReason.COMPLETED, ""
+    last_seq = 0
+    attempted = -1  # the last tick whose row went to publish (even if publishing it failed)
     start = pacer.start()
     try:
+        if on_start is not None:
+            on_start(start)
         with stop_on_signals():
             lateness = 0.0
             first = True
@@ -121,9 +131,10 @@ def run_loop(
                 except BackendError as exc:
                     reason, detail = StopReason.BACKEND_ERROR, str(exc)
                     break
+                last_seq = sample.seq
                 stop = supervisor.check_sample(sample, clock.now())
                 if stop is not None:
-                    reason, detail = stop, _sample_detail(stop, sample, clock.now())
+                    reason, detail = stop, _sample_detail(stop, sample, clock.now(), backend)
                     break
                 omega = estimator.update(sample.theta_rad)
                 # Schedules see the tick's nominal time, so a run is the same whatever the jitter.
@@ -147,6 +158,7 @@ def run_loop(
                 compute = clock.now() - woke
                 pacer.record(lateness, compute)
                 if publish is not None:
+                    attempted = tick
                     try:
                         publish(TickRow(tick, t_run, sample.theta_rad, omega, current, sample.current_a,
                                         out.torque_request_nm, sample.damper_torque_nm, lateness, compute,
@@ -161,10 +173,18 @@ def run_loop(
     finally:
         _command_zero(backend)
     ticks = pacer.summary().ticks
+    final_tick = max(pacer.tick, attempted + 1)  # the first tick with no row: where the loop stopped
+    if publish is not None:
+        nan = math.nan
+        try:
+            publish(TickRow(final_tick, final_tick * period, nan, nan, 0.0, nan, nan, nan, nan, nan,
+                            int(SampleFlag.FINAL), last_seq))
+        except Exception:  # noqa: BLE001 - a log that already failed is reported by the stop reason
+            pass
     if on_event is not None:
         orderly = reason in (StopReason.COMPLETED, StopReason.INTERRUPTED, StopReason.TERMINATED)
         text = reason.name.lower() if detail in ("", reason.text) else f"{reason.name.lower()}: {detail}"
-        on_event(ticks * period, "stop" if orderly else "fault", text)
+        on_event(final_tick * period, "stop" if orderly else "fault", text)
     return RunResult(reason, detail or reason.text, ticks, ticks * period, pacer.summary(skip_s=0.1),
                      supervisor.clamped)
 
@@ -176,9 +196,19 @@ def _command_zero(backend: Backend) -> None:
         pass
 
 
-def _sample_detail(reason: StopReason, sample: Sample, now_s: float) -> str:
+def _sample_detail(reason: StopReason, sample: Sample, now_s: float, backend: Backend) -> str:
     if reason is StopReason.ANGLE_LIMIT:
         return f"arm angle {math.degrees(sample.theta_rad):.2f} deg beyond the limit"
     if reason is StopReason.STALE_SAMPLE:
+        if sample.flags & SampleFlag.STALE:
+            return f"sample {sample.seq} is stale (flagged by the backend)"
         return f"sample {sample.seq} is {1e3 * (now_s - sample.t_s):.1f} ms old"
-    return f"sample {sample.seq}: flags {int(sample.flags):#06x}, fault {sample.fault}"
+    if not math.isfinite(sample.theta_rad):
+        what = f"arm angle {sample.theta_rad!r}"
+    else:
+        bad = sample.flags & (SampleFlag.SENSOR_FAULT | SampleFlag.AMPLIFIER_FAULT | SampleFlag.WATCHDOG_TRIPPED)
+        what = flag_names(bad).lower().replace("_", " ").replace("|", " and ")
+    if sample.fault:
+        name = getattr(backend, "fault_name", None)
+        what += f", device fault {name(sample.fault) if name else sample.fault}"
+    return f"sample {sample.seq}: {what} (flags {int(sample.flags):#06x})"

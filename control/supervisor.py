@@ -15,7 +15,7 @@ class StopReason(Enum):
 
     COMPLETED = ("completed", 0)
     ANGLE_LIMIT = ("arm angle beyond the limit", 20)
-    STALE_SAMPLE = ("sample older than two periods", 21)
+    STALE_SAMPLE = ("sample older than the stale limit (stale_periods)", 21)
     SENSOR_FAULT = ("device reported a sensor, amplifier or watchdog fault", 22)
     SENSOR_TIMEOUT = ("no sample arrived in time", 23)
     NON_FINITE_COMMAND = ("controller returned a NaN or infinite current", 24)
@@ -36,19 +36,25 @@ class StopReason(Enum):
 
 @dataclass(frozen=True)
 class SafetyLimits:
-    """Limits the supervisor enforces."""
+    """Limits the supervisor enforces.
+
+    ``stale_periods``: a sample older than this many loop periods (by the device's own timestamp, placed on
+    the host's clock) stops the run. Ten periods (10 ms at 1 kHz) catch a bridge whose acquisition hangs
+    within a fifth of its 50 ms watchdog, and stay clear of the few milliseconds a loaded machine without a
+    real-time kernel delays a sample (measured: up to 5 to 9 ms at a load of 4 to 5 on two cores).
+    """
 
     i_max_a: float = 1.0
     theta_limit_rad: float = math.radians(15.0)
-    stale_periods: float = 2.0
+    stale_periods: float = 10.0
 
     def __post_init__(self):
         if not (math.isfinite(self.i_max_a) and 0 <= self.i_max_a <= 10):
             raise ConfigError(f"i_max_a = {self.i_max_a!r}: expected 0 to 10 A")
         if not (math.isfinite(self.theta_limit_rad) and 0 < self.theta_limit_rad <= math.pi):
             raise ConfigError(f"theta_limit_rad = {self.theta_limit_rad!r}: expected (0, pi]")
-        if not self.stale_periods >= 1:
-            raise ConfigError(f"stale_periods = {self.stale_periods!r}: expected at least 1")
+        if not (math.isfinite(self.stale_periods) and 1 <= self.stale_periods <= 1000):
+            raise ConfigError(f"stale_periods = {self.stale_periods!r}: expected 1 to 1000 periods")
 
 
 class Supervisor:

@@ -24,7 +24,8 @@ class Resimulation:
 
     @property
     def rmse_deg(self) -> float:
-        return float(np.degrees(np.sqrt(np.mean(self.residual_rad**2))))
+        r = self.residual_rad[np.isfinite(self.residual_rad)]  # the closing row has no measured angle
+        return float(np.degrees(np.sqrt(np.mean(r**2)))) if r.size else float("nan")
 
 
 def plant_of(log: RunLog, params: str | None) -> SASPlant:
@@ -53,9 +54,10 @@ def resimulate(log: RunLog, params: str | None = None) -> Resimulation:
     if n < 2:
         raise ConfigError(f"{log.path}: {n} ticks; nothing to re-simulate")
     t = st["t_s"]
-    dt = float(np.median(np.diff(t)))
+    rows = t.size  # the ticks and the closing row (0 A), whose angle is not measured
+    dt = float(np.median(np.diff(t[:n])))
     plant = plant_of(log, params)
     cur = np.nan_to_num(st["current_cmd_a"], nan=0.0)
     x0 = plant.initial_state(float(st["theta_rad"][0]), current_a=float(cur[0]))
-    tr = simulate(plant, n_samples=n, dt_s=dt, current_a=cur, torque_in_nm=torque_of(log), x0=x0, check=False)
+    tr = simulate(plant, n_samples=rows, dt_s=dt, current_a=cur, torque_in_nm=torque_of(log), x0=x0, check=False)
     return Resimulation(plant, t, tr.theta_rad, st["theta_rad"] - tr.theta_rad)

@@ -25,8 +25,7 @@ from control.realtime import RealtimeStatus, realtime
 from control.supervisor import SafetyLimits, Supervisor
 from rig import __version__
 from rig.backends.registry import create_backend
-from rig.log_naming import log_path
-from rig.recording.log_format import LOG_FORMAT_VERSION
+from rig.recording.log_format import LOG_FORMAT_VERSION, TIMEBASE_METADATA
 from rig.recording.recorder import RecorderClient
 from rig.viewing.feed import ViewerClient
 
@@ -49,16 +48,31 @@ class RunRequest:
     log_dir: Path
     emulate: bool = False
     faults: str = ""
-    view: str | None = None  # spawn, connect[=URL] or save=FILE.rrd
+    view: str | None = None  # spawn[=HOST:PORT], connect=URL or save=FILE.rrd (see rig.viewing.viewer)
+    watchdog_s: float = 0.05  # of the emulated bridge
 
 
 @dataclass(frozen=True)
 class RunOutcome:
+    """How a run ended, where its log is and what went wrong around it."""
+
     result: RunResult
-    log: Path
+    log: Path | None  # None: the run never reached its first tick, so it left no log
     realtime: RealtimeStatus
     rows_logged: int
     rows_not_viewed: int = 0
+    log_problem: str | None = None  # the recorder failed: what happened and what was rebuilt
+    view_problem: str | None = None  # the live view failed (the run itself went on)
+    link: dict = dataclasses.field(default_factory=dict)  # fault accounting of the backend (and emulator)
+
+    @property
+    def exit_code(self) -> int:
+        """The stop reason's code; a run that completed but whose log failed is a log failure (27)."""
+        if self.result.exit_code == 0 and self.log_problem:
+            from control.supervisor import StopReason
+
+            return StopReason.LOG_FAILED.exit_code
+        return self.result.exit_code
 
 
 def _jsonable(obj) -> str:
@@ -68,65 +82,161 @@ def _jsonable(obj) -> str:
 
 
 def run_session(req: RunRequest) -> RunOutcome:
-    """Run the loop as ``req`` says and leave a complete log; returns how it ended."""
+    """Run the loop as ``req`` says and leave a complete log; returns how it ended.
+
+    A run that fails before its first tick (the backend cannot open, the emulator does not start) raises
+    and leaves no log. Once the loop runs, every way out ends at 0 A with a log that holds every tick, the
+    closing 0 A row and the stop event: if the recorder dies (killed, disk full), the loop stops
+    (LOG_FAILED) and the log is rebuilt here up to the cut and completed from what this process kept.
+    """
+    from rig.log_naming import create_log_file
+    from rig.recording.recorder import RecorderError
+
     period = 1.0 / req.rate_hz
     clock = VirtualClock() if req.clock == "virtual" else WallClock()
-    path = log_path(req.log_dir, req.backend, req.name)
-    recorder = RecorderClient(path, virtual_time=req.clock == "virtual", start_unix_ns=time.time_ns())
-    # In virtual time nothing is real time, so the view may as well see every row (lossless).
-    viewer = ViewerClient(req.view, lossy=req.clock == "wall") if req.view else None
-    feeds = [recorder] + ([viewer] if viewer else [])
-
-    def publish(row):
-        for feed in feeds:
-            feed.row(row)
-
-    def on_event(t_s, kind, detail):
-        for feed in feeds:
-            feed.event(t_s, kind, detail)
-
+    path, fd = create_log_file(req.log_dir, req.backend, req.name)
+    try:
+        recorder = RecorderClient(path, virtual_time=req.clock == "virtual", start_unix_ns=time.time_ns(), fd=fd)
+    except BaseException:
+        _remove(path)
+        raise
+    sent_metadata: dict[str, dict] = {}
+    events: list[dict] = []
+    timebase = {"base_ns": 0}
+    started = []  # set at the first tick
+    viewer = None
     rt_status = RealtimeStatus()
     emulator = None
     result = None
+    backend = None
+    log_problem = view_problem = None
+
+    def metadata(name, data):
+        sent_metadata[name] = data
+        try:
+            recorder.metadata(name, data)
+        except RecorderError:
+            if not started:  # before the run: nothing to stop, and nothing may start
+                raise
+
+    def publish(row):
+        recorder.row(row)  # a dead recorder raises here: the loop stops at 0 A (LOG_FAILED)
+        if viewer is not None:
+            viewer.row(row)
+
+    def on_event(t_s, kind, detail):
+        events.append({"t_s": t_s, "kind": kind, "detail": detail})
+        for feed in (recorder, viewer):
+            if feed is not None:
+                try:
+                    feed.event(t_s, kind, detail)
+                except OSError:
+                    pass  # the recorder's death is the loop's business (publish); events are kept here
+
+    def on_start(t0):
+        started.append(True)
+        if req.clock == "wall":
+            first_ns = time.time_ns() - round((clock.now() - t0) * 1e9)
+            timebase["base_ns"] = first_ns
+            metadata(TIMEBASE_METADATA, {"first_tick_unix_ns": first_ns, "first_tick_utc": _utc(first_ns)})
+        on_event(0.0, "start", f"{req.backend} backend, {req.controller_spec}, {req.rate_hz:g} Hz, {req.clock} clock")
+
     try:
-        recorder.metadata("run", {
+        # In virtual time nothing is real time, so the view may as well see every row (lossless).
+        viewer = ViewerClient(req.view, lossy=req.clock == "wall") if req.view else None
+        metadata("run", {
             "log_format_version": LOG_FORMAT_VERSION, "backend": req.backend, "emulated": req.emulate,
             "controller": req.controller_spec, "duration_s": req.duration_s, "rate_hz": req.rate_hz,
             "clock": req.clock, "name": req.name, "faults": req.faults, "safety": _jsonable(req.limits),
             "start_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         })
-        recorder.metadata("backend", {"name": req.backend, "options": _jsonable(req.options)})
+        metadata("backend", {"name": req.backend, "options": _jsonable(req.options)})
         if req.backend == "sim" or req.emulate:
             rig_cfg = req.sim_options.rig_config(period)
-            recorder.metadata("model", {"sim_options": _jsonable(req.sim_options),
-                                        "plant": _jsonable(rig_cfg.plant), "torque": repr(rig_cfg.torque)})
-        recorder.metadata("software", {"sas_rig": __version__, "python": sys.version.split()[0],
-                                       "platform": platform.platform()})
-        recorder.metadata("host", {"hostname": socket.gethostname(), "machine": platform.machine()})
+            metadata("model", {"sim_options": _jsonable(req.sim_options),
+                               "plant": _jsonable(rig_cfg.plant), "torque": repr(rig_cfg.torque)})
+        metadata("software", {"sas_rig": __version__, "python": sys.version.split()[0],
+                              "platform": platform.platform()})
+        metadata("host", {"hostname": socket.gethostname(), "machine": platform.machine()})
 
         options = req.options
         if req.emulate:
             emulator, options = _start_emulator(req, options, period)
         backend = create_backend(req.backend, options, period, clock)
-        on_event(0.0, "start", f"{req.backend} backend, {req.controller_spec}, {req.rate_hz:g} Hz, {req.clock} clock")
         with backend:
             with realtime(req.realtime) as rt_status:
                 result = run_loop(backend, req.controller, Supervisor(req.limits, period), Pacer(period, clock),
-                                  req.duration_s, publish=publish, on_event=on_event)
-        recorder.metadata("result", {"stop_reason": result.reason.name.lower(), "detail": result.detail,
-                                     "ticks": result.ticks, "timing": json.dumps(result.timing.to_dict()),
-                                     "realtime": json.dumps(rt_status.to_dict())})
-    except BaseException as exc:
-        if result is None:
-            on_event(0.0, "fault", f"run failed to start: {exc}")
-        raise
+                                  req.duration_s, publish=publish, on_event=on_event, on_start=on_start)
+        if emulator is not None:
+            emulator.stop()  # after the backend's close (0 A), so that it has the last word
+        link = _link_stats(backend, emulator)
+        result_md = {"stop_reason": result.reason.name.lower(), "detail": result.detail, "ticks": result.ticks,
+                     "timing": json.dumps(result.timing.to_dict()), "realtime": json.dumps(rt_status.to_dict()),
+                     "link": json.dumps(link)}
+        metadata("result", result_md)
     finally:
         if emulator is not None:
-            emulator.stop()
+            emulator.stop()  # idempotent
         if viewer is not None:
-            viewer.close()
-        recorder.close()
-    return RunOutcome(result, path, rt_status, recorder.rows_sent, viewer.rows_dropped if viewer else 0)
+            view_problem = _close_viewer(viewer)
+        try:
+            recorder.close()
+        except RecorderError as exc:
+            log_problem = str(exc)
+        if not started:  # never got to its first tick: no log (the recorder removes an empty one too)
+            _remove(path)
+    if log_problem is not None:
+        from rig.recording.recover import salvage
+
+        try:
+            rec = salvage(path, base_ns=timebase["base_ns"], packed_batches=list(recorder.recent),
+                          events=events, metadata=sent_metadata)
+            log_problem += f"; the log was rebuilt with {rec.messages} messages, up to the stop"
+        except Exception as exc:  # noqa: BLE001 - a full disk may refuse the rebuild as well
+            from rig.errors import why
+
+            reason = why(exc) if isinstance(exc, OSError) else f"{type(exc).__name__}: {exc}"
+            log_problem += f"; rebuilding the log failed too ({reason}); try: rig recover {path}"
+    return RunOutcome(result, path, rt_status, recorder.rows_sent, viewer.rows_dropped if viewer else 0,
+                      log_problem=log_problem, view_problem=view_problem, link=link)
+
+
+def _utc(unix_ns: int) -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(unix_ns // 10**9)) + f".{unix_ns % 10**9:09d}Z"
+
+
+def _remove(path: Path) -> None:
+    try:
+        path.unlink()
+    except OSError:
+        pass
+
+
+def _close_viewer(viewer) -> str | None:
+    """Close the live view; a line saying what went wrong with it, or None."""
+    try:
+        rc = viewer.close(timeout_s=15.0)
+    except OSError as exc:
+        return f"the viewer feed did not finish ({exc})"
+    if rc < 0:
+        import signal
+
+        return f"the viewer feed was killed ({signal.Signals(-rc).name}); the view stopped there"
+    if rc != 0:
+        text = viewer.stderr_text().splitlines()
+        return text[-1] if text else f"the viewer feed exited with {rc}"
+    if viewer.failed:
+        return "the viewer feed went away during the run"
+    return None
+
+
+def _link_stats(backend, emulator) -> dict:
+    out = {}
+    if backend is not None:
+        out.update(backend.link_stats() if hasattr(backend, "link_stats") else {})
+    if emulator is not None and hasattr(emulator, "stats"):
+        out["emulator"] = emulator.stats
+    return out
 
 
 def _start_emulator(req: RunRequest, options, period: float):
@@ -140,14 +250,16 @@ def _start_emulator(req: RunRequest, options, period: float):
         # real time: the bridge in its own process, as a real one would be (a thread would share the GIL)
         from rig.emulator.launch import EmulatorProcess
 
-        emulator = EmulatorProcess(req.sim_options, period, faults=req.faults)
+        emulator = EmulatorProcess(req.sim_options, period, faults=req.faults, watchdog_s=req.watchdog_s)
         options = dataclasses.replace(options, port=emulator.path)
     elif req.backend == "serial":
-        path, emulator = start_serial_emulator(req.sim_options, period, lockstep=lockstep, faults=faults)
+        path, emulator = start_serial_emulator(req.sim_options, period, lockstep=lockstep, faults=faults,
+                                               watchdog_s=req.watchdog_s)
         options = dataclasses.replace(options, port=path)
     elif req.backend == "can":
         emulator = start_can_emulator(req.sim_options, period, interface=options.interface,
-                                      channel=options.channel, lockstep=lockstep, faults=faults)
+                                      channel=options.channel, lockstep=lockstep, faults=faults,
+                                      watchdog_s=req.watchdog_s)
     else:
         raise ConfigError("--emulate goes with --backend serial or can")
     if lockstep:  # rig time only moves with commands; a long round trip is not a fault

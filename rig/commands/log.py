@@ -28,6 +28,7 @@ def summarize(log) -> dict:
     st = log.state
     late = st.get("lateness_us", np.array([]))
     comp = st.get("compute_us", np.array([]))
+    late, comp = late[np.isfinite(late)], comp[np.isfinite(comp)]  # the closing row has neither
     run = log.metadata.get("run", {})
 
     def pct(x, q):
@@ -40,6 +41,7 @@ def summarize(log) -> dict:
         "controller": run.get("controller"),
         "clock": run.get("clock"),
         "ticks": log.ticks,
+        "closed_at_zero": log.closed,
         "duration_s": round(log.duration_s, 6),
         "topics": log.counts,
         "events": log.events,
@@ -71,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
         if s["ticks"]:
             print(f"  lateness p50 {t['lateness_p50_us']} us, p99 {t['lateness_p99_us']} us, max {t['lateness_max_us']} us;"
                   f" compute p99 {t['compute_p99_us']} us")
-        print(f"  ended: {s['stop'] or 'no stop event (cut short?)'}")
+        print(f"  ended: {s['stop'] or 'no stop event (cut short?)'}"
+              + ("; closing row: 0 A" if s["closed_at_zero"] else "; no closing 0 A row"))
         for f in s["faults"]:
             print(f"  fault at {f['t_s']:.3f} s: {f['detail']}")
         if s["truncated"]:

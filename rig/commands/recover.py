@@ -18,18 +18,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", type=Path, help="the truncated log")
     p.add_argument("-o", "--output", type=Path, default=None, help="output file (default: FILE.recovered.mcap)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--force", action="store_true", help="replace an existing output (never the file itself)")
 
 
 def run(args: argparse.Namespace) -> int:
     from control.errors import ConfigError
+    from rig.outputs import check_new_file
     from rig.recording.recover import recover
 
     if not args.file.is_file():
         raise ConfigError(f"{str(args.file)!r}: no such file")
-    out = args.output or args.file.with_suffix(".recovered.mcap")
-    if out.exists():
-        raise ConfigError(f"{str(out)!r} exists; choose another output with -o")
-    r = recover(args.file, out)
+    out = check_new_file(args.output or args.file.with_suffix(".recovered.mcap"), force=args.force,
+                         inputs=[args.file], what="recovered log")
+    r = recover(args.file, out, replace=args.force)
     result = {"source": str(r.source), "output": str(r.output), "messages": r.messages, "metadata": r.metadata,
               "source_was_complete": r.cut is None, "cut": r.cut}
     if args.json:

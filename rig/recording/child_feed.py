@@ -26,13 +26,18 @@ class FeedError(OSError):
 class ChildFeed:
     """Feeds packed rows, events and metadata to the child process started with ``cmd``."""
 
-    def __init__(self, cmd: list[str], *, what: str, lossy: bool, max_queued_bytes: int = 1 << 20):
+    def __init__(self, cmd: list[str], *, what: str, lossy: bool, max_queued_bytes: int = 1 << 20,
+                 pass_fds: tuple[int, ...] = (), keep_batches: int = 0):
         self.what = what
         self.lossy = lossy
         self.max_queued = max_queued_bytes
         # Its own session: a Ctrl-C at the terminal reaches the loop (which stops at 0 A and closes the
         # pipe), not the helper, which must stay to handle the last rows.
-        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
+                                      pass_fds=pass_fds)
+        #: The last ``keep_batches`` batches of packed rows, newest last: what a helper that died may not
+        #: have written yet.
+        self.recent: deque[bytes] = deque(maxlen=keep_batches or None) if keep_batches else deque(maxlen=0)
         self._fd = self._proc.stdin.fileno()
         os.set_blocking(self._fd, False)
         self._rows = bytearray()
@@ -88,12 +93,24 @@ class ChildFeed:
             raise FeedError(f"{self.what} did not finish within {timeout_s:g} s") from None
 
     def stderr_text(self) -> str:
-        return self._proc.stderr.read().decode(errors="replace").strip() if self._proc.stderr else ""
+        """What the helper wrote on stderr (after it exited)."""
+        if self._proc.stderr is None or self._proc.stderr.closed:
+            return ""
+        try:
+            return self._proc.stderr.read().decode(errors="replace").strip()
+        except (OSError, ValueError):
+            return ""
+
+    @property
+    def returncode(self) -> int | None:
+        return self._proc.poll()
 
     # ---------------------------------------------------------------- internals
     def _flush_rows(self) -> None:
         if self._n_rows:
-            if self._enqueue(lf.REC_ROWS, bytes(self._rows)):
+            batch = bytes(self._rows)
+            self.recent.append(batch)
+            if self._enqueue(lf.REC_ROWS, batch):
                 self.rows_sent += self._n_rows
             else:
                 self.rows_dropped += self._n_rows

@@ -27,9 +27,10 @@ STATE_FIELDS = (
     ("current_meas_a", "number", "measured coil current [A] (null when the rig has no current sensor)"),
     ("torque_request_nm", "number", "damper torque the control law asked for [N m] (null for open loop)"),
     ("damper_torque_nm", "number", "damper torque at the sample instant [N m], known in simulation (null on a rig)"),
-    ("lateness_us", "number", "wake-up time minus deadline [us]"),
-    ("compute_us", "number", "time from wake-up to command sent [us]"),
-    ("flags", "integer", "sample status bits (protocol status byte; 256 stale, 512 missed samples)"),
+    ("lateness_us", "number", "wake-up time minus deadline [us] (null on the closing row)"),
+    ("compute_us", "number", "time from wake-up to command sent [us] (null on the closing row)"),
+    ("flags", "integer", "sample status bits (protocol status byte; 256 stale, 512 missed samples, 1024 the "
+                         "closing row)"),
     ("seq", "integer", "sample sequence number from the device"),
 )
 
@@ -42,6 +43,14 @@ STATE_SCHEMA = {
                    for name, kind, desc in STATE_FIELDS},
     "required": [name for name, _, _ in STATE_FIELDS],
 }
+STATE_SCHEMA["properties"]["stop_reason"] = {
+    "type": "string", "description": "on the closing row only: why the run stopped (the stop event's reason)"}
+
+#: ``flags`` bit of the closing row (control.backend.SampleFlag.FINAL): after the stop, the 0 A command at
+#: the next tick, with no sample (theta_rad and the other measurements null).
+FINAL_FLAG = 1 << 10
+#: Metadata record with the UTC time of the first tick (wall-clock runs): message times count from there.
+TIMEBASE_METADATA = "timebase"
 
 EVENT_SCHEMA = {
     "$id": f"sas_rig.Event/v{LOG_FORMAT_VERSION}",
@@ -73,15 +82,27 @@ ROW_DTYPE = [("tick", "<u4"), ("t_s", "<f8"), ("theta_rad", "<f8"), ("omega_est_
              ("seq", "<u4")]
 
 
-def row_to_json(values: tuple) -> bytes:
-    """JSON bytes of one unpacked row (NaN becomes null, times in microseconds)."""
+def row_to_json(values: tuple, stop_reason: str | None = None) -> bytes:
+    """JSON bytes of one unpacked row (NaN becomes null, times in microseconds); the closing row also
+    carries ``stop_reason``."""
     tick, t, th, om, ic, im, tq, td, late, comp, flags, seq = values
-    return json.dumps({
+    msg = {
         "tick": tick, "t_s": round(t, 9), "theta_rad": _num(th), "omega_est_rad_s": _num(om),
         "current_cmd_a": _num(ic), "current_meas_a": _num(im), "torque_request_nm": _num(tq),
         "damper_torque_nm": _num(td),
-        "lateness_us": round(late * 1e6, 3), "compute_us": round(comp * 1e6, 3), "flags": flags, "seq": seq,
-    }, separators=(",", ":")).encode()
+        "lateness_us": _num(round(late * 1e6, 3)), "compute_us": _num(round(comp * 1e6, 3)), "flags": flags,
+        "seq": seq,
+    }
+    if stop_reason is not None:
+        msg["stop_reason"] = stop_reason
+    return json.dumps(msg, separators=(",", ":")).encode()
+
+
+def row_log_time_ns(values: tuple, base_ns: int) -> int:
+    """A row's MCAP log time: ``base_ns`` (the first tick's UTC, or 0 in virtual time) plus the tick's
+    nominal time plus its lateness, i.e. when the tick really ran (the closing row: its nominal time)."""
+    t, late = values[1], values[8]
+    return base_ns + round((t + (late if math.isfinite(late) else 0.0)) * 1e9)
 
 
 def _num(x: float):

@@ -34,13 +34,22 @@ class RunLog:
     schemas: dict[int, Schema] = field(default_factory=dict, repr=False)
 
     @property
+    def closed(self) -> bool:
+        """True when the last state row is the closing row (0 A after the stop, no sample)."""
+        flags = self.state.get("flags")
+        return bool(flags is not None and flags.size and flags[-1] & lf.FINAL_FLAG)
+
+    @property
     def ticks(self) -> int:
-        return int(self.state["tick"].size) if "tick" in self.state else 0
+        """Ticks of the loop in the log (the closing row is not a tick)."""
+        n = int(self.state["tick"].size) if "tick" in self.state else 0
+        return n - 1 if self.closed else n
 
     @property
     def duration_s(self) -> float:
         t = self.state.get("t_s")
-        return float(t[-1] - t[0]) if t is not None and t.size else 0.0
+        n = self.ticks
+        return float(t[n - 1] - t[0]) if t is not None and n else 0.0
 
 
 def iter_records(path: Path):

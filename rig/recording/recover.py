@@ -20,13 +20,14 @@ class Recovery:
     cut: str | None  # what stopped the reading of the source (None: the source was complete)
 
 
-def recover(source: Path, output: Path) -> Recovery:
-    """Copy every complete record of ``source`` into a new, finished file at ``output`` (never overwritten)."""
+def recover(source: Path, output: Path, *, replace: bool = False) -> Recovery:
+    """Copy every complete record of ``source`` into a new, finished file at ``output`` (an existing one is
+    replaced only when ``replace``)."""
     schema_ids: dict[int, int] = {}
     channel_ids: dict[int, int] = {}
     messages = metadata = 0
     cut = None
-    with open(output, "xb") as f:
+    with open(output, "wb" if replace else "xb") as f:
         writer = Writer(f, chunk_size=64 * 1024, compression=CompressionType.ZSTD)
         writer.start(profile="", library="sas-rig recover")
         for record, error in iter_records(source):
@@ -50,3 +51,96 @@ def recover(source: Path, output: Path) -> Recovery:
                 messages += 1
         writer.finish()
     return Recovery(Path(source), Path(output), messages, metadata, cut)
+
+
+def salvage(path: Path, *, base_ns: int, packed_batches: list[bytes], events: list[dict],
+            metadata: dict[str, dict]) -> Recovery:
+    """Complete the log at ``path`` after its recorder died (killed, disk full).
+
+    Every complete record of the cut file is copied into a new file beside it; then what the loop's process
+    still holds is added: the rows of ``packed_batches`` (the last batches it sent, packed as on the pipe)
+    that the file lacks, the closing 0 A row with the stop reason, the events and metadata records the file
+    lacks. The new file then replaces the cut one (it holds everything the cut one did). Without the
+    ``events`` metadata record readers take the stream path, which needs no row attachments.
+    """
+    import json
+    import os
+
+    from rig.recording import log_format as lf
+
+    path = Path(path)
+    tmp = path.with_name(path.name + ".rebuilt")
+    schema_ids: dict[int, int] = {}
+    channel_ids: dict[int, int] = {}
+    topic_channel: dict[str, int] = {}
+    seen_meta: set[str] = set()
+    seen_events: set[tuple] = set()
+    last_tick = -1
+    messages = n_meta = 0
+    cut = None
+    try:
+        with open(tmp, "xb") as f:
+            writer = Writer(f, chunk_size=64 * 1024, compression=CompressionType.ZSTD)
+            writer.start(profile=lf.PROFILE, library=f"sas-rig log format v{lf.LOG_FORMAT_VERSION} (rebuilt)")
+            for record, error in iter_records(path):
+                if error is not None:
+                    cut = error
+                    break
+                if isinstance(record, Schema):
+                    schema_ids[record.id] = writer.register_schema(record.name, record.encoding, record.data)
+                elif isinstance(record, Channel):
+                    cid = writer.register_channel(record.topic, record.message_encoding,
+                                                  schema_ids.get(record.schema_id, 0), dict(record.metadata))
+                    channel_ids[record.id] = cid
+                    topic_channel[record.topic] = cid
+                elif isinstance(record, Metadata) and record.name != "events":
+                    writer.add_metadata(record.name, dict(record.metadata))
+                    seen_meta.add(record.name)
+                    n_meta += 1
+                elif isinstance(record, Message) and record.channel_id in channel_ids:
+                    cid = channel_ids[record.channel_id]
+                    writer.add_message(cid, record.log_time, record.data, record.publish_time, record.sequence)
+                    messages += 1
+                    if cid == topic_channel.get(lf.STATE_TOPIC):
+                        last_tick = max(last_tick, record.sequence)
+                    elif cid == topic_channel.get(lf.EVENT_TOPIC):
+                        try:
+                            ev = json.loads(record.data)
+                            seen_events.add((ev["t_s"], ev["kind"], ev["detail"]))
+                        except (ValueError, KeyError, TypeError):
+                            pass
+            if lf.STATE_TOPIC not in topic_channel:  # cut before its channels: declare them again
+                sid = writer.register_schema("sas_rig.State", "jsonschema", json.dumps(lf.STATE_SCHEMA).encode())
+                topic_channel[lf.STATE_TOPIC] = writer.register_channel(lf.STATE_TOPIC, "json", sid)
+            if lf.EVENT_TOPIC not in topic_channel:
+                sid = writer.register_schema("sas_rig.Event", "jsonschema", json.dumps(lf.EVENT_SCHEMA).encode())
+                topic_channel[lf.EVENT_TOPIC] = writer.register_channel(lf.EVENT_TOPIC, "json", sid)
+            for name, data in metadata.items():
+                if name not in seen_meta:
+                    writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+                    n_meta += 1
+            stop = next((e for e in reversed(events) if e["kind"] in ("stop", "fault")), None)
+            rows = [v for batch in packed_batches for v in lf.ROW.iter_unpack(batch)]
+            for values in rows:
+                if values[0] <= last_tick:  # in the file already (the closing row too, if it got there)
+                    continue
+                reason = stop["detail"].partition(":")[0] if stop and values[10] & lf.FINAL_FLAG else None
+                t_ns = lf.row_log_time_ns(values, base_ns)
+                writer.add_message(topic_channel[lf.STATE_TOPIC], t_ns, lf.row_to_json(values, reason), t_ns,
+                                   values[0] & 0xFFFFFFFF)
+                messages += 1
+            for ev in events:
+                if (ev["t_s"], ev["kind"], ev["detail"]) in seen_events:
+                    continue
+                t_ns = base_ns + round(ev["t_s"] * 1e9)
+                writer.add_message(topic_channel[lf.EVENT_TOPIC], t_ns, json.dumps(ev).encode(), t_ns)
+                messages += 1
+            writer.finish()
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        raise
+    return Recovery(path, path, messages, n_meta, cut)

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from control.backend import SampleFlag
 from control.clock import VirtualClock
 from control.compensation import BoucWenCompensator, DahlCompensator, StaticCompensator, make_compensator
 from control.errors import ConfigError
@@ -70,6 +71,8 @@ def _feasible_tracking_error(plant: str, compensator, c: float, torque: str, cou
     err = []
 
     def publish(row):
+        if row.flags & SampleFlag.FINAL:  # the closing 0 A row after the stop: no sample
+            return
         rig = backend.rig
         d = rig.plant.damper
         v, h = rig.x[1], rig.x[2]

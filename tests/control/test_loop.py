@@ -9,6 +9,7 @@ import signal
 import numpy as np
 import pytest
 
+from control.backend import SampleFlag
 from control.clock import VirtualClock, WallClock
 from control.controller import ControlOutput
 from control.errors import SensorTimeout
@@ -56,12 +57,19 @@ class FnController:
 
 
 def run(controller, duration=0.5, options=SimOptions(), clock=None, backend=None, limits=SafetyLimits()):
+    """The result, the tick rows and the backend; the closing row every run ends with is checked (the next
+    tick, its nominal time, 0 A, no sample) and left out of the rows."""
     clock = clock or VirtualClock()
     backend = backend or RecordingSim(options, PERIOD, clock)
     rows = []
     with backend:
         result = run_loop(backend, controller, Supervisor(limits, PERIOD), Pacer(PERIOD, clock), duration,
                           rows.append)
+    final = rows.pop()
+    assert final.flags == SampleFlag.FINAL and final.current_cmd_a == 0.0
+    assert math.isnan(final.theta_rad) and math.isnan(final.current_meas_a) and math.isnan(final.lateness_s)
+    assert final.tick > (rows[-1].tick if rows else -1) and final.t_s == pytest.approx(final.tick * PERIOD)
+    assert not any(r.flags & SampleFlag.FINAL for r in rows)
     return result, rows, backend
 
 
@@ -129,8 +137,9 @@ def test_stale_samples_stop_the_loop():
             return replace(s, t_s=s.t_s - 3 * PERIOD) if self.reads > 20 else s
 
     result, rows, backend = run(ScheduleController(parse_schedule("const:1")), clock=clock,
-                                backend=Late(SimOptions(), PERIOD, clock))
+                                backend=Late(SimOptions(), PERIOD, clock), limits=SafetyLimits(stale_periods=2))
     assert result.reason is StopReason.STALE_SAMPLE and len(rows) == 20
+    assert "is 3.0 ms old" in result.detail
     assert backend.commands[-1] == 0.0
 
 
@@ -184,4 +193,5 @@ def test_wall_clock_run_keeps_the_rate():
     t = np.array([r.t_s for r in rows])
     # absolute deadlines: no drift, whatever the jitter
     assert t[-1] == pytest.approx(0.3, abs=0.02)
-    assert result.ticks + result.timing.missed == 301
+    # every deadline ran or was counted as missed (a skip at the very end may count a few past the last)
+    assert 301 <= result.ticks + result.timing.missed <= 301 + max(1, result.timing.missed)

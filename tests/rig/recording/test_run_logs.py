@@ -54,13 +54,17 @@ def test_a_run_writes_one_state_message_per_tick_and_its_configuration(capsys, t
     assert meta["run"]["controller"] == "schedule step:0@0,1@1" and meta["run"]["rate_hz"] == "1000.0"
     assert json.loads(meta["model"]["plant"])["damper"]["beta"] == 873.0
     state = messages(log, "/sas/state")
-    assert len(state) == 1001 == s["ticks"]
-    first, last = json.loads(state[0][1]), json.loads(state[-1][1])
+    assert len(state) == 1002 and s["ticks"] == 1001  # every tick, then the closing row
+    first, last, closing = (json.loads(state[k][1]) for k in (0, -2, -1))
     assert first["theta_rad"] == pytest.approx(57 * 2 * 3.141592653589793 / 4096)  # 5 deg in encoder counts
     assert first["current_cmd_a"] == 0.0 and last["current_cmd_a"] == 1.0 and last["tick"] == 1000
+    # the log says what happened last: 0 A at the next tick, no sample, and why
+    assert closing["tick"] == 1001 and closing["t_s"] == pytest.approx(1.001) and closing["current_cmd_a"] == 0.0
+    assert closing["theta_rad"] is None and closing["flags"] == 1024 and closing["stop_reason"] == "completed"
     events = [json.loads(d) for _, d in messages(log, "/sas/events")]
     assert [e["kind"] for e in events] == ["start", "controller", "controller", "stop"]
     assert events[2]["t_s"] == pytest.approx(1.0) and "1 A" in events[2]["detail"]
+    assert events[-1]["t_s"] == pytest.approx(1.001)  # the stop event goes with the closing row
     assert "ok" in rerun_check(log)
 
 
@@ -80,8 +84,12 @@ def test_a_safety_stop_is_logged_as_a_fault(capsys, tmp_path):
     assert code == 20
     log = read_log(s["log"])
     assert log.events[-1]["kind"] == "fault" and "angle_limit" in log.events[-1]["detail"]
-    assert not log.truncated and log.ticks == s["ticks"] > 10
-    assert abs(log.state["theta_rad"][-1]) <= 3 * 3.14159265 / 180 < abs(log.state["theta_rad"]).max() * 1.2
+    assert not log.truncated and log.ticks == s["ticks"] > 10 and log.closed
+    theta = log.state["theta_rad"][: log.ticks]
+    assert abs(theta[-1]) <= 3 * 3.14159265 / 180 < abs(theta).max() * 1.2
+    assert log.state["current_cmd_a"][-1] == 0.0 and log.state["tick"][-1] == log.state["tick"][-2] + 1
+    (closing,) = [json.loads(d) for _, d in messages(Path(s["log"]), "/sas/state")][-1:]
+    assert closing["stop_reason"] == "angle_limit"
 
 
 def _children(pid: int) -> list[int]:
@@ -208,5 +216,5 @@ def test_the_loop_stops_at_zero_current_when_the_recorder_dies(tmp_path):
     with backend:
         result = run_loop(backend, ScheduleController(parse_schedule("const:1")), Supervisor(SafetyLimits(), 1e-3),
                           Pacer(1e-3, WallClock()), 5.0, publish=publish)
-    assert result.reason is StopReason.LOG_FAILED and "rig recover" in result.detail
+    assert result.reason is StopReason.LOG_FAILED and "recorder" in result.detail and "died" in result.detail
     assert commands[-1] == 0.0 and result.ticks < 1000

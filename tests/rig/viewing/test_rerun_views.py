@@ -54,15 +54,16 @@ def test_run_view_saves_every_tick_with_the_logged_values(run_log):
     log_path, rrd = run_log
     log = read_log(log_path)
     rows = entity_rows(rrd)
-    for entity in ("/angle/theta_deg", "/current/commanded_a", "/torque/damper_nm", "/loop/lateness_us",
-                   "/hysteresis/torque_vs_velocity"):
+    for entity in ("/angle/theta_deg", "/torque/damper_nm", "/loop/lateness_us", "/hysteresis/torque_vs_velocity"):
         assert rows[entity] == log.ticks, entity
+    assert rows["/current/commanded_a"] == log.ticks + 1  # and the closing 0 A
     assert rows["/events"] == len(log.events)
+    n = log.ticks
     t, theta = scalars(rrd, "/angle/theta_deg")
-    np.testing.assert_allclose(t, log.state["t_s"], atol=1e-9)
-    np.testing.assert_allclose(theta, np.degrees(log.state["theta_rad"]), rtol=1e-12)
+    np.testing.assert_allclose(t, log.state["t_s"][:n], atol=1e-9)
+    np.testing.assert_allclose(theta, np.degrees(log.state["theta_rad"][:n]), rtol=1e-12)
     _, cur = scalars(rrd, "/current/commanded_a")
-    assert cur[0] == 0.0 and cur[-1] == 1.0
+    assert cur[0] == 0.0 and cur[-2] == 1.0 and cur[-1] == 0.0
 
 
 def test_fast_and_stream_readers_agree(run_log):
