@@ -15,12 +15,23 @@ def load_config(path: Path | None) -> dict[str, dict]:
     """The tables of a TOML config file (empty when no file is given); clear errors for bad files."""
     if path is None:
         return {}
+    where = f"config file {str(path)!r}"
     try:
-        data = tomllib.loads(Path(path).read_text())
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise ConfigError(f"config file {str(path)!r}: no such file") from None
+        raise ConfigError(f"{where}: no such file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{where}: is a folder, not a file") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{where}: not a text file (byte {exc.start} is not UTF-8)") from None
+    except OSError as exc:
+        from rig.errors import why
+
+        raise ConfigError(f"{where}: cannot read it ({why(exc)})") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {str(path)!r}: not valid TOML ({exc})") from None
+        raise ConfigError(f"{where}: not valid TOML ({str(exc).splitlines()[0]})") from None
+    except RecursionError:
+        raise ConfigError(f"{where}: nested too deeply") from None
     unknown = sorted(set(data) - set(TABLES))
     if unknown:
         raise ConfigError(f"config file {str(path)!r}: unknown table [{unknown[0]}]; expected {', '.join(TABLES)}")

@@ -17,6 +17,14 @@ from typing import Any
 from control.errors import ConfigError
 
 
+class OptionRangeError(ConfigError):
+    """An option's value is out of its range: ``name``, ``value`` and ``expected`` kept for the message."""
+
+    def __init__(self, name: str, value, expected: str):
+        super().__init__(f"{name} = {value!r}: expected {expected}")
+        self.name, self.value, self.expected = name, value, expected
+
+
 def option(default, help: str):  # noqa: A002 - mirrors argparse's name
     """A dataclass field with a help text for the CLI."""
     return dataclasses.field(default=default, metadata={"help": help})
@@ -55,20 +63,39 @@ def add_option_arguments(parser: argparse.ArgumentParser, cls, title: str) -> No
         group.add_argument(flag, **kwargs)
 
 
-def options_from_args(cls, args: argparse.Namespace, base: Mapping[str, Any] | None = None):
-    """Options of ``cls`` from parsed flags, over ``base`` (a TOML table), over the defaults."""
-    values = dict(base or {})
+def flags_given(cls, args: argparse.Namespace) -> list[str]:
+    """The ``--flags`` of ``cls``'s fields that were given on the command line."""
+    return ["--" + f.name.replace("_", "-") for f in dataclasses.fields(cls)
+            if getattr(args, f"opt.{f.name}", None) is not None]
+
+
+def options_from_args(cls, args: argparse.Namespace, base: Mapping[str, Any] | None = None,
+                      source: str = "config"):
+    """Options of ``cls`` from parsed flags, over ``base`` (a TOML table, named ``source`` in messages),
+    over the defaults. The table's keys and types are checked as the table's; the ranges on the result."""
+    values = typed_values(cls, base or {}, source)
+    given = {}
     for f in dataclasses.fields(cls):
         v = getattr(args, f"opt.{f.name}", None)
         if v is not None:
-            values[f.name] = v
-    return options_from_mapping(cls, values, "command line")
+            given[f.name] = v
+    values.update(typed_values(cls, given, "command line"))
+    return _construct(cls, values, source, flags=set(given))
 
 
 def options_from_mapping(cls, mapping: Mapping[str, Any], source: str):
-    """Options of ``cls`` from a mapping (a TOML table); unknown keys and wrong types are ConfigErrors."""
+    """Options of ``cls`` from a mapping (a TOML table); unknown keys, wrong types and values out of range
+    are ConfigErrors naming ``source``, the key and what was expected."""
+    return _construct(cls, typed_values(cls, mapping, source), source)
+
+
+def typed_values(cls, mapping: Mapping[str, Any], source: str) -> dict[str, Any]:
+    """``mapping`` checked against the fields of ``cls``: known keys, the declared types (an int is taken
+    for a float, a bool is never taken for a number)."""
+    if not isinstance(mapping, Mapping):
+        raise ConfigError(f"{source}: expected a table of options, got {type(mapping).__name__}")
     known = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(mapping) - set(known))
+    unknown = sorted(set(mapping) - set(known), key=str)
     if unknown:
         raise ConfigError(f"{source}: unknown option {unknown[0]!r} for {cls.__name__}; "
                           f"expected one of {', '.join(sorted(known))}")
@@ -79,13 +106,53 @@ def options_from_mapping(cls, mapping: Mapping[str, Any], source: str):
             values[name] = None
             continue
         if t is float and isinstance(v, int) and not isinstance(v, bool):
-            v = float(v)
-        if not isinstance(v, t) or (t is int and isinstance(v, bool)):
-            raise ConfigError(f"{source}: option {name} = {v!r}: expected {t.__name__}")
+            try:
+                v = float(v)
+            except OverflowError:
+                raise ConfigError(f"{source}: option {name} = {v!r}: too large") from None
+        if not isinstance(v, t) or (t in (int, float) and isinstance(v, bool)):
+            raise ConfigError(f"{source}: option {name} = {_show(v)}: expected {_type_name(t)}")
         values[name] = v
+    return values
+
+
+def _show(v) -> str:
+    """A value as the user wrote it (TOML spells booleans true and false)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _type_name(t) -> str:
+    return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}.get(t, t.__name__)
+
+
+def _construct(cls, values: dict, source: str, flags: set[str] = frozenset()):
+    """``cls(**values)``; a value out of range is named as the flag that gave it (``--seed -1``) or as the
+    key of ``source`` (``config [sim]: seed = -1``)."""
     try:
         return cls(**values)
-    except ConfigError:
-        raise
-    except ValueError as exc:  # the dataclass's own range checks
+    except OptionRangeError as exc:
+        if exc.name in flags:
+            raise ConfigError(f"--{exc.name.replace('_', '-')} {exc.value!r}: expected {exc.expected}") from None
         raise ConfigError(f"{source}: {exc}") from None
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    except (ValueError, TypeError, OverflowError) as exc:  # the dataclass's own range checks
+        raise ConfigError(f"{source}: {exc}") from None
+
+
+def require(ok: bool, name: str, value, expected: str) -> None:
+    """Raise ConfigError ``name = value: expected ...`` unless ``ok`` (for option dataclasses'
+    ``__post_init__``)."""
+    if not ok:
+        raise OptionRangeError(name, value, expected)
+
+
+def finite_in(value, low: float, high: float) -> bool:
+    """``low <= value <= high`` for a finite number."""
+    import math
+
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and \
+        low <= value <= high

@@ -29,16 +29,67 @@ def write_params(path: Path, *, level: str, model: str, payload: dict, report: d
     return path
 
 
-def read_params(path: Path) -> dict:
+#: Largest parameter file read (a fitted model is a few kilobytes).
+MAX_BYTES = 16 << 20
+
+
+def read_json(path: Path, what: str = "parameter file"):
+    """The JSON value in ``path``; one-line ConfigErrors for a missing, unreadable, binary, oversized,
+    malformed or absurdly nested file."""
     path = Path(path)
+    where = f"{what} {str(path)!r}"
     if not path.is_file():
-        raise ConfigError(f"parameter file {str(path)!r}: no such file")
+        raise ConfigError(f"{where}: {'is a folder' if path.is_dir() else 'no such file'}")
     try:
-        data = json.loads(path.read_text())
+        if path.stat().st_size > MAX_BYTES:
+            raise ConfigError(f"{where}: larger than {MAX_BYTES >> 20} MiB; not a parameter file")
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{where}: not a text file (byte {exc.start} is not UTF-8)") from None
+    except OSError as exc:
+        from rig.errors import why
+
+        raise ConfigError(f"{where}: cannot read it ({why(exc)})") from None
+    try:
+        return json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ConfigError(f"parameter file {str(path)!r}: not valid JSON ({exc})") from None
+        raise ConfigError(f"{where}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise ConfigError(f"{where}: nested too deeply; not a parameter file") from None
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < 1e300 and v == v
+
+
+def read_params(path: Path) -> dict:
+    """A parameter file, checked: a JSON object of this format, a known level, and a model that can be
+    built from it (system level: every plant parameter present and in range; delays not negative; element
+    level: a table of finite damper parameters)."""
+    from rig.plants import plant_from_dict
+
+    path = Path(path)
+    where = f"parameter file {str(path)!r}"
+    data = read_json(path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: expected a JSON object, got {type(data).__name__ if data is not None else 'null'}")
     if data.get("format") != FORMAT:
-        raise ConfigError(f"parameter file {str(path)!r}: format {data.get('format')!r}, expected {FORMAT!r}")
+        raise ConfigError(f"{where}: format {str(data.get('format'))[:40]!r}, expected {FORMAT!r}")
+    level = data.get("level", "system")
+    if level not in ("system", "element"):
+        raise ConfigError(f"{where}: level {str(level)[:40]!r}, expected 'system' or 'element'")
+    if level == "system":
+        plant_from_dict(data.get("plant"), where)
+        for key in ("actuator_delay_s", "sensor_delay_s"):
+            if key in data and not (_finite(data[key]) and 0 <= data[key] <= 10):
+                raise ConfigError(f"{where}: {key} = {str(data[key])[:40]}: expected 0 to 10 s")
+    else:
+        damper = data.get("damper")
+        if not isinstance(damper, dict) or not damper:
+            raise ConfigError(f"{where}: no 'damper' table for an element-level model")
+        for k, v in damper.items():
+            if not _finite(v):
+                raise ConfigError(f"{where}: damper.{k} = {str(v)[:40]}: expected a finite number")
     return data
 
 

@@ -1,20 +1,87 @@
-"""What the serial and CAN backends share: reading the newest sample of a rig bridge, and re-arming a
-bridge whose watchdog tripped while the host was starting up."""
+"""What the serial and CAN backends share: reading the newest sample of a rig bridge, re-arming a bridge
+whose watchdog tripped while the host was starting up, placing each sample on the host's clock by the
+bridge's own timestamp (so that old samples are seen as stale), and counting what went wrong on the link."""
 
 from __future__ import annotations
 
 import time
+from collections import Counter
 
 from control.backend import BackendBase, Sample, SampleFlag
 from control.errors import SensorTimeout
+from rig.protocol.flags import FaultCode
+
+
+#: How long the first read tries to re-arm a bridge whose watchdog tripped during start-up.
+REARM_S = 0.25
+
+
+class DeviceClock:
+    """Maps the timestamps a bridge puts on its samples onto the host's clock.
+
+    The offset between a sample's arrival and its device time is the link's latency plus the difference of
+    the clocks; its running minimum (a floor) is the latency of the fastest sample. A sample's host time is
+    its device time plus that floor: a fresh sample lands at about its arrival, one that the bridge took
+    long ago (or sent again: a counter and clock that no longer move) lands that long before. The floor may
+    rise by ``drift`` (1000 ppm) of the elapsed time, so that a device clock slower than the host's is
+    followed, and a timestamp that wraps (``wrap_s``) is unwrapped.
+
+    >>> c = DeviceClock(wrap_s=2**32 * 1e-6)
+    >>> [round(c.host_time(d, a), 4) for d, a in ((0.0, 5.0), (0.001, 5.0011), (0.001, 5.004))]
+    [5.0, 5.001, 5.001]
+
+    The third sample repeats the second (its device time did not move): 3 ms after it arrived, it is
+    still placed at 5.001 s, so it is 3 ms old.
+    """
+
+    def __init__(self, wrap_s: float, drift: float = 1e-3):
+        self.wrap_s = wrap_s
+        self.drift = drift
+        self._raw: float | None = None
+        self._ext = 0.0
+        self._floor: float | None = None
+        self._last_arrival = 0.0
+        self.repeats = 0  # samples whose device time did not advance
+
+    def host_time(self, device_s: float, arrival_s: float) -> float:
+        if self._raw is None:
+            self._ext = device_s
+        else:
+            d = (device_s - self._raw) % self.wrap_s
+            if d > self.wrap_s / 2:  # a step back (or a wrap the other way): a clock going backwards
+                d -= self.wrap_s
+            if d <= 0:
+                self.repeats += 1
+            self._ext += d
+        self._raw = device_s
+        offset = arrival_s - self._ext
+        if self._floor is None:
+            self._floor = offset
+        else:
+            self._floor = min(offset, self._floor + self.drift * max(arrival_s - self._last_arrival, 0.0))
+        self._last_arrival = arrival_s
+        return self._ext + self._floor
 
 
 class BridgeBackend(BackendBase):
     """Base of the backends that talk to a rig bridge. Subclasses provide ``_receive_samples(timeout_s)``
     (the decoded samples that arrive within the timeout, oldest first), ``_to_sample(item, skipped)``,
-    ``command(current_a)``, ``where`` (for messages) and ``options.timeout_ms``."""
+    ``command(current_a)``, ``where`` (for messages), ``options.timeout_ms`` and ``_frames_rejected()``,
+    and call ``_link_gap(gap)`` for every sample received, ``_account(flags, skipped)`` for every sample
+    they return and ``_fault_seen(code)`` for every fault code the bridge reports."""
 
     _armed = False
+
+    def _init_accounting(self) -> None:
+        self.missed = 0  # samples lost on the link or skipped by the newest-sample read
+        self.gaps = 0  # times the sample counter jumped
+        self.lost = 0  # samples in those jumps
+        self.skipped = 0  # samples that arrived but were superseded by a newer one in the same read
+        self.watchdog_trips = 0  # rising edges of WATCHDOG_TRIPPED in the samples
+        self.faults_seen: Counter[str] = Counter()
+        self._trips_reported = 0  # WATCHDOG in the bridge's fault and status messages
+        self._fault_now = 0
+        self._tripped = False
 
     def read(self) -> Sample:
         sample = self._read_newest()
@@ -22,11 +89,19 @@ class BridgeBackend(BackendBase):
             # A bridge whose watchdog tripped while the host was starting up reports it in its first
             # samples; one command re-arms it (in lockstep nothing trips and no extra command is sent).
             self._armed = True
-            for _ in range(5):
-                if not sample.flags & SampleFlag.WATCHDOG_TRIPPED:
-                    break
-                self.command(0.0)
+            deadline = time.perf_counter() + REARM_S
+            sent = -1.0
+            while sample.flags & SampleFlag.WATCHDOG_TRIPPED and time.perf_counter() < deadline:
+                if time.perf_counter() - sent > 0.01:  # one command re-arms; the samples may lag it
+                    self.command(0.0)
+                    sent = time.perf_counter()
                 sample = self._read_newest()
+            # what piled up while the host was starting (a backlog, a trip) is not the run's
+            self.watchdog_trips = self.gaps = self.lost = self.skipped = self.missed = self._lost_pending = 0
+            self._trips_reported = 0
+            self._tripped = bool(sample.flags & SampleFlag.WATCHDOG_TRIPPED)
+            self.faults_seen.pop(FaultCode.WATCHDOG.name, None)
+            self._rejected_before = self._frames_rejected()
         return sample
 
     def _read_newest(self) -> Sample:
@@ -45,3 +120,58 @@ class BridgeBackend(BackendBase):
                 return self._to_sample(newest, skipped)
             if newest is None and time.perf_counter() >= deadline:
                 raise SensorTimeout(f"{self.where}: no sample for {self.options.timeout_ms:g} ms")
+
+    # ------------------------------------------------------------------ accounting
+    _lost_pending = 0  # samples lost on the link since the last sample returned
+
+    def _link_gap(self, gap: int) -> None:
+        """The counter of a received sample jumped by ``gap`` samples (call for every sample received)."""
+        if gap > 0:
+            self.gaps += 1
+            self.lost += gap
+            self._lost_pending += gap
+
+    def _account(self, flags: SampleFlag, skipped: int) -> SampleFlag:
+        """Count a returned sample's skips and watchdog edge; returns its flags with MISSED when samples
+        were lost or skipped since the last one returned."""
+        self.skipped += skipped
+        missed, self._lost_pending = self._lost_pending + skipped, 0
+        if missed:
+            self.missed += missed
+            flags |= SampleFlag.MISSED
+        tripped = bool(flags & SampleFlag.WATCHDOG_TRIPPED)
+        if tripped and not self._tripped:
+            self.watchdog_trips += 1
+        self._tripped = tripped
+        return flags
+
+    def _fault_seen(self, code: int) -> None:
+        """A fault code in a FAULT or STATUS message: each new fault is counted once, by name."""
+        code = int(code)
+        if code and code != self._fault_now:
+            self.faults_seen[self.fault_name(code)] += 1
+            if code == FaultCode.WATCHDOG:
+                self._trips_reported += 1
+        self._fault_now = code
+
+    def fault_name(self, code: int) -> str:
+        try:
+            return FaultCode(int(code)).name
+        except ValueError:
+            return f"unknown fault {int(code)}"
+
+    def _frames_rejected(self) -> dict[str, int]:
+        return {}
+
+    _rejected_before: dict[str, int] = {}
+
+    def link_stats(self) -> dict:
+        before = self._rejected_before
+        rejected = {k: n - before.get(k, 0) for k, n in self._frames_rejected().items() if n - before.get(k, 0)}
+        return {"frames_rejected": sum(rejected.values()), "frames_rejected_by_reason": rejected,
+                "sequence_gaps": self.gaps, "samples_lost": self.lost, "samples_skipped": self.skipped,
+                # a trip shows in the samples' status and in the bridge's fault messages; either may be
+                # missed (the newest-sample read skips samples, a message may be lost): the larger count
+                "samples_repeated": self._clock.repeats, "watchdog_trips": max(self.watchdog_trips,
+                                                                               self._trips_reported),
+                "faults": dict(self.faults_seen)}

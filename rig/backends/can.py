@@ -11,8 +11,8 @@ import can
 from control.backend import Sample, SampleFlag
 from control.clock import Clock
 from control.errors import BackendError, PortError
-from rig.backends.bridge import BridgeBackend
-from rig.options import option
+from rig.backends.bridge import BridgeBackend, DeviceClock
+from rig.options import finite_in, option, require
 from rig.protocol import can_frames as cf
 
 HANDSHAKE_TIMEOUT_S = 1.0
@@ -26,6 +26,16 @@ class CanOptions:
     channel: str = option("sas0", "CAN channel (can0, PCAN_USBBUS1, or a name on the virtual interface)")
     bitrate: int = option(1_000_000, "bit rate [bit/s]")
     timeout_ms: float = option(20.0, "how long a read waits for a sample before a sensor timeout [ms]")
+
+    def __post_init__(self):
+        from can.interfaces import VALID_INTERFACES
+
+        require(self.interface in VALID_INTERFACES, "interface", self.interface,
+                f"a python-can interface ({', '.join(sorted(VALID_INTERFACES))})")
+        require(isinstance(self.channel, str) and self.channel != "", "channel", self.channel, "a channel name")
+        require(isinstance(self.bitrate, int) and 10_000 <= self.bitrate <= 8_000_000, "bitrate", self.bitrate,
+                "10000 to 8000000 bit/s")
+        require(finite_in(self.timeout_ms, 0.1, 10_000.0), "timeout_ms", self.timeout_ms, "0.1 to 10000 ms")
 
 
 class CanBackend(BridgeBackend):
@@ -51,8 +61,10 @@ class CanBackend(BridgeBackend):
         self._seq = 0
         self.status: cf.StatusFrame | None = None
         self.rejected = 0
-        self.missed = 0
+        self._init_accounting()
+        self._clock = DeviceClock(wrap_s=2**24 * 1e-6)  # SAS_SAMPLE_AUX carries 24 bits of microseconds
         self._pending_sample: cf.SampleFrame | None = None
+        self._last_pair: tuple[int, int] | None = None
         self._early: list = []  # sample pairs that arrived with the handshake
 
     @property
@@ -108,19 +120,29 @@ class CanBackend(BridgeBackend):
             return early
         return self._receive(timeout_s)
 
+    def _frames_rejected(self) -> dict[str, int]:
+        return {"checksum_or_counter": self.rejected} if self.rejected else {}
+
     def _to_sample(self, pair: tuple[cf.SampleFrame, cf.SampleAuxFrame], skipped: int) -> Sample:
         s, aux = pair
-        step = self._tracker.update(s.counter)
-        self._seq += 1 + step.missed
-        flags = SampleFlag(int(s.status))
-        if step.missed or skipped:
-            self.missed += max(step.missed, skipped)
-            flags |= SampleFlag.MISSED
+        flags = self._account(SampleFlag(int(s.status)), skipped)
         counts = self.status.encoder_counts_per_rev
         fault = int(self.status.fault)
-        return Sample(t_s=self._now(), theta_rad=2 * math.pi * s.arm_count / counts, current_a=s.current_meas_a,
+        t = self._clock.host_time(aux.device_time_us * 1e-6, self._now())
+        return Sample(t_s=t, theta_rad=2 * math.pi * s.arm_count / counts, current_a=s.current_meas_a,
                       seq=self._seq, device_time_s=aux.device_time_us * 1e-6,
                       drum_rad=2 * math.pi * aux.drum_count / counts, flags=flags, fault=fault)
+
+    def _count_pair(self, aux: cf.SampleAuxFrame) -> None:
+        """Sequence accounting of one received sample pair (the 4-bit counter; a pair with the same counter
+        and device time as the last is the same sample again, not 15 lost)."""
+        key = (aux.counter, aux.device_time_us)
+        if key == self._last_pair:
+            return
+        self._last_pair = key
+        step = self._tracker.update(aux.counter)
+        self._link_gap(step.missed)
+        self._seq += 1 + step.missed
 
     def _next_counter(self) -> int:
         self._counter = (self._counter + 1) & 0xF
@@ -152,9 +174,11 @@ class CanBackend(BridgeBackend):
                 elif isinstance(frame, cf.SampleAuxFrame):
                     if self._pending_sample is not None and self._pending_sample.counter == frame.counter:
                         pairs.append((self._pending_sample, frame))
+                        self._count_pair(frame)
                     self._pending_sample = None
                 elif isinstance(frame, cf.StatusFrame):
                     self.status = frame
+                    self._fault_seen(int(frame.fault))
                 msg = self._bus.recv(0.0)
         except (can.CanError, OSError) as exc:
             raise BackendError(f"{self.where}: receive failed ({exc})") from None

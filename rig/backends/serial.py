@@ -13,8 +13,8 @@ import serial
 from control.backend import Sample, SampleFlag
 from control.clock import Clock
 from control.errors import BackendError, PortError
-from rig.backends.bridge import BridgeBackend
-from rig.options import option
+from rig.backends.bridge import BridgeBackend, DeviceClock
+from rig.options import finite_in, option, require
 from rig.protocol import serial_frames as sf
 
 HANDSHAKE_TIMEOUT_S = 1.0
@@ -27,6 +27,11 @@ class SerialOptions:
     port: str = option("", "serial port: a device path (/dev/ttyACM0) or a pyserial URL (socket://host:port)")
     baud: int = option(921600, "baud rate (a UART needs at least 460800 for 1 kHz samples)")
     timeout_ms: float = option(20.0, "how long a read waits for a sample before a sensor timeout [ms]")
+
+    def __post_init__(self):
+        require(isinstance(self.baud, int) and 50 <= self.baud <= 20_000_000, "baud", self.baud,
+                "50 to 20000000 baud")
+        require(finite_in(self.timeout_ms, 0.1, 10_000.0), "timeout_ms", self.timeout_ms, "0.1 to 10000 ms")
 
 
 class SerialBackend(BridgeBackend):
@@ -54,7 +59,8 @@ class SerialBackend(BridgeBackend):
         self._last_seq: int | None = None
         self.info: sf.HelloReplyPayload | None = None
         self.fault = 0
-        self.missed = 0
+        self._init_accounting()
+        self._clock = DeviceClock(wrap_s=2**32 * 1e-6)
 
     # ------------------------------------------------------------------ lifecycle
     def open(self) -> None:
@@ -121,9 +127,14 @@ class SerialBackend(BridgeBackend):
         samples = []
         for frame in self._receive(timeout_s):
             if frame.type == sf.FrameType.SAMPLE:
+                if self._last_seq is not None:
+                    gap = ((frame.seq - self._last_seq) & 0xFFFF) - 1
+                    self._link_gap(gap if gap < 0x8000 else 0)  # a step back is the same sample again
+                self._last_seq = frame.seq
                 samples.append(frame)
             elif frame.type in (sf.FrameType.FAULT, sf.FrameType.STATUS):
                 self.fault = int(frame.payload.fault)
+                self._fault_seen(self.fault)
         return samples
 
     @property
@@ -131,17 +142,16 @@ class SerialBackend(BridgeBackend):
         """Frame statistics: ``decoder.errors`` counts CRC errors and malformed frames."""
         return self._decoder
 
+    def _frames_rejected(self) -> dict[str, int]:
+        return {reason.name.lower(): n for reason, n in self._decoder.errors.items()}
+
     def _to_sample(self, frame: sf.Frame, skipped: int) -> Sample:
         p = frame.payload
-        flags = SampleFlag(int(p.status) & 0xFF)
-        gap = 0 if self._last_seq is None else ((frame.seq - self._last_seq) & 0xFFFF) - 1
-        self._last_seq = frame.seq
-        if gap > 0 or skipped:
-            self.missed += max(gap, skipped)
-            flags |= SampleFlag.MISSED
+        flags = self._account(SampleFlag(int(p.status) & 0xFF), skipped)
         counts = self.info.encoder_counts_per_rev
         drum = self.info.drum_counts_per_rev
-        return Sample(t_s=self._now(), theta_rad=2 * math.pi * p.arm_count / counts,
+        t = self._clock.host_time(frame.device_time_us * 1e-6, self._now())
+        return Sample(t_s=t, theta_rad=2 * math.pi * p.arm_count / counts,
                       current_a=p.current_meas_ma / 1000.0, seq=frame.seq, device_time_s=frame.device_time_us * 1e-6,
                       drum_rad=2 * math.pi * p.drum_count / drum, flags=flags, fault=self.fault)
 

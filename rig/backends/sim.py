@@ -9,7 +9,7 @@ from control.backend import BackendBase, Sample, SampleFlag
 from control.clock import Clock
 from models.excitation import parse_profile
 from models.rig_model import RigModel, RigModelConfig
-from rig.options import option
+from rig.options import OptionRangeError, finite_in, option, require
 from rig.plants import load_plant
 
 
@@ -25,6 +25,25 @@ class SimOptions:
     amp_lag_ms: float = option(0.0, "first-order lag of the current amplifier [ms]")
     amp_limit_a: float = option(1.0, "the amplifier's current range is 0 to this [A]")
     seed: int = option(0, "seed of the sensor noise")
+
+    def __post_init__(self):
+        require(isinstance(self.plant, str) and self.plant != "", "plant", self.plant,
+                "a preset name or a .json parameter file")
+        require(finite_in(self.theta0_deg, -90.0, 90.0), "theta0_deg", self.theta0_deg, "-90 to 90 deg")
+        require(isinstance(self.torque, str) and self.torque != "", "torque", self.torque, "a torque profile")
+        from models.errors import ParameterError
+
+        try:
+            parse_profile(self.torque)
+        except ParameterError as exc:
+            raise OptionRangeError("torque", self.torque, str(exc).split(": expected ", 1)[-1]) from None
+        require(isinstance(self.encoder_counts, int) and 4 <= self.encoder_counts <= 1 << 24, "encoder_counts",
+                self.encoder_counts, "4 to 16777216 counts per revolution")
+        require(finite_in(self.noise_deg, 0.0, 10.0), "noise_deg", self.noise_deg, "0 to 10 deg")
+        require(finite_in(self.amp_lag_ms, 0.0, 1000.0), "amp_lag_ms", self.amp_lag_ms, "0 to 1000 ms")
+        require(finite_in(self.amp_limit_a, 0.0, 10.0) and self.amp_limit_a > 0, "amp_limit_a", self.amp_limit_a,
+                "more than 0 and at most 10 A")
+        require(isinstance(self.seed, int) and 0 <= self.seed < 1 << 32, "seed", self.seed, "0 to 4294967295")
 
     def rig_config(self, period_s: float) -> RigModelConfig:
         """The simulated rig these options describe, ticking at ``period_s``."""

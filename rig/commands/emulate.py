@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from rig.backends.sim import SimOptions
-from rig.options import add_option_arguments, options_from_args
+from rig.options import add_option_arguments, options_from_args, options_from_mapping
 
 NAME = "emulate"
 HELP = "serve an emulated rig bridge on a pseudo-terminal (--serial) or a CAN channel (--can CHANNEL)"
@@ -24,11 +25,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     where.add_argument("--serial", action="store_true", help="create a pseudo-terminal and print its path")
     where.add_argument("--can", metavar="CHANNEL", help="serve on this CAN channel")
     p.add_argument("--interface", default="socketcan", help="python-can interface for --can (default socketcan)")
+    p.add_argument("--config", type=Path, default=None, help="TOML file with [sim] and [emulator] tables; flags "
+                                                            "override it")
     p.add_argument("--rate", type=float, default=1000.0, help="the bridge's sample rate [Hz] (default 1000)")
-    p.add_argument("--watchdog-ms", type=float, default=50.0,
+    p.add_argument("--watchdog-ms", type=float, default=None,
                    help="drop to 0 A when no command or heartbeat came for this long (default 50 ms)")
-    p.add_argument("--faults", default="", help="drop=F, corrupt=F, stall=T:D, disconnect=T, stuck=T, seed=N")
+    p.add_argument("--faults", default=None,
+                   help="drop=F, corrupt=F, stall=T:D, disconnect=T, stuck=T, repeat=T, seed=N")
     p.add_argument("--run-for", type=float, default=None, help="stop after this many seconds (default: Ctrl-C)")
+    p.add_argument("--stop-with-stdin", action="store_true", help=argparse.SUPPRESS)  # the host's lifeline
+    p.add_argument("--stats-json", action="store_true", help=argparse.SUPPRESS)  # a last line for the host
     add_option_arguments(p, SimOptions, "emulated rig (sim options)")
 
 
@@ -37,12 +43,32 @@ def run(args: argparse.Namespace) -> int:
     from rig.emulator.bridge import FaultInjection
     from rig.emulator.launch import start_can_emulator, start_serial_emulator
 
-    if not 100 <= args.rate <= 2000:
+    from rig.emulator.bridge import EmulatorOptions
+    from rig.options import finite_in
+
+    if not finite_in(args.rate, 100, 2000):
         raise ConfigError(f"--rate {args.rate!r}: expected 100 to 2000 Hz")
+    if args.run_for is not None and not (finite_in(args.run_for, 0, 1e7) and args.run_for > 0):
+        raise ConfigError(f"--run-for {args.run_for!r}: expected a positive number of seconds")
+    if args.serial and args.interface != "socketcan":
+        raise ConfigError("--interface goes with --can CHANNEL, not --serial")
+    if args.can is not None:
+        from rig.backends.can import CanOptions
+
+        options_from_mapping(CanOptions, {"interface": args.interface, "channel": args.can}, "--can")
+    from rig.config_file import load_config
+    from rig.options import typed_values
+
+    cfg = load_config(args.config)
     period = 1.0 / args.rate
-    sim = options_from_args(SimOptions, args)
-    faults = FaultInjection.parse(args.faults)
-    watchdog = args.watchdog_ms * 1e-3
+    sim = options_from_args(SimOptions, args, cfg.get("sim"), "config [sim]")
+    table = typed_values(EmulatorOptions, cfg.get("emulator", {}), "config [emulator]")
+    for key in ("faults", "watchdog_ms"):
+        if getattr(args, key) is not None:
+            table[key] = getattr(args, key)
+    emu = options_from_mapping(EmulatorOptions, table, "emulator options")
+    faults = FaultInjection.parse(emu.faults)
+    watchdog = emu.watchdog_ms * 1e-3
     if args.serial:
         path, runner = start_serial_emulator(sim, period, lockstep=False, faults=faults, watchdog_s=watchdog)
         print(f"rig emulate: serial rig bridge on {path}", flush=True)
@@ -59,6 +85,8 @@ def run(args: argparse.Namespace) -> int:
         while runner.error is None and not runner.device.disconnected():
             if args.run_for is not None and time.monotonic() - t0 >= args.run_for:
                 break
+            if args.stop_with_stdin and _closed(sys.stdin):
+                break  # the host is gone; the watchdog has dropped the output to 0 A
             time.sleep(0.05)
     except KeyboardInterrupt:
         pass
@@ -66,8 +94,25 @@ def run(args: argparse.Namespace) -> int:
         runner.stop()
     dev = runner.device
     print(f"rig emulate: stopped after {dev.now_s:.2f} s of rig time, {runner.received} host messages, "
-          f"{dev.trips} watchdog trips", flush=True)
+          f"{dev.trips} watchdog trips, last command {dev.current_cmd_a:g} A", flush=True)
+    if args.stats_json:
+        import json
+
+        print(json.dumps(runner.stats), flush=True)
     if runner.error is not None:
-        print(f"rig emulate: error: {runner.error}", file=sys.stderr)
+        print(f"rig emulate: error: {type(runner.error).__name__}: {runner.error}", file=sys.stderr)
         return 1
     return 0
+
+
+def _closed(stream) -> bool:
+    """True once the other end of ``stream`` (a pipe) has closed: readable, and nothing to read."""
+    import os
+    import select
+
+    try:
+        if select.select([stream], [], [], 0)[0]:
+            return os.read(stream.fileno(), 1) == b""
+    except (OSError, ValueError):
+        return True
+    return False

@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from rig.backends.can import CanOptions
@@ -53,14 +54,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--emulate", action="store_true",
                    help="serial/can: start a rig emulator in this process (a pty, or a bus on --channel) "
                         "driven by the sim options")
-    p.add_argument("--faults", default="", help="with --emulate: faults to inject, e.g. drop=0.01,corrupt=0.01,"
-                                                 "stall=2:0.5,disconnect=3,stuck=1")
+    p.add_argument("--faults", default=None, help="with --emulate: faults to inject, e.g. drop=0.01,corrupt=0.01,"
+                                                   "stall=2:0.5,disconnect=3,stuck=1,repeat=2")
     p.add_argument("--config", type=Path, default=None, help="TOML file with [run], [safety], [sim], [serial], "
-                                                            "[can] tables; flags override it")
+                                                            "[can], [emulator] tables; flags override it")
     p.add_argument("--json", action="store_true", help="print the summary (with the log's path) as one JSON object")
     p.add_argument("--view", nargs="?", const="spawn", default=None, metavar="MODE",
-                   help="live view in Rerun: spawn (default: open a viewer), connect[=URL] (a running viewer) "
-                        "or save=FILE.rrd (no window)")
+                   help="live view in Rerun: spawn[=HOST:PORT] (default: open a viewer listening on 127.0.0.1), "
+                        "connect[=URL] (a running viewer) or save=FILE.rrd (no window)")
+    p.add_argument("--force", action="store_true", help="replace an existing --view save=FILE.rrd")
     p.add_argument("--name", default="run", help="name in the log file's name (default run)")
     p.add_argument("--log-dir", type=Path, default=Path("logs"), help="folder of the run logs (default logs)")
     p.add_argument("--realtime", choices=("auto", "on", "off"), default="auto",
@@ -70,90 +72,186 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                              "sim backend options (also the emulated rig's)")
 
 
-def _run_settings(args, cfg: dict) -> dict:
+@dataclass(frozen=True)
+class RunSettings:
+    """The ``[run]`` table of a config file (and ``--duration``, ``--rate``, ``--schedule``, ``--clock``)."""
+
+    duration: float = 4.0
+    rate: float = 1000.0
+    schedule: str = DEFAULT_SCHEDULE
+    clock: str | None = None
+
+    def __post_init__(self):
+        from rig.options import finite_in, require
+
+        require(finite_in(self.duration, 0.0, 24 * 3600) and self.duration > 0, "duration", self.duration,
+                "more than 0 and at most 86400 s")
+        require(finite_in(self.rate, 100.0, 2000.0), "rate", self.rate, "100 to 2000 Hz")
+        require(self.schedule.strip() != "", "schedule", self.schedule, "a schedule such as const:0.5 or ident")
+        require(self.clock in (None, "wall", "virtual"), "clock", self.clock, "wall or virtual")
+
+
+#: flags that only mean something for one backend (serial and can share --timeout-ms)
+SERIAL_ONLY = ("--port", "--baud")
+CAN_ONLY = ("--interface", "--channel", "--bitrate")
+SIM_ONLY = ("--theta0-deg", "--torque", "--encoder-counts", "--noise-deg", "--amp-lag-ms", "--amp-limit-a", "--seed")
+
+
+def _check_flags_apply(args) -> None:
+    """Flags that cannot act on this run are errors, not silently ignored."""
     from control.errors import ConfigError
+    from rig.options import flags_given
 
-    table = dict(cfg.get("run", {}))
-    known = {"duration", "rate", "schedule", "clock"}
-    unknown = sorted(set(table) - known)
-    if unknown:
-        raise ConfigError(f"config [run]: unknown key {unknown[0]!r}; expected {', '.join(sorted(known))}")
-    out = {
-        "duration": args.duration if args.duration is not None else table.get("duration", 4.0),
-        "rate": args.rate if args.rate is not None else table.get("rate", 1000.0),
-        "schedule": args.schedule or table.get("schedule", DEFAULT_SCHEDULE),
-        "clock": args.clock or table.get("clock"),
-    }
-    if not (isinstance(out["duration"], (int, float)) and 0 < out["duration"] <= 24 * 3600):
-        raise ConfigError(f"--duration {out['duration']!r}: expected (0, 86400] s")
-    if not (isinstance(out["rate"], (int, float)) and 100 <= out["rate"] <= 2000):
-        raise ConfigError(f"--rate {out['rate']!r}: expected 100 to 2000 Hz")
-    return out
+    given = set(flags_given(SimOptions, args) + flags_given(SerialOptions, args) + flags_given(CanOptions, args))
+    backend = args.backend
+    for flag in sorted(given):
+        if flag in SERIAL_ONLY and backend != "serial" or flag in CAN_ONLY and backend != "can":
+            raise ConfigError(f"{flag} is a {'serial' if flag in SERIAL_ONLY else 'can'} backend option; this run "
+                              f"uses --backend {backend}")
+        if flag == "--timeout-ms" and backend == "sim":
+            raise ConfigError("--timeout-ms is a serial and can backend option; this run uses --backend sim")
+        if flag in SIM_ONLY and backend != "sim" and not args.emulate:
+            raise ConfigError(f"{flag} sets the simulated rig; a real rig ({backend}, no --emulate) has its own")
+    if args.emulate and "--port" in given:
+        raise ConfigError("--port with --emulate: the emulator makes its own port")
+    if args.faults is not None and not args.emulate:
+        raise ConfigError("--faults needs --emulate: faults are injected by the emulated rig, not a real one")
 
 
-def run(args: argparse.Namespace) -> int:
+def _settings(args, cfg: dict) -> RunSettings:
+    from rig.options import _construct, typed_values
+
+    table = typed_values(RunSettings, cfg.get("run", {}), "config [run]")
+    flags = {key for key in ("duration", "rate", "schedule", "clock") if getattr(args, key) is not None}
+    table.update({key: getattr(args, key) for key in flags})
+    return _construct(RunSettings, table, "config [run]", flags=flags)
+
+
+def _check_tables(cfg: dict) -> None:
+    """Every table of the config file is checked (keys, types, ranges), also those this run does not use:
+    a typo in the [can] table must not wait for the day the CAN backend is used."""
+    from control.supervisor import SafetyLimits
+    from rig.emulator.bridge import EmulatorOptions
+    from rig.options import options_from_mapping
+
+    for name, cls in (("sim", SimOptions), ("serial", SerialOptions), ("can", CanOptions),
+                      ("safety", SafetyLimits), ("emulator", EmulatorOptions)):
+        if name in cfg:
+            options_from_mapping(cls, cfg[name], f"config [{name}]")
+
+
+def resolve(args: argparse.Namespace):
+    """The run that ``args`` (and its config file) ask for, every option checked, nothing started yet."""
     from control.errors import ConfigError
     from control.supervisor import SafetyLimits
-    from rig.controllers import build_controller
     from rig.config_file import load_config
-    from rig.options import options_from_mapping
-    from rig.session import RunRequest, run_session
+    from rig.controllers import build_controller
+    from rig.emulator.bridge import EmulatorOptions
+    from rig.options import options_from_mapping, typed_values
+    from rig.session import RunRequest
 
     cfg = load_config(args.config)
-    settings = _run_settings(args, cfg)
+    _check_tables(cfg)
+    _check_flags_apply(args)
+    settings = _settings(args, cfg)
     backend_name = args.backend
-    sim = options_from_args(SimOptions, args, cfg.get("sim"))
+    sim = options_from_args(SimOptions, args, cfg.get("sim"), "config [sim]")
     options = sim if backend_name == "sim" else options_from_args(OPTION_CLASSES[backend_name], args,
-                                                                  cfg.get(backend_name))
-    clock_name = settings["clock"] or ("virtual" if backend_name == "sim" else "wall")
+                                                                  cfg.get(backend_name), f"config [{backend_name}]")
+    emu_table = typed_values(EmulatorOptions, cfg.get("emulator", {}), "config [emulator]")
+    if args.faults is not None:
+        emu_table["faults"] = args.faults
+    emu = options_from_mapping(EmulatorOptions, emu_table, "emulator options")
+    if emu.faults and not args.emulate:
+        raise ConfigError("config [emulator] faults needs --emulate: faults are injected by the emulated rig")
+    clock_name = settings.clock or ("virtual" if backend_name == "sim" else "wall")
     if clock_name == "virtual" and backend_name != "sim" and not args.emulate:
         raise ConfigError("--clock virtual needs the sim backend or --emulate: a real rig runs in real time")
     if args.emulate and backend_name == "sim":
         raise ConfigError("--emulate goes with --backend serial or can")
-    safety_table = dict(cfg.get("safety", {}))
+    safety_table = typed_values(SafetyLimits, cfg.get("safety", {}), "config [safety]")
     if args.i_max_a is not None:
         safety_table["i_max_a"] = args.i_max_a
     if args.theta_limit_deg is not None:
         safety_table["theta_limit_rad"] = math.radians(args.theta_limit_deg)
-    limits = options_from_mapping(SafetyLimits, safety_table, "safety limits")
+    limits = options_from_mapping(SafetyLimits, safety_table, "safety limits (--i-max-a, --theta-limit-deg, "
+                                                              "config [safety])")
+    view = None
+    if args.view is not None:
+        from rig.viewing.viewer import check_view, parse_view
+
+        target = parse_view(args.view)
+        check_view(target, force=args.force)  # before the run: a view that cannot work is an error now
+        view = target.mode
+    elif args.force:
+        raise ConfigError("--force replaces an existing --view save=FILE.rrd; there is none (a log is never "
+                          "replaced)")
+    if backend_name == "sim" or args.emulate:
+        sim.rig_config(1.0 / settings.rate)  # the plant file and the torque profile, checked before the run
     rt = {"auto": clock_name == "wall", "on": True, "off": False}[args.realtime]
-    ident = settings["schedule"] == "ident"  # the standard experiment: each test brings its own schedule
+    ident = settings.schedule == "ident"  # the standard experiment: each test brings its own schedule
     controller, controller_spec = build_controller(
-        args.controller, schedule="const:0" if ident else settings["schedule"], compensator=args.compensator,
+        args.controller, schedule="const:0" if ident else settings.schedule, compensator=args.compensator,
         compensator_plant=args.compensator_plant or sim.plant, i_max_a=limits.i_max_a)
     req = RunRequest(
         backend=backend_name, options=options, sim_options=sim, controller=controller,
-        controller_spec=controller_spec, limits=limits, duration_s=settings["duration"],
-        rate_hz=settings["rate"], clock=clock_name, realtime=rt, name=args.name, log_dir=args.log_dir,
-        emulate=args.emulate, faults=args.faults, view=args.view)
+        controller_spec=controller_spec, limits=limits, duration_s=settings.duration,
+        rate_hz=settings.rate, clock=clock_name, realtime=rt, name=args.name, log_dir=args.log_dir,
+        emulate=args.emulate, faults=emu.faults, view=view, watchdog_s=emu.watchdog_ms * 1e-3)
+    from rig.log_naming import _check_name
+
+    _check_name(args.name)
+    return req, ident
+
+
+def run(args: argparse.Namespace) -> int:
+    from rig.session import run_session
+
+    req, ident = resolve(args)
     if ident:
         return _run_ident(req, args)
     outcome = run_session(req)
+    backend_name, clock_name, controller_spec = req.backend, req.clock, req.controller_spec
     result = outcome.result
     summary = {
         "backend": backend_name + (" (emulated)" if args.emulate else ""),
         "clock": clock_name,
-        "rate_hz": settings["rate"],
+        "rate_hz": req.rate_hz,
         "controller": controller_spec,
         "stop_reason": result.reason.name.lower(),
         "detail": result.detail,
-        "exit_code": result.exit_code,
+        "exit_code": outcome.exit_code,
         "ticks": result.ticks,
         "duration_s": round(result.duration_s, 6),
         "clamped_ticks": result.clamped,
         "timing": result.timing.to_dict(),
         "realtime": outcome.realtime.to_dict(),
+        "link": outcome.link,
         "log": str(outcome.log),
+        "log_problem": outcome.log_problem,
         "view": args.view,
+        "view_problem": outcome.view_problem,
         "rows_not_viewed": outcome.rows_not_viewed,
     }
     if args.json:
         print(json.dumps(summary))
     else:
         _print_summary(summary)
-    if result.exit_code:
-        print(f"rig run: stopped at 0 A: {result.detail}", file=sys.stderr)
-    return result.exit_code
+    _print_ending(result, outcome.log_problem)
+    return outcome.exit_code
+
+
+def _print_ending(result, log_problem: str | None) -> None:
+    """One line on stderr for a run that did not simply complete."""
+    from control.supervisor import StopReason
+
+    if result.reason is StopReason.LOG_FAILED and log_problem:
+        print(f"rig run: stopped at 0 A: the run log failed: {log_problem}", file=sys.stderr)
+    elif result.exit_code:
+        more = f"; the run log failed: {log_problem}" if log_problem else ""
+        print(f"rig run: stopped at 0 A: {result.detail}{more}", file=sys.stderr)
+    elif log_problem:
+        print(f"rig run: the run log failed: {log_problem}", file=sys.stderr)
 
 
 class _SpecSchedule:
@@ -193,8 +291,9 @@ def _run_ident(req, args) -> int:
                                 name=f"{args.name}-{spec.name}")
         out = run_session(r)
         results.append({"test": spec.name, "held_out": spec.held_out, "log": str(out.log),
-                        "stop_reason": out.result.reason.name.lower(), "ticks": out.result.ticks})
-        if out.result.exit_code:
+                        "stop_reason": out.result.reason.name.lower(), "ticks": out.result.ticks,
+                        "exit_code": out.exit_code, "detail": out.result.detail, "log_problem": out.log_problem})
+        if out.exit_code:
             break
     if args.json:
         print(json.dumps({"experiment": "ident", "runs": results}))
@@ -203,7 +302,12 @@ def _run_ident(req, args) -> int:
         for x in results:
             print(f"  {x['test']:28s} {'held out' if x['held_out'] else 'training':9s} {x['stop_reason']:10s} {x['log']}")
         print(f"  next: rig diagnose {Path(results[0]['log']).parent}/*{args.name}-*.mcap")
-    return max((0,) + tuple(20 if x["stop_reason"] != "completed" else 0 for x in results))
+    last = results[-1]
+    if last["exit_code"]:
+        more = f"; the run log failed: {last['log_problem']}" if last["log_problem"] else ""
+        print(f"rig run: test {last['test']} stopped at 0 A: {last['detail']}{more}; the experiment stopped there",
+              file=sys.stderr)
+    return last["exit_code"]
 
 
 def _print_summary(s: dict) -> None:
@@ -220,4 +324,19 @@ def _print_summary(s: dict) -> None:
         print(f"  real time: {', '.join(got) or 'nothing applied'}" + "".join(f"; {n}" for n in rt["notes"]))
     else:
         print("  real time: off (virtual clock)" if s["clock"] == "virtual" else "  real time: off")
-    print(f"  log: {s['log']}")
+    link = s["link"]
+    if link:
+        faults = ", ".join(f"{name} x{n}" for name, n in link.get("faults", {}).items()) or "none"
+        print(f"  link: {link['frames_rejected']} frames rejected, {link['sequence_gaps']} sequence gaps "
+              f"({link['samples_lost']} samples lost), {link['samples_skipped']} samples skipped, "
+              f"{link['samples_repeated']} repeated, {link['watchdog_trips']} watchdog trips; faults: {faults}")
+        emu = link.get("emulator")
+        if emu:
+            print(f"  emulated bridge: {emu.get('host_messages')} host messages, {emu.get('watchdog_trips')} "
+                  f"watchdog trips, last command {emu.get('last_command_a')} A")
+    if s["view"]:
+        if s["view_problem"]:
+            print(f"  view: WARNING: {s['view_problem']}")
+        elif s["rows_not_viewed"]:
+            print(f"  view: {s['rows_not_viewed']} rows not shown (the viewer was too slow)")
+    print(f"  log: {s['log']}" + (f" (FAILED: {s['log_problem']})" if s["log_problem"] else ""))

@@ -37,7 +37,12 @@ class FaultInjection:
     disconnect_after_s : float
         The link goes away at this rig time (inf: never).
     stuck_after_s : float
-        The arm encoder value freezes from this rig time on (inf: never); the bridge flags SENSOR_FAULT.
+        The arm encoder value freezes from this rig time on (inf: never); the bridge flags SENSOR_FAULT and
+        reports the fault SENSOR_STUCK.
+    repeat_after_s : float
+        From this rig time on the bridge's acquisition hangs while its link goes on: it keeps sending its
+        last sample, with the same sequence number and device time (inf: never). Only the device's own
+        counter and clock show it: the host must find the samples stale.
     seed : int
         Seed of the random choices.
     """
@@ -48,15 +53,28 @@ class FaultInjection:
     stall_for_s: float = 0.0
     disconnect_after_s: float = math.inf
     stuck_after_s: float = math.inf
+    repeat_after_s: float = math.inf
     seed: int = 0
 
     def __post_init__(self):
         require_range("FaultInjection", "drop_fraction", self.drop_fraction, 0.0, 1.0)
         require_range("FaultInjection", "corrupt_fraction", self.corrupt_fraction, 0.0, 1.0)
+        for name in ("stall_after_s", "disconnect_after_s", "stuck_after_s", "repeat_after_s"):
+            value = getattr(self, name)
+            if not (value == math.inf or 0.0 <= value <= 1e6):  # NaN fails both
+                from models.errors import ParameterError
+
+                raise ParameterError(f"FaultInjection.{name} = {value!r}: expected a time of 0 to 1e6 s")
+        require_range("FaultInjection", "stall_for_s", self.stall_for_s, 0.0, 1e6)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 1 << 32:
+            from models.errors import ParameterError
+
+            raise ParameterError(f"FaultInjection.seed = {self.seed!r}: expected 0 to 4294967295")
 
     @classmethod
     def parse(cls, spec: str) -> FaultInjection:
-        """From ``"drop=0.01,corrupt=0.01,stall=2:0.5,disconnect=3,stuck=1,seed=4"`` (times in seconds)."""
+        """From ``"drop=0.01,corrupt=0.01,stall=2:0.5,disconnect=3,stuck=1,repeat=2,seed=4"`` (times in
+        seconds)."""
         values: dict = {}
         for item in filter(None, (s.strip() for s in spec.split(","))):
             key, _, val = item.partition("=")
@@ -72,6 +90,8 @@ class FaultInjection:
                     values["disconnect_after_s"] = float(val)
                 elif key == "stuck":
                     values["stuck_after_s"] = float(val)
+                elif key == "repeat":
+                    values["repeat_after_s"] = float(val)
                 elif key == "seed":
                     values["seed"] = int(val)
                 else:
@@ -80,8 +100,28 @@ class FaultInjection:
                 from control.errors import ConfigError
 
                 raise ConfigError(f"fault spec item {item!r}: expected drop=F, corrupt=F, stall=T:D, "
-                                  f"disconnect=T, stuck=T or seed=N") from None
+                                  f"disconnect=T, stuck=T, repeat=T or seed=N") from None
         return cls(**values)
+
+
+@dataclass(frozen=True)
+class EmulatorOptions:
+    """Settings of an emulated bridge: the ``[emulator]`` table of a config file, ``--faults`` and
+    ``--watchdog-ms``."""
+
+    faults: str = ""
+    watchdog_ms: float = 50.0
+
+    def __post_init__(self):
+        from control.errors import ConfigError
+
+        if not isinstance(self.faults, str):
+            raise ConfigError(f"faults = {self.faults!r}: expected a fault spec such as drop=0.01,stuck=1")
+        FaultInjection.parse(self.faults)
+        ok = isinstance(self.watchdog_ms, (int, float)) and not isinstance(self.watchdog_ms, bool) and \
+            math.isfinite(self.watchdog_ms) and 1.0 <= self.watchdog_ms <= 10_000.0
+        if not ok:
+            raise ConfigError(f"watchdog_ms = {self.watchdog_ms!r}: expected 1 to 10000 ms")
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,9 +152,9 @@ class BridgeDevice:
         self.current_cmd_a = 0.0
         self.last_valid_s = 0.0
         self.watchdog_tripped = False
-        self.fault = FAULT_NONE
         self.seq = 0
         self._stuck_count: int | None = None
+        self._repeated: DeviceSample | None = None
         self.trips = 0
 
     # ------------------------------------------------------------------ host -> device
@@ -124,7 +164,6 @@ class BridgeDevice:
         self.last_valid_s = now_s
         if self.watchdog_tripped:
             self.watchdog_tripped = False
-            self.fault = FAULT_NONE
 
     def on_heartbeat(self, now_s: float) -> None:
         """Keeps the watchdog alive without changing the current."""
@@ -147,7 +186,6 @@ class BridgeDevice:
         """Trip the watchdog when the last valid command is too old; returns True on a new trip."""
         if not self.watchdog_tripped and now_s - self.last_valid_s > self.watchdog_timeout_s:
             self.watchdog_tripped = True
-            self.fault = FAULT_WATCHDOG
             self.trips += 1
             return True
         return False
@@ -156,8 +194,11 @@ class BridgeDevice:
         """Advance the rig one period with the applied current."""
         self.rig.step(self.applied_current_a)
 
-    def sample(self) -> DeviceSample:
-        """The current sensor values as the bridge reports them."""
+    def sample(self, device_time_s: float | None = None) -> DeviceSample:
+        """The current sensor values as the bridge reports them, stamped with ``device_time_s`` (the
+        bridge's own clock; the rig's time by default, as in lockstep)."""
+        if self._repeated is not None:
+            return self._repeated
         r = self.rig.read()
         status = 0
         arm = r.arm_count
@@ -174,8 +215,28 @@ class BridgeDevice:
             status |= SampleFlag.OUTPUT_ENABLED
         self.seq = (self.seq + 1) & 0xFFFF
         meas_ma = int(round(r.current_meas_a * 1000)) if math.isfinite(r.current_meas_a) else 0
-        return DeviceSample(self.seq, int(round(r.t_s * 1e6)) & 0xFFFFFFFF, arm, r.drum_count, meas_ma,
-                            int(status))
+        t = r.t_s if device_time_s is None else device_time_s
+        out = DeviceSample(self.seq, int(round(t * 1e6)) & 0xFFFFFFFF, arm, r.drum_count, meas_ma, int(status))
+        if self.now_s >= self.faults.repeat_after_s:
+            self._repeated = out  # the acquisition hangs here: this sample is sent from now on
+        return out
+
+    @property
+    def fault(self) -> int:
+        """The fault the bridge reports now: a stuck sensor before a tripped watchdog (which a command
+        re-arms), 0 when none."""
+        if self._stuck_count is not None:
+            return FAULT_SENSOR_STUCK
+        if self.watchdog_tripped:
+            return FAULT_WATCHDOG
+        return FAULT_NONE
+
+    def fault_starts(self) -> int | None:
+        """A fault code that becomes active at the current rig time (sent before the sample that shows
+        it), else None."""
+        if self.now_s >= self.faults.stuck_after_s and self._stuck_count is None:
+            return FAULT_SENSOR_STUCK
+        return None
 
     # ------------------------------------------------------------------ injected faults
     def stalled(self) -> bool:

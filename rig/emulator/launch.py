@@ -32,7 +32,13 @@ def start_can_emulator(sim: SimOptions, period_s: float, *, interface: str, chan
 
 
 class EmulatorProcess:
-    """``rig emulate --serial`` in a child process: a real-time bridge that does not share the loop's GIL."""
+    """``rig emulate --serial`` in a child process: a real-time bridge that does not share the loop's GIL.
+
+    It runs in its own session, so a Ctrl-C at the terminal (SIGINT to the whole foreground process group)
+    never reaches it: like a real bridge it obeys only the host (whose 0 A must get through) and its own
+    watchdog. It stops when the host tells it to (:meth:`stop`) or when the host's end of its stdin closes
+    (the host died: the watchdog has already dropped the output to 0 A by then).
+    """
 
     def __init__(self, sim: SimOptions, period_s: float, *, faults: str, watchdog_s: float = 0.05):
         import dataclasses
@@ -40,12 +46,14 @@ class EmulatorProcess:
         import sys
 
         cmd = [sys.executable, "-m", "rig.cli", "emulate", "--serial", "--rate", repr(1.0 / period_s),
-               "--watchdog-ms", repr(watchdog_s * 1e3)]
+               "--watchdog-ms", repr(watchdog_s * 1e3), "--stop-with-stdin", "--stats-json"]
         if faults:
             cmd += ["--faults", faults]
         for f in dataclasses.fields(sim):
             cmd += ["--" + f.name.replace("_", "-"), str(getattr(sim, f.name))]
-        self._proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.stats: dict = {}
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                      text=True, start_new_session=True)
         line = self._proc.stdout.readline()
         if "serial rig bridge on" not in line:
             err = self._proc.stderr.read() if self._proc.poll() is not None else ""
@@ -53,14 +61,31 @@ class EmulatorProcess:
             raise PortError(f"the serial emulator did not start: {(line + err).strip() or 'no output'}")
         self.path = line.rsplit(" ", 1)[-1].strip()
 
+    @property
+    def pid(self) -> int:
+        return self._proc.pid
+
     def stop(self, timeout_s: float = 5.0) -> None:
+        """Stop the emulator (idempotent) and keep what it reported in ``stats``."""
+        import json
         import signal
         import subprocess
 
+        if self._proc.returncode is not None:
+            return
         if self._proc.poll() is None:
-            self._proc.send_signal(signal.SIGINT)
-            try:
-                self._proc.wait(timeout_s)
-            except subprocess.TimeoutExpired:
-                self._proc.kill()
-                self._proc.wait()
+            self._proc.send_signal(signal.SIGINT)  # to this process alone: it is in its own session
+        try:
+            out, err = self._proc.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            out, err = self._proc.communicate()
+        for text in reversed(out.splitlines()):
+            if text.startswith("{"):
+                try:
+                    self.stats = json.loads(text)
+                except ValueError:
+                    pass
+                break
+        if self._proc.returncode not in (0, -signal.SIGINT) and not self.stats:
+            self.stats = {"error": (err.strip().splitlines() or [f"exit code {self._proc.returncode}"])[-1]}

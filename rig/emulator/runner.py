@@ -72,6 +72,13 @@ class EmulatorRunner:
             self._thread.join(timeout_s)
         self.transport.close()
 
+    @property
+    def stats(self) -> dict:
+        """What the bridge saw: host messages, watchdog trips, the last commanded current."""
+        dev = self.device
+        return {"host_messages": self.received, "watchdog_trips": dev.trips,
+                "last_command_a": round(dev.current_cmd_a, 6), "output_a": round(dev.applied_current_a, 6)}
+
     def run_forever(self) -> None:
         """Run in the calling thread until :meth:`stop` (or Ctrl-C in the caller)."""
         self._run_safely()
@@ -121,13 +128,13 @@ class EmulatorRunner:
                     if dev.disconnected():
                         return
                     if not dev.stalled():
-                        self.transport.send_sample(dev, dev.sample())
+                        self._send_sample()
 
     def _run_realtime(self) -> None:
         dev = self.device
         period = self.period_s
         status_every = max(1, int(round(STATUS_EVERY_S / period)))
-        deadline = time.perf_counter()
+        deadline = self._t0 = time.perf_counter()
         while not self._stop.is_set():
             for msg in self.transport.receive(max(0.0, deadline - time.perf_counter())):
                 self._handle(msg)
@@ -144,6 +151,17 @@ class EmulatorRunner:
             if dev.disconnected():
                 return
             if not dev.stalled():
-                self.transport.send_sample(dev, dev.sample())
+                # stamped on the bridge's own clock (the wall clock since it started), as a real bridge's:
+                # rig time falls behind it when this process is held up, the bridge's clock does not
+                self._send_sample(time.perf_counter() - self._t0)
                 if dev.rig.k % status_every == 0:
                     self.transport.send_status(dev)
+
+    def _send_sample(self, device_time_s: float | None = None) -> None:
+        dev = self.device
+        code = dev.fault_starts()
+        sample = dev.sample(device_time_s)
+        if code is not None:  # the fault's name goes out before the first sample that shows it
+            self.transport.send_fault(dev, code)
+            self.transport.send_status(dev)
+        self.transport.send_sample(dev, sample)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from emulators import PERIOD, can_emulator, serial_emulator, wait_for_zero_current
 
+from control.backend import SampleFlag
 from control.clock import VirtualClock
 from control.loop import run_loop
 from control.pacing import Pacer
@@ -21,10 +22,13 @@ SCHEDULE = "prbs:0,1,0.04,3"
 
 
 def run(backend, clock, duration=1.5):
+    """The result and the tick rows (the closing 0 A row after the stop is checked and left out)."""
     rows = []
     with backend:
         result = run_loop(backend, ScheduleController(parse_schedule(SCHEDULE)), Supervisor(SafetyLimits(), PERIOD),
                           Pacer(PERIOD, clock), duration, rows.append)
+    final = rows.pop()
+    assert final.flags & SampleFlag.FINAL and final.current_cmd_a == 0.0 and math.isnan(final.theta_rad)
     return result, rows
 
 
@@ -73,6 +77,6 @@ def test_stuck_sensor_puts_the_loop_in_the_safe_state(emulator, make):
     with emulator(faults=FaultInjection(stuck_after_s=0.3)) as (where, runner):
         clock = VirtualClock()
         result, rows = run(make(where, clock), clock)
-        assert result.reason is StopReason.SENSOR_FAULT
+        assert result.reason is StopReason.SENSOR_FAULT and "SENSOR_STUCK" in result.detail
         assert len(rows) == pytest.approx(300, abs=2)
         assert wait_for_zero_current(runner) == 0.0

@@ -9,7 +9,7 @@ from emulators import PERIOD, can_emulator, serial_emulator
 
 from control.backend import SampleFlag
 from control.clock import WallClock
-from control.errors import PortError
+from control.errors import ConfigError, PortError
 from control.loop import run_loop
 from control.pacing import Pacer
 from control.schedules import ScheduleController, parse_schedule
@@ -59,6 +59,9 @@ def test_corrupt_frames_are_counted_and_skipped(emulator, make):
         rejected = sum(backend.decoder.errors.values()) if hasattr(backend, "decoder") else backend.rejected
         assert 5 < rejected < 120  # about 5 % of 600 samples
         assert backend.missed > 0
+        link = backend.link_stats()  # what the run summary and the log's result record report
+        assert 0 < link["frames_rejected"] <= rejected and link["sequence_gaps"] > 0
+        assert link["samples_lost"] >= link["sequence_gaps"]
 
 
 @pytest.mark.parametrize("emulator, make", BACKENDS, ids=["serial", "can"])
@@ -69,7 +72,8 @@ def test_disconnect_ends_the_run_with_a_reason(emulator, make):
             result = run_loop(backend, ScheduleController(parse_schedule("const:0.5")),
                               Supervisor(SafetyLimits(), PERIOD), Pacer(PERIOD, WallClock()), 2.0)
         assert result.reason in (StopReason.SENSOR_TIMEOUT, StopReason.BACKEND_ERROR)
-        assert 0.15 < result.duration_s < 0.4
+        elapsed = result.duration_s + result.timing.missed * PERIOD  # a loaded machine skips deadlines
+        assert 0.15 < elapsed < 0.4
 
 
 def test_missing_and_busy_ports_name_the_port():
@@ -81,6 +85,6 @@ def test_missing_and_busy_ports_name_the_port():
                 SerialBackend(SerialOptions(port=path), PERIOD).open()
 
 
-def test_unknown_can_interface_is_a_port_error():
-    with pytest.raises(PortError, match="CAN nosuchbus:x"):
-        CanBackend(CanOptions(interface="nosuchbus", channel="x"), PERIOD).open()
+def test_unknown_can_interface_is_an_option_error_naming_the_known_ones():
+    with pytest.raises(ConfigError, match="interface = 'nosuchbus': expected a python-can interface .*socketcan"):
+        CanOptions(interface="nosuchbus", channel="x")
