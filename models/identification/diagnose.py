@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.elements import BoucWenDamper
-from models.identification.acceptance import paired_gain, segment_errors
+from models.identification.acceptance import judge
 from models.identification.data import SystemTest
 from models.identification.fit import DEFAULT_FREE, SystemFit
 from models.identification.model import SystemModel
@@ -31,11 +31,10 @@ from models.identification.rig_mechanism import RigMechanism
 from models.identification.rig_mechanisms import MECHANISMS
 from models.identification.residual_leads import describe_lead, residual_leads
 
-#: Acceptance rule: a candidate must lower held-out RMSE by this fraction ...
+#: Acceptance (the rule both levels use, :func:`models.identification.acceptance.judge`): a candidate must
+#: lower held-out RMSE by this fraction, significantly, in a paired test over held-out blocks this long [s].
 MIN_RELATIVE_GAIN = 0.10
-#: ... significantly, in a one-sided paired test over held-out blocks of this length [s] at this level.
 BLOCK_S = 0.5
-ALPHA = 0.01
 #: Warn when the final held-out RMSE exceeds this multiple of the floor.
 FLOOR_WARNING = 1.5
 
@@ -170,10 +169,15 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
     skipped = [why for e in library if (why := e.testable(all_tests))]
     testable = [e for e in library if e.testable(all_tests) is None]
 
-    dts = [float(np.median(np.diff(t.t_s))) for t in held_out]
+    dts = {t.name: float(np.median(np.diff(t.t_s))) for t in held_out}
+    blocks = {t.name: BLOCK_S for t in held_out}
+
+    def by_name(residuals):
+        return {t.name: r for t, r in zip(held_out, residuals)}
+
     current = base
     current_held = _rms(base_held)
-    current_blocks = segment_errors(base.held_out_residuals(held_out), dts, BLOCK_S)
+    current_res = by_name(base.held_out_residuals(held_out))
     findings: list[Finding] = []
     candidates = []
     chosen_params: tuple[str, ...] = ()
@@ -196,22 +200,22 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
                 f = _fit_nested(s, e, train, free + chosen_params, progress)
                 res = f.held_out_residuals(held_out)
                 held = _rms({t.name: float(np.sqrt(np.mean(r**2))) for t, r in zip(held_out, res)})
-                pg = paired_gain(current_blocks, segment_errors(res, dts, BLOCK_S), alpha=ALPHA,
-                                 min_relative_gain=1 - (1 - MIN_RELATIVE_GAIN) ** 2)
-                results.append((held, e, f, pg, res))
+                verdict = judge(current_res, by_name(res), dts, blocks, min_gain=MIN_RELATIVE_GAIN)
+                results.append((held, e, f, verdict, res))
                 entry.update({"rmse_train": f.rmse_train_, "rmse_held_out": held,
-                              "params": {p: f.model_.get(p) for p in e.param_names}, "paired_test": pg.to_dict()})
+                              "params": {p: f.model_.get(p) for p in e.param_names},
+                              "paired_test": verdict.to_dict()})
             candidates.append(entry)
         if not results:
             break
         results.sort(key=lambda x: x[0])
-        held, e, f, pg, res = results[0]
-        if not pg.significant:
+        held, e, f, verdict, res = results[0]
+        if not verdict.accepted:
             break
         findings.append(Finding(e.name, {p: f.model_.get(p) for p in e.param_names}, current_held, held,
-                                _evidence_text(e, evidence), pg.to_dict()))
+                                _evidence_text(e, evidence), verdict.to_dict()))
         current, current_held = f, held
-        current_blocks = segment_errors(res, dts, BLOCK_S)
+        current_res = by_name(res)
         chosen_params += e.param_names
     warnings = []
     leads = _leads(current, held_out)

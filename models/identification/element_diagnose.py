@@ -13,7 +13,7 @@
    that needs the baseline to move with it is not ranked too low.
 5. Fit the most promising ``shortlist``: their own parameters first (the current model frozen), then
    nested on the current model (every parameter free), and score them on the held-out tests; accept the
-   best if :func:`~models.identification.element_accept.judge` says it is clearly better. Repeat, so that
+   best if :func:`~models.identification.acceptance.judge` says it is clearly better. Repeat, so that
    two or three mechanisms can be found together.
 6. Report what the final residual still correlates with: the leads when the library is not enough.
 """
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.errors import InputDataError
-from models.identification.element_accept import MIN_GAIN, block_length, judge
+from models.identification.acceptance import MIN_GAIN, block_length, judge
 from models.identification.element_evidence import residual_correlations
 from models.identification.element_fit import BURN_IN, ElementFit, simulate_on_test, kept, rms
 from models.identification.element_library import CANDIDATES, MECHANISMS, Candidate, structure
@@ -249,7 +249,7 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
         Candidates refitted nested per round.
     min_gain : float
         Relative held-out NRMSE gain a candidate needs (see
-        :func:`~models.identification.element_accept.judge`).
+        :func:`~models.identification.acceptance.judge`).
     progress : callable, optional
         Called with a short text at each step.
 

@@ -116,7 +116,7 @@ def test_a_sensor_finer_than_the_one_told_does_not_hide_the_answer(name, ext, pa
     d = _run(("fine", name), _truth(seed, extensions=ext), seed, **FINE)
     assert [f.effect for f in d.findings] == [name], d.candidates
     assert d.findings[0].params[param] == pytest.approx(value, rel=tol)
-    assert d.findings[0].paired["significant"]
+    assert d.findings[0].paired["accepted"] and d.findings[0].paired["p_value"] < 0.01
     assert d.extended["rmse_held_out"] < 1.3 * FINE_FLOOR
 
 
