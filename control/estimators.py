@@ -147,3 +147,92 @@ class DifferenceLowPass:
 
 #: The loop's estimator: ``VelocityEstimator(period_s)`` is what ``control.loop.run_loop`` builds.
 VelocityEstimator = KalmanVelocityEstimator
+
+
+class SwingTracker:
+    """The arm's swing: a decaying peak of |theta| (its envelope) and the period of its oscillation.
+
+    Periods are timed between upward crossings of the swing's centre (a slow average of the angle): a
+    crossing counts once the angle has been below the centre by ``rel_hysteresis`` of the envelope (at least
+    ``min_step_rad``) and then above it by as much, so stick-slip pauses, pre-sliding spring-back and
+    encoder steps do not count as swings; its time is where the angle passed the centre itself
+    (interpolated between ticks), which does not move with the swing's amplitude. ``frequency_hz`` is one over
+    the median of the last ``periods`` periods; ``steady`` says whether those agree within ``spread`` (a
+    sine's do, a road's do not); both lapse when no crossing comes for twice the median period.
+    ``new_period`` is True on the update that completed a period.
+
+    Examples
+    --------
+    >>> tr = SwingTracker(1e-3)
+    >>> for k in range(5000):
+    ...     t = k * 1e-3
+    ...     tr.update(0.01 * math.sin(2 * math.pi * 2.5 * t), t)
+    >>> round(tr.frequency_hz(5.0), 2), tr.steady(5.0), 0.009 < tr.envelope_rad <= 0.01
+    (2.5, True, True)
+    """
+
+    def __init__(self, period_s: float, *, envelope_s: float = 1.0, centre_s: float = 2.0, periods: int = 4,
+                 rel_hysteresis: float = 0.25, spread: float = 1.25, min_step_rad: float = math.pi / 4096):
+        if periods < 1:
+            raise ConfigError(f"swing tracker: periods = {periods}: expected at least 1")
+        self._decay = math.exp(-period_s / envelope_s)
+        self._centre_a = 1.0 - math.exp(-period_s / centre_s)
+        self.periods = periods
+        self.rel = rel_hysteresis
+        self.spread = spread
+        self.min_step = min_step_rad
+        self.reset()
+
+    def reset(self) -> None:
+        self.envelope_rad = 0.0
+        self.centre_rad = math.nan
+        self.new_period = False
+        self._above = None
+        self._t_up = math.nan
+        self._t_cross = math.nan
+        self._last = (math.nan, math.nan)
+        self._periods: list[float] = []
+
+    def update(self, theta_rad: float, t_s: float) -> None:
+        self.new_period = False
+        if not math.isfinite(theta_rad):
+            return
+        self.envelope_rad = max(abs(theta_rad), self.envelope_rad * self._decay)
+        if not math.isfinite(self.centre_rad):
+            self.centre_rad = theta_rad
+        self.centre_rad += self._centre_a * (theta_rad - self.centre_rad)
+        step = max(self.min_step, self.rel * self.envelope_rad)
+        x = theta_rad - self.centre_rad
+        x_prev, t_prev = self._last
+        self._last = (x, t_s)
+        if x > 0.0 >= x_prev:  # passed the centre upwards: remember where, in case the trigger confirms it
+            self._t_cross = t_prev + (t_s - t_prev) * (-x_prev) / (x - x_prev)
+        if x > step and self._above is not True:
+            if self._above is False and math.isfinite(self._t_cross):  # one period since the last
+                if math.isfinite(self._t_up):
+                    self._periods.append(self._t_cross - self._t_up)
+                    if len(self._periods) > self.periods:
+                        del self._periods[0]
+                    self.new_period = True
+                self._t_up = self._t_cross
+            self._above = True
+        elif x < -step:
+            self._above = False
+
+    def _median(self, t_s: float) -> float:
+        if len(self._periods) < self.periods:
+            return math.nan
+        p = sorted(self._periods)[len(self._periods) // 2]
+        return p if t_s - self._t_up <= 2.0 * p else math.nan
+
+    def frequency_hz(self, t_s: float) -> float:
+        """The swing's frequency at time ``t_s`` [Hz] (NaN while unknown)."""
+        p = self._median(t_s)
+        return 1.0 / p if p > 0 else math.nan
+
+    def steady(self, t_s: float, spread: float | None = None) -> bool:
+        """True while the last periods agree (the longest within ``spread`` of the shortest) and are
+        current."""
+        p = self._median(t_s)
+        spread = self.spread if spread is None else spread
+        return bool(p > 0 and max(self._periods) <= spread * min(self._periods))

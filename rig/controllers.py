@@ -1,19 +1,172 @@
-"""Controllers by name for ``rig run --controller``: open-loop schedules and the closed-loop laws."""
+"""Controllers by name for ``rig run --controller``: open-loop schedules and the closed-loop laws.
+
+The laws that need a model of the damper (``damping``, ``restoring``, ``scheduled``) take it from
+``--compensator-plant``: a plant preset, a system-level parameter file of ``rig fit`` (the plant), or an
+element-level one (a damper fitted on a bench; the arm's inertia and spring are then the paper's).
+"""
 
 from __future__ import annotations
 
-from control.compensation import make_compensator
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from control.compensation import loop_travel_rad, make_compensator
 from control.controller import Controller
 from control.errors import ConfigError
-from control.laws import ContinuousDamping, OnOffSkyhook
+from control.laws import ContinuousDamping, FrequencyScheduled, OnOffSkyhook, Restoring
 from control.schedules import ScheduleController, parse_schedule
-from rig.plants import load_plant
+from models.elements import BoucWenDamper, DahlDamper, LuGreDamper
+from models.plant import PlantExtensions, SASPlant
+from rig.plants import load_plant, plant_from_dict
 
-FORMS = "schedule, skyhook[:I_HIGH[,I_LOW]] or damping:C (C in N m s/rad, with --compensator)"
+FORMS = ("schedule, skyhook[:I_HIGH[,I_LOW]], damping:C (C in N m s/rad, with --compensator), "
+         "restoring[:I_HIGH[,I_LOW]] or scheduled[:I_HIGH[,I_LOW]] (model-based, with --compensator-plant)")
+
+#: Law names and what they are, for help texts and reports.
+LAWS = {
+    "schedule": "open-loop current schedule (--schedule)",
+    "skyhook": "on-off: full current while the arm moves away from rest",
+    "damping": "continuous damping c omega through the inverse-hysteresis compensator",
+    "restoring": "full current while the damper's controllable torque pushes the arm towards rest (model-based)",
+    "scheduled": "restoring below the model's crossover frequency ratio, least current above it",
+}
+
+
+@dataclass(frozen=True)
+class CompensatorModel:
+    """What a compensator knows: the plant (the damper and, for the model-based laws, the arm), and the
+    parameters of the source file it could not use."""
+
+    plant: SASPlant
+    source: str
+    level: str = "system"
+    unused: tuple[str, ...] = ()
+
+    def compensator(self, kind: str):
+        ext = self.plant.extensions
+        return make_compensator(kind, self.plant.damper, c_quadratic=ext.c_quadratic,
+                                alpha_quadratic=ext.alpha_quadratic)
+
+    def describe(self) -> str:
+        text = f"{self.source} parameters"
+        if self.level == "element":
+            text += " (element level; the arm's inertia and spring are the paper's)"
+        if self.unused:
+            text += f"; not used by the compensator: {', '.join(self.unused)}"
+        return text
+
+
+#: Damper types, told apart by a field only they have (Bouc-Wen last: it has none of the others').
+_DAMPERS = ((LuGreDamper, "sigma0"), (DahlDamper, "rho"), (BoucWenDamper, None))
+
+
+def load_compensator_model(spec: str) -> CompensatorModel:
+    """The compensator's model from a plant preset or a ``rig fit`` parameter file (either level)."""
+    data = _element_file(spec)
+    if data is None:
+        return CompensatorModel(load_plant(spec), spec)
+    return _from_element_file(data, spec)
+
+
+def _element_file(spec: str):
+    """The JSON object of an element-level parameter file, or None for anything else (a preset, a plant
+    file, or a file that ``load_plant`` will reject with its own message)."""
+    path = Path(spec)
+    if path.suffix != ".json" or not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError):
+        return None
+    if isinstance(data, dict) and data.get("level") == "element":
+        return data
+    return None
+
+
+def _from_element_file(data: dict, spec: str) -> CompensatorModel:
+    from models.identification.element_inputs import bent_quadratic
+
+    where = f"compensator plant {spec!r} (element level)"
+    params = data.get("damper")
+    if not isinstance(params, dict) or not params:
+        raise ConfigError(f"{where}: no 'damper' table")
+    cls = next(c for c, marker in _DAMPERS if marker is None or marker in params)
+    names = [f.name for f in dataclasses.fields(cls)]
+    own = {k: v for k, v in params.items() if k in names}
+    extra = {k: v for k, v in params.items() if k not in names}
+    for k, v in extra.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError(f"{where}: damper.{k} = {str(v)[:40]}: expected a finite number")
+    damper = plant_from_dict({"J_kgm2": 1.0, "k1_nm_per_rad": 1.0, "damper": own}, where).damper
+    # A bent current dependence (``rig fit``'s current_nonlinearity) is a quadratic one.
+    cq = float(extra.pop("c_quadratic", 0.0))
+    aq = float(extra.pop("alpha_quadratic", 0.0))
+    a_bend, c_bend = float(extra.pop("alpha_bend", 0.0)), float(extra.pop("c_bend", 0.0))
+    if isinstance(damper, BoucWenDamper):
+        if a_bend:
+            _, damper_a2, q = bent_quadratic(damper.alpha1, damper.alpha2, a_bend)
+            damper, aq = dataclasses.replace(damper, alpha2=damper_a2), aq + q
+        if c_bend:
+            _, damper_c2, q = bent_quadratic(damper.c1, damper.c2, c_bend)
+            damper, cq = dataclasses.replace(damper, c2=damper_c2), cq + q
+    elif isinstance(damper, DahlDamper):
+        if a_bend:
+            _, kwb, q = bent_quadratic(damper.k_wa, damper.k_wb, a_bend)
+            damper, aq = dataclasses.replace(damper, k_wb=kwb), aq + q
+        if c_bend or cq:
+            raise ConfigError(f"{where}: a current-dependent viscous term (c_bend {c_bend:g}, c_quadratic {cq:g}) "
+                              f"is not in the Dahl compensator")
+    paper = SASPlant.paper_bouc_wen()
+    try:
+        plant = SASPlant(J_kgm2=paper.J_kgm2, k1_nm_per_rad=paper.k1_nm_per_rad, damper=damper,
+                         extensions=PlantExtensions(c_quadratic=cq, alpha_quadratic=aq))
+    except ValueError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    # Bench artefacts (load-cell offset, moving mass, filters, delays, a bench spring) are not the damper's.
+    return CompensatorModel(plant, spec, "element", tuple(sorted(extra)))
+
+
+def _currents(kind: str, args: list[str], i_max_a: float) -> tuple[float, float]:
+    hi = float(args[0]) if args else i_max_a
+    lo = float(args[1]) if len(args) > 1 else 0.0
+    for name, v in (("I_HIGH", hi), ("I_LOW", lo)):
+        if not (math.isfinite(v) and 0.0 <= v <= i_max_a):
+            raise ConfigError(f"--controller {kind}: {name} = {v:g} A: expected 0 to {i_max_a:g} A (--i-max-a)")
+    if lo > hi:
+        raise ConfigError(f"--controller {kind}: expected 0 <= I_LOW ({lo:g}) <= I_HIGH ({hi:g})")
+    return hi, lo
+
+
+def model_based_law(kind: str, model: CompensatorModel, compensator: str, i_high_a: float, i_low_a: float,
+                    period_s: float = 1e-3) -> tuple[Controller, str]:
+    """``restoring`` or ``scheduled`` on ``model``: the natural frequency and the damper's loop travel come
+    from the model, and for ``scheduled`` the crossover ratios from a passive sweep of it (about 3 s)."""
+    plant = model.plant
+    comp = model.compensator(compensator)
+    fn = plant.natural_frequency_hz
+    gate = 0.5 * loop_travel_rad(plant.damper)
+    common = dict(i_high_a=i_high_a, i_low_a=i_low_a, period_s=period_s)
+    what = (f"f_n {fn:.3f} Hz, gate {math.degrees(gate):.2f} deg, {compensator} observer, {model.describe()}")
+    if kind == "restoring":
+        return Restoring(comp, fn, gate, **common), f"restoring {i_high_a:g}/{i_low_a:g} A ({what})"
+    from models.experiments.crossover import passive_crossover
+
+    cross = passive_crossover(plant, currents_a=(i_low_a, i_high_a))
+    low, high = cross.ratio, cross.highest
+    if not math.isfinite(low):
+        raise ConfigError(f"--controller scheduled: the model's {i_low_a:g} A and {i_high_a:g} A responses never "
+                          f"cross between ratios "
+                          f"{cross.ratios[0]:g} and {cross.ratios[-1]:g}; use restoring")
+    law = FrequencyScheduled(comp, fn, gate, low, high, **common)
+    return law, (f"scheduled {i_high_a:g}/{i_low_a:g} A, crossover ratio {low:.2f} (sliding) / {high:.2f} "
+                 f"(stuck) ({what})")
 
 
 def build_controller(spec: str, *, schedule: str, compensator: str, compensator_plant: str,
-                     i_max_a: float) -> tuple[Controller, str]:
+                     i_max_a: float, period_s: float = 1e-3) -> tuple[Controller, str]:
     """The controller for ``spec`` and a one-line description of it for the log."""
     kind, _, rest = spec.partition(":")
     args = [a for a in rest.split(",") if a] if rest else []
@@ -21,14 +174,17 @@ def build_controller(spec: str, *, schedule: str, compensator: str, compensator_
         if kind == "schedule" and not args:
             return ScheduleController(parse_schedule(schedule)), f"schedule {schedule}"
         if kind == "skyhook" and len(args) <= 2:
-            hi = float(args[0]) if args else i_max_a
-            lo = float(args[1]) if len(args) > 1 else 0.0
+            hi, lo = _currents(kind, args, i_max_a)
             return OnOffSkyhook(hi, lo), f"skyhook on-off {hi:g}/{lo:g} A"
         if kind == "damping" and len(args) == 1:
             c = float(args[0])
-            comp = make_compensator(compensator, load_plant(compensator_plant).damper)
-            return ContinuousDamping(c, comp, i_max_a), f"damping {c:g} N m s/rad, {compensator} compensator " \
-                                                        f"({compensator_plant} parameters)"
+            model = load_compensator_model(compensator_plant)
+            comp = model.compensator(compensator)
+            return ContinuousDamping(c, comp, i_max_a), (f"damping {c:g} N m s/rad, {compensator} compensator "
+                                                        f"({model.describe()})")
+        if kind in ("restoring", "scheduled") and len(args) <= 2:
+            hi, lo = _currents(kind, args, i_max_a)
+            return model_based_law(kind, load_compensator_model(compensator_plant), compensator, hi, lo, period_s)
     except ValueError as exc:
         if isinstance(exc, ConfigError):
             raise

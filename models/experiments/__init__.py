@@ -4,8 +4,13 @@
 * :func:`resonance_sweep` - steady-state peak angle against frequency ratio per current (Fig. 3)
 * :func:`drop_test` - arm pressed to 5 deg and released, 0 A and 1 A, Bouc-Wen and Dahl (Fig. 22)
 * :func:`hysteresis_loops` - damper torque against angle and velocity, 0 A and 1 A (Figs. 23, 24)
+* :func:`controller_comparison` - steady RMS angle and mean current of semi-active laws across frequency
+  ratios, amplitudes and a random road (the laws are passed in: ``models`` knows none)
+* :func:`passive_crossover` - the frequency ratio above which 0 A beats 1 A, per forcing amplitude
 """
 
+from models.experiments.controllers import ControllersResult, controller_comparison
+from models.experiments.crossover import Crossover, passive_crossover
 from models.experiments.drop import DropResult, drop_test
 from models.experiments.loops import LoopsResult, hysteresis_loops
 from models.experiments.resonance import ResonanceResult, resonance_sweep
@@ -16,16 +21,21 @@ EXPERIMENTS = {
     "resonance": resonance_sweep,
     "drop": drop_test,
     "loops": hysteresis_loops,
+    "controllers": controller_comparison,
 }
 
 __all__ = [
     "EXPERIMENTS",
+    "ControllersResult",
+    "Crossover",
     "DropResult",
     "LoopsResult",
     "ResonanceResult",
     "StaticResult",
+    "controller_comparison",
     "drop_test",
     "hysteresis_loops",
+    "passive_crossover",
     "resonance_sweep",
     "static_characteristic",
 ]

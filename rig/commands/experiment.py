@@ -4,17 +4,25 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 NAME = "experiment"
-HELP = "run one of the paper's experiments (static, resonance, drop, loops) on the simulated plant"
+HELP = ("run one of the paper's experiments (static, resonance, drop, loops) or the controller comparison "
+        "(controllers) on the simulated plant")
 EXAMPLES = """examples:
   rig experiment drop                      # drop test, figure in logs/figures/drop.png
   rig experiment resonance --torque-nm 2 --json
   rig experiment loops -o /tmp/figs --no-plot
+  rig experiment controllers               # every law across frequency and on a road (about a minute)
+  rig experiment controllers --ratios 0.5:3:6 --amplitudes-nm 2 --law skyhook:1,0.2 --law scheduled --json
 """
 
-CHOICES = ("static", "resonance", "drop", "loops")
+CHOICES = ("static", "resonance", "drop", "loops", "controllers")
+
+#: The laws ``rig experiment controllers`` compares besides the two passive settings (``rig run
+#: --controller`` specs).
+DEFAULT_LAWS = ("skyhook", "damping:8", "restoring", "scheduled")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -29,6 +37,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--theta0-deg", type=float, default=5.0, help="drop: release angle (default 5 deg)")
     p.add_argument("--amplitude-deg", type=float, default=5.0,
                    help="static and loops: amplitude of the forced sine angle (default 5 deg)")
+    g = p.add_argument_group("controllers")
+    g.add_argument("--law", action="append", default=None, metavar="SPEC",
+                   help=f"a law to compare, as for rig run --controller (repeatable; default "
+                        f"{', '.join(DEFAULT_LAWS)}); passive 0 A and 1 A always run")
+    g.add_argument("--ratios", default="0.5:3:16", help="frequency ratios START:STOP:COUNT or R1,R2,... "
+                                                       "(default 0.5:3:16)")
+    g.add_argument("--amplitudes-nm", default="1,2", help="sine torque amplitudes [N m] (default 1,2)")
+    g.add_argument("--road-rms-nm", type=float, default=1.0, help="RMS torque of the random road (default 1)")
+    g.add_argument("--road-seed", type=int, default=1, help="seed of the random road (default 1)")
+    g.add_argument("--road-revolution-s", type=float, default=60.0,
+                   help="drum revolution: the road repeats after it and is measured over one (default 60 s)")
+    g.add_argument("--plant", default="bouc-wen", help="simulated plant: a preset or a parameter file")
+    g.add_argument("--compensator", choices=("bouc-wen", "dahl", "static"), default=None,
+                   help="observer of the model-based laws (default: the plant's damper type)")
+    g.add_argument("--compensator-plant", default=None, help="the laws' model (default: the simulated plant)")
+    g.add_argument("--noise-deg", type=float, default=0.02, help="encoder noise before quantisation (0.02)")
+    g.add_argument("--workers", type=int, default=2, help="processes to share the runs (default 2)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
         if not finite_in(value, low, high) or (low == 0.0 and value == 0):
             raise ConfigError(f"{flag} {value!r}: expected {'more than ' if low == 0 else ''}{low:g} to {high:g}")
     runners = {
+        "controllers": lambda: _controllers(args),
         "static": lambda: experiments.static_characteristic(amplitude_deg=args.amplitude_deg),
         "resonance": lambda: experiments.resonance_sweep(torque_amplitude_nm=args.torque_nm),
         "drop": lambda: experiments.drop_test(theta0_deg=args.theta0_deg),
@@ -55,6 +81,16 @@ def run(args: argparse.Namespace) -> int:
 
         (figure,) = check_new_files(args.out_dir, [f"{args.name}.png"], force=args.force, what="figure")
     result = runners[args.name]()
+    if args.name == "controllers":  # --json prints the comparison's numbers and nothing else
+        path = figures.plot(args.name, result, figure) if figure is not None else None
+        if args.json:
+            print(json.dumps(result.summary()))
+        else:
+            report = result.report()
+            if path is not None:
+                report["figure"] = str(path)
+            print(experiment_text.render(report))
+        return 0
     summary = result.summary()
     if figure is not None:
         path = figures.plot(args.name, result, figure)
@@ -64,3 +100,61 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(experiment_text.render(summary))
     return 0
+
+
+def _numbers(text: str, what: str) -> list[float]:
+    from control.errors import ConfigError
+
+    try:
+        if ":" in text:
+            start, stop, count = text.split(":")
+            import numpy as np
+
+            n = int(count)
+            if n < 1:
+                raise ValueError(count)
+            return [float(v) for v in np.round(np.linspace(float(start), float(stop), n), 4)]
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ConfigError(f"--{what} {text!r}: expected START:STOP:COUNT or comma-separated numbers") from None
+    if not values or not all(v > 0 and v < 1e3 for v in values):
+        raise ConfigError(f"--{what} {text!r}: expected positive numbers")
+    return values
+
+
+def law_key(spec: str) -> str:
+    """The name a law's numbers go under: its spec with ':' and ',' as '_' (``damping:8`` -> ``damping_8``)."""
+    return spec.replace(":", "_").replace(",", "_")
+
+
+def _controllers(args):
+    """Every law of ``args`` (and the passive settings) through the controller comparison."""
+    from control.controller import SampledController
+    from control.errors import ConfigError
+    from models.elements import DahlDamper
+    from models.experiments.controllers import Sensor, controller_comparison
+    from models.experiments.road import RoadTorque
+    from rig.controllers import build_controller
+    from rig.plants import load_plant
+
+    period = 1e-3  # the loop's rate: 1 kHz
+    plant = load_plant(args.plant)
+    model = args.compensator_plant or args.plant
+    comp = args.compensator or ("dahl" if isinstance(plant.damper, DahlDamper) else "bouc-wen")
+    if not (0.0 <= args.noise_deg <= 1.0):
+        raise ConfigError(f"--noise-deg {args.noise_deg!r}: expected 0 to 1 deg")
+    if not (0.0 < args.road_rms_nm <= 100.0):
+        raise ConfigError(f"--road-rms-nm {args.road_rms_nm!r}: expected more than 0 and at most 100 N m")
+    specs = {"passive_0A": ("schedule", "const:0"), "passive_1A": ("schedule", "const:1")}
+    for spec in args.law or DEFAULT_LAWS:
+        specs[law_key(spec)] = (spec, "const:0")
+    laws = {}
+    for key, (spec, schedule) in specs.items():
+        controller, _ = build_controller(spec, schedule=schedule, compensator=comp, compensator_plant=model,
+                                         i_max_a=1.0, period_s=period)
+        laws[key] = SampledController(controller, period, i_max_a=1.0)
+    return controller_comparison(
+        laws, plant, ratios=_numbers(args.ratios, "ratios"), amplitudes_nm=_numbers(args.amplitudes_nm, "amplitudes-nm"),
+        road=RoadTorque(rms_nm=args.road_rms_nm, seed=args.road_seed, revolution_s=args.road_revolution_s),
+        dt_s=period,
+        sensor=Sensor(noise_rad=math.radians(args.noise_deg)), workers=max(1, args.workers))

@@ -90,4 +90,45 @@ def _loops(res):
     return fig
 
 
-_PLOTTERS = {"static": _static, "resonance": _resonance, "drop": _drop, "loops": _loops}
+def _controllers(res):
+    n = len(res.amplitudes_nm)
+    fig, axes = plt.subplots(1, n + 1, figsize=(5.0 * n + 3.6, 4.8),
+                             gridspec_kw={"width_ratios": [3] * n + [2]}, squeeze=False)
+    axes = axes[0]
+    lo_name, hi_name = res.passive
+    low = res.passive_envelope()
+    high = np.maximum(res.rms_deg[lo_name], res.rms_deg[hi_name])
+    styles = {lo_name: dict(color="0.45", ls="--"), hi_name: dict(color="0.15", ls="--")}
+    others = [k for k in res.laws if k not in res.passive]
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, law in enumerate(others):
+        styles[law] = dict(color=colours[k % len(colours)], marker="o", ms=3)
+    for a_i, ax in enumerate(axes[:n]):
+        ax.fill_between(res.ratios, low[a_i], high[a_i], color="0.88", lw=0, label="passive envelope (0 A to 1 A)")
+        for law in res.laws:
+            ax.plot(res.ratios, res.rms_deg[law][a_i], lw=1.2, label=law, **styles[law])
+        ax.set_yscale("log")
+        ax.set_xlabel(f"frequency ratio f / f_n  (f_n = {res.natural_frequency_hz:.3f} Hz)")
+        ax.set_ylabel("steady RMS arm angle [deg]")
+        ax.set_title(f"sine drum torque {res.amplitudes_nm[a_i]:g} N m")
+        ax.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=7)
+    ax = axes[n]
+    names = list(res.broadband_rms_deg)
+    vals = [res.broadband_rms_deg[k] for k in names]
+    bars = ax.bar(range(len(names)), vals, color=[styles[k]["color"] for k in names])
+    for b, k in zip(bars, names):
+        ax.text(b.get_x() + b.get_width() / 2, b.get_height(), f"{res.broadband_mean_current_a[k]:.2f} A",
+                ha="center", va="bottom", fontsize=7)
+    ax.axhline(min(res.broadband_rms_deg[lo_name], res.broadband_rms_deg[hi_name]), color="0.3", lw=0.8, ls=":")
+    ax.set_xticks(range(len(names)), names, rotation=45, ha="right", fontsize=7)
+    ax.set_ylabel("RMS arm angle [deg] (label: mean current)")
+    road = res.road
+    ax.set_title("random road" + (f", {road.rms_nm:g} N m RMS, seed {road.seed}" if road is not None else ""))
+    ax.grid(alpha=0.3, axis="y")
+    fig.suptitle("Semi-active laws against the passive settings (closed loop at 1 kHz on the encoder angle)")
+    return fig
+
+
+_PLOTTERS = {"static": _static, "resonance": _resonance, "drop": _drop, "loops": _loops,
+             "controllers": _controllers}

@@ -56,4 +56,39 @@ def _loops(s):
     return out
 
 
-_RENDERERS = {"static": _static, "resonance": _resonance, "drop": _drop, "loops": _loops}
+def _controllers(s):
+    laws = list(s["rms_deg"])
+    lo, hi = s["rms_deg"]["passive_0A"], s["rms_deg"]["passive_1A"]
+    out = [f"controller comparison: steady RMS arm angle [deg] and mean current [A]; natural frequency "
+           f"{s['natural_frequency_hz']:.3f} Hz; + marks a law at or below the better passive setting "
+           f"(within 3 %), - one above it"]
+    width = max(11, max(len(k) for k in laws) + 1)
+    for a_i, amp in enumerate(s["amplitudes_nm"]):
+        out.append(f"  sine drum torque {amp:g} N m")
+        out.append("    ratio " + "".join(f"{k:>{width + 7}s}" for k in laws))
+        for r_i, r in enumerate(s["ratios"]):
+            best = min(lo[a_i][r_i], hi[a_i][r_i])
+            cells = []
+            for k in laws:
+                v, c = s["rms_deg"][k][a_i][r_i], s["mean_current_a"][k][a_i][r_i]
+                mark = " " if k in ("passive_0A", "passive_1A") else ("+" if v <= 1.03 * best else "-")
+                cells.append(f"{v:{width}.3f}{mark}{c:5.2f}A"[-(width + 7):].rjust(width + 7))
+            out.append(f"    {r:5.3f} " + "".join(cells))
+    bb, bc = s["broadband_rms_deg"], s.get("broadband_mean_current_a", {})
+    if bb:
+        road = s.get("road") or {}
+        best = min(bb["passive_0A"], bb["passive_1A"])
+        out.append(f"  random road ({road.get('rms_nm', '?')} N m RMS, seed {road.get('seed', '?')}): RMS angle "
+                   f"[deg], against the better passive setting, mean current [A]")
+        for k, v in bb.items():
+            c = bc.get(k, float("nan"))
+            out.append(f"    {k:{width}s} {v:8.4f}  {100 * (v / best - 1):+6.1f} %  {c:5.2f} A")
+    worst = s.get("worst_over_best_passive", {})
+    if worst:
+        out.append("  worst sine RMS over the better passive setting's: " +
+                   ", ".join(f"{k} {v:.3f}" for k, v in worst.items()))
+    return out
+
+
+_RENDERERS = {"static": _static, "resonance": _resonance, "drop": _drop, "loops": _loops,
+              "controllers": _controllers}

@@ -10,8 +10,8 @@ import pytest
 from scipy.linalg import solve_discrete_are
 
 from control.errors import ConfigError
-from control.estimators import (DifferenceLowPass, KalmanVelocityEstimator, VelocityEstimator, encoder_variance,
-                                steady_state_gain)
+from control.estimators import (DifferenceLowPass, KalmanVelocityEstimator, SwingTracker, VelocityEstimator,
+                                encoder_variance, steady_state_gain)
 from models.excitation import SineTorque
 from models.experiments.road import RoadTorque
 from models.plant import SASPlant
@@ -111,3 +111,46 @@ def test_kalman_beats_the_old_estimator_on_delay_and_noise(torque, current):
     assert n_new < 0.5 * n_old
     # and the estimate carries more motion than noise, even in stick-slip at 1 A
     assert n_new < np.sqrt(np.mean(omega[1000:] ** 2))
+
+
+def _swings(half_periods, amp=0.01):
+    edges = np.concatenate([[0.0], np.cumsum(half_periods)])
+    t = np.arange(0.0, edges[-1], DT)
+    k = np.searchsorted(edges, t, side="right") - 1
+    x = (t - edges[k]) / (edges[k + 1] - edges[k])
+    return t, amp * (-1.0) ** k * np.sin(np.pi * x)
+
+
+def test_swing_tracker_times_a_steady_swing_and_ignores_its_offset_and_ripple():
+    t, th = _swings(np.full(40, 0.2))  # 2.5 Hz
+    th = th + 0.004 + 0.0008 * np.sin(2 * np.pi * 40 * t)  # an offset (stuck friction) and a ripple
+    tr = SwingTracker(DT)
+    steady = []
+    for tt, x in zip(t, th):
+        tr.update(float(x), float(tt))
+        steady.append(tr.steady(float(tt)))
+    assert tr.frequency_hz(float(t[-1])) == pytest.approx(2.5, rel=0.01)
+    assert all(steady[3000:])
+
+
+def test_swing_tracker_calls_an_irregular_swing_unsteady():
+    rng = np.random.default_rng(1)
+    t, th = _swings(rng.uniform(0.05, 0.35, 200))  # half periods over a sevenfold range
+    tr = SwingTracker(DT)
+    steady = []
+    for tt, x in zip(t, th):
+        tr.update(float(x), float(tt))
+        steady.append(tr.steady(float(tt)))
+    assert np.mean(steady) < 0.1
+
+
+def test_swing_tracker_lapses_when_the_swing_stops():
+    t, th = _swings(np.full(20, 0.2))
+    tr = SwingTracker(DT)
+    for tt, x in zip(t, th):
+        tr.update(float(x), float(tt))
+    end = float(t[-1])
+    assert math.isfinite(tr.frequency_hz(end))
+    for k in range(1, 1000):
+        tr.update(0.0, end + k * DT)
+    assert math.isnan(tr.frequency_hz(end + 1.0)) and not tr.steady(end + 1.0)

@@ -1,0 +1,302 @@
+"""Semi-active laws compared across frequency: steady RMS arm angle and mean current per law and input.
+
+The inputs are the drum's torque on the arm: sines T0 sin(2 pi r f_n t) over a grid of frequency ratios r
+and amplitudes T0, and one broadband input, a seeded random road on the drum (:mod:`models.experiments.road`).
+Each law runs in closed loop at the loop's rate in virtual time: per tick the plant is advanced by the
+compiled RK4 kernel (the simulated rig's own step, :func:`models.kernel.advance`) with the current held,
+and the law sees the encoder angle (quantised, with optional noise), exactly as the sim backend serves it.
+
+This module knows no control law: a law is any object with ``reset()`` and ``__call__(theta_rad, t_s)
+-> current_a`` (``control.controller.SampledController`` wraps the loop's controllers that way), so the
+numbers measure what ``rig run --controller`` runs. The RMS angle is taken about the rest position (0), over
+whole periods after the transient.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from models import kernel
+from models.errors import ParameterError
+from models.experiments.road import RoadTorque
+from models.plant import SASPlant
+from models.simulation import default_substeps
+
+DEFAULT_RATIOS = tuple(float(r) for r in np.round(np.linspace(0.5, 3.0, 16), 4))
+DEFAULT_AMPLITUDES_NM = (1.0, 2.0)
+
+
+class Policy(Protocol):
+    """A sampled control law: the encoder angle at a tick in, the current to hold until the next out."""
+
+    def reset(self) -> None: ...
+
+    def __call__(self, theta_rad: float, t_s: float) -> float: ...
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """The arm encoder as the law sees it."""
+
+    counts_per_rev: int = 4096
+    noise_rad: float = math.radians(0.02)
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class ClosedLoopRun:
+    """True arm angle [rad] and commanded current [A] at every tick, and the tick period [s]."""
+
+    theta_rad: np.ndarray
+    current_a: np.ndarray
+    dt_s: float
+
+    def window(self, start_s: float) -> slice:
+        return slice(int(round(start_s / self.dt_s)), self.theta_rad.size)
+
+
+def stage_times(duration_s: float, dt_s: float = 1e-3) -> np.ndarray:
+    """The instants at which :func:`simulate_closed_loop` evaluates the input torque (every RK4 stage)."""
+    n = int(round(duration_s / dt_s))
+    two_s = 2 * default_substeps(dt_s)
+    return np.arange(n * two_s + 1) * (dt_s / two_s)
+
+
+def simulate_closed_loop(plant: SASPlant, policy: Policy, torque: Callable[[np.ndarray], np.ndarray] | np.ndarray,
+                         duration_s: float, *, dt_s: float = 1e-3, sensor: Sensor = Sensor(),
+                         i_max_a: float = 1.0, theta0_rad: float = 0.0) -> ClosedLoopRun:
+    """Run ``policy`` on ``plant`` driven by ``torque(t)`` for ``duration_s`` at one tick per ``dt_s``.
+
+    Tick k: the encoder reads round((theta + noise) / q) counts, the policy returns a current, which is
+    clamped to [0, ``i_max_a``] (the amplifier's range, as the loop's supervisor does) and held over
+    [t_k, t_k+1) while the kernel integrates the plant. ``torque`` may also be its samples at
+    :func:`stage_times` (an input shared by many runs is then computed once).
+    """
+    n = int(round(duration_s / dt_s))
+    if n < 1:
+        raise ParameterError(f"duration_s = {duration_s}: expected at least one tick of {dt_s} s")
+    substeps = default_substeps(dt_s)
+    two_s = 2 * substeps
+    times = stage_times(duration_s, dt_s)
+    tin = np.asarray(torque if isinstance(torque, np.ndarray) else torque(times), dtype=float)
+    if tin.shape != times.shape:
+        raise ParameterError(f"torque samples: expected {times.size} (one per RK4 stage), got {tin.shape}")
+    p = plant.kernel_vector()
+    x = plant.initial_state(theta0_rad)
+    q = 2 * math.pi / sensor.counts_per_rev
+    noise = (np.random.default_rng(sensor.seed).normal(0.0, sensor.noise_rad, n) if sensor.noise_rad > 0
+             else np.zeros(n))
+    theta = np.empty(n)
+    current = np.empty(n)
+    advance = kernel.advance
+    policy.reset()
+    for k in range(n):
+        th = x[0]
+        theta[k] = th
+        counts = round((th + noise[k]) / q) if math.isfinite(th) else 0
+        i = float(policy(counts * q, k * dt_s))
+        i = min(max(i, 0.0), i_max_a) if math.isfinite(i) else 0.0
+        current[k] = i
+        advance(p, x, i, tin[k * two_s:(k + 1) * two_s + 1], dt_s, substeps)
+    return ClosedLoopRun(theta, current, dt_s)
+
+
+@dataclass(frozen=True)
+class Timing:
+    """How long each sine run lasts: the transient is dropped, then whole periods are measured."""
+
+    settle_s: float = 8.0
+    settle_periods: float = 8.0
+    measure_s: float = 4.0
+    measure_periods: int = 4
+    broadband_settle_s: float = 10.0
+
+    def sine(self, f_hz: float) -> tuple[float, float]:
+        """(settle, measure) durations [s] for a sine of ``f_hz``: the measurement is whole periods."""
+        settle = max(self.settle_s, self.settle_periods / f_hz)
+        periods = max(self.measure_periods, math.ceil(self.measure_s * f_hz))
+        return settle, periods / f_hz
+
+
+@dataclass(frozen=True)
+class ControllersResult:
+    """RMS angle [deg] and mean current [A] per law: arrays of shape (amplitudes, ratios) for the sines,
+    and one number per law for the broadband road."""
+
+    natural_frequency_hz: float
+    ratios: np.ndarray
+    amplitudes_nm: tuple[float, ...]
+    rms_deg: dict[str, np.ndarray]
+    mean_current_a: dict[str, np.ndarray]
+    broadband_rms_deg: dict[str, float]
+    broadband_mean_current_a: dict[str, float]
+    road: RoadTorque | None = None
+    passive: tuple[str, str] = ("passive_0A", "passive_1A")
+    notes: dict = field(default_factory=dict)
+
+    @property
+    def laws(self) -> list[str]:
+        return list(self.rms_deg)
+
+    def passive_envelope(self) -> np.ndarray:
+        """The better of the two passive settings at each amplitude and ratio [deg]."""
+        lo, hi = self.passive
+        return np.minimum(self.rms_deg[lo], self.rms_deg[hi])
+
+    def relative_to_best_passive(self, law: str) -> np.ndarray:
+        """RMS of ``law`` over the better passive setting's, per amplitude and ratio (< 1: the law wins)."""
+        return self.rms_deg[law] / self.passive_envelope()
+
+    def summary(self) -> dict:
+        """``{"ratios", "amplitudes_nm", "rms_deg", "mean_current_a", "broadband_rms_deg"}``: per law, the
+        sine numbers as [[per ratio] per amplitude]."""
+        return {
+            "ratios": [round(float(r), 4) for r in self.ratios],
+            "amplitudes_nm": [float(a) for a in self.amplitudes_nm],
+            "rms_deg": {k: np.round(v, 5).tolist() for k, v in self.rms_deg.items()},
+            "mean_current_a": {k: np.round(v, 4).tolist() for k, v in self.mean_current_a.items()},
+            "broadband_rms_deg": {k: round(float(v), 5) for k, v in self.broadband_rms_deg.items()},
+        }
+
+    def report(self) -> dict:
+        """The summary with what the text report needs besides (broadband currents, the road, ratios to
+        the passive envelope)."""
+        out = self.summary()
+        out["experiment"] = "controllers"
+        out["natural_frequency_hz"] = round(self.natural_frequency_hz, 4)
+        out["broadband_mean_current_a"] = {k: round(float(v), 4) for k, v in self.broadband_mean_current_a.items()}
+        out["road"] = None if self.road is None else {
+            "rms_nm": self.road.rms_nm, "seed": self.road.seed, "band_hz": [self.road.f_lo_hz, self.road.f_hi_hz],
+            "revolution_s": self.road.revolution_s}
+        out["worst_over_best_passive"] = {k: round(float(np.max(self.relative_to_best_passive(k))), 4)
+                                          for k in self.rms_deg}
+        return out
+
+
+def _rms_deg(run: ClosedLoopRun, start_s: float) -> tuple[float, float]:
+    w = run.window(start_s)
+    return (math.degrees(float(np.sqrt(np.mean(run.theta_rad[w] ** 2)))), float(np.mean(run.current_a[w])))
+
+
+def controller_comparison(
+    laws: Mapping[str, Policy],
+    plant: SASPlant | None = None,
+    *,
+    ratios=DEFAULT_RATIOS,
+    amplitudes_nm=DEFAULT_AMPLITUDES_NM,
+    road: RoadTorque | None = RoadTorque(),
+    broadband_s: float | None = None,
+    timing: Timing = Timing(),
+    dt_s: float = 1e-3,
+    sensor: Sensor = Sensor(),
+    i_max_a: float = 1.0,
+    workers: int = 1,
+) -> ControllersResult:
+    """Run every law on every sine (ratio x amplitude) and on the road; see :class:`ControllersResult`.
+
+    ``laws`` must include ``passive_0A`` and ``passive_1A``. The road runs ``timing.broadband_settle_s``
+    plus one drum revolution (or ``broadband_s`` in all). ``workers`` > 1 shares the runs among that many
+    forked processes (the laws are copied into each).
+    """
+    plant = plant or SASPlant.paper_bouc_wen()
+    r = np.asarray(ratios, dtype=float)
+    amps = tuple(float(a) for a in amplitudes_nm)
+    if r.ndim != 1 or r.size < 1 or np.any(r <= 0):
+        raise ParameterError(f"ratios: expected positive frequency ratios, got {ratios!r}")
+    if not amps or any(not a > 0 for a in amps):
+        raise ParameterError(f"amplitudes_nm: expected positive torques, got {amplitudes_nm!r}")
+    missing = [k for k in ("passive_0A", "passive_1A") if k not in laws]
+    if missing:
+        raise ParameterError(f"laws: {', '.join(missing)} missing (the passive settings are the reference)")
+    fn = plant.natural_frequency_hz
+    jobs = []
+    for name in laws:
+        for a_i, amp in enumerate(amps):
+            for r_i, ratio in enumerate(r):
+                jobs.append((name, ("sine", a_i, r_i, amp, float(ratio) * fn)))
+        if road is not None:
+            jobs.append((name, ("road",)))
+    bb_total = broadband_s if broadband_s is not None else timing.broadband_settle_s + (
+        road.revolution_s if road is not None else 0.0)
+    road_samples = road(stage_times(bb_total, dt_s)) if road is not None else None  # once, for every law
+
+    def run_one(job):
+        name, spec = job
+        law = laws[name]
+        if spec[0] == "sine":
+            _, _, _, amp, f = spec
+            settle, measure = timing.sine(f)
+            w = 2 * math.pi * f
+            run = simulate_closed_loop(plant, law, lambda t: amp * np.sin(w * t), settle + measure, dt_s=dt_s,
+                                       sensor=sensor, i_max_a=i_max_a)
+            return _rms_deg(run, settle)
+        run = simulate_closed_loop(plant, law, road_samples, bb_total, dt_s=dt_s, sensor=sensor, i_max_a=i_max_a)
+        return _rms_deg(run, min(timing.broadband_settle_s, 0.5 * bb_total))
+
+    results = _map(run_one, jobs, workers)
+    rms = {k: np.full((len(amps), r.size), np.nan) for k in laws}
+    cur = {k: np.full((len(amps), r.size), np.nan) for k in laws}
+    bb_rms, bb_cur = {}, {}
+    for (name, spec), (a, c) in zip(jobs, results):
+        if spec[0] == "sine":
+            rms[name][spec[1], spec[2]] = a
+            cur[name][spec[1], spec[2]] = c
+        else:
+            bb_rms[name], bb_cur[name] = a, c
+    return ControllersResult(fn, r, amps, rms, cur, bb_rms, bb_cur, road)
+
+
+def _map(fn, jobs, workers: int):
+    """``[fn(j) for j in jobs]``, shared among ``workers`` forked processes when more than one."""
+    if workers <= 1 or len(jobs) < 2:
+        return [fn(j) for j in jobs]
+    import multiprocessing as mp
+
+    try:
+        ctx = mp.get_context("fork")
+    except ValueError:  # no fork on this platform: run here
+        return [fn(j) for j in jobs]
+    global _FORKED_FN
+    _FORKED_FN = fn
+    pool = ctx.Pool(workers, initializer=_worker_init)
+    try:
+        # Longest first (the road runs, then low ratios) so that the last job does not run alone.
+        order = sorted(range(len(jobs)), key=lambda k: _cost(jobs[k]), reverse=True)
+        out = pool.map(_call_forked, [jobs[k] for k in order], chunksize=1)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+        _FORKED_FN = None
+    results = [None] * len(jobs)
+    for k, v in zip(order, out):
+        results[k] = v
+    return results
+
+
+_FORKED_FN = None
+
+
+def _worker_init() -> None:
+    """Workers end when the parent says so, not through signal handlers the parent installed (the CLI
+    turns SIGTERM into an exception) or its Ctrl-C."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _call_forked(job):
+    return _FORKED_FN(job)
+
+
+def _cost(job) -> float:
+    spec = job[1]
+    return 1e9 if spec[0] == "road" else 1.0 / spec[4]

@@ -1,0 +1,113 @@
+"""Compensators and model-based laws built from what ``rig fit`` writes: plant presets, system-level and
+element-level parameter files, with a fitted current nonlinearity."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from control.compensation import BoucWenCompensator, DahlCompensator, StaticCompensator
+from control.errors import ConfigError
+from control.laws import FrequencyScheduled, Restoring
+from models.elements import BoucWenDamper, DahlDamper
+from models.identification.element_inputs import bent_affine
+from models.plant import PlantExtensions, SASPlant
+from rig.cli import main
+from rig.controllers import build_controller, load_compensator_model
+from rig.params_file import write_params
+
+
+def _element_file(path, damper, **extra):
+    params = {**dataclasses.asdict(damper), **extra}
+    model = "dahl" if isinstance(damper, DahlDamper) else "bouc-wen"
+    return write_params(path, level="element", model=model, payload={"damper": params}, report={})
+
+
+def _build(spec, plant="bouc-wen", comp="bouc-wen"):
+    return build_controller(spec, schedule="const:0", compensator=comp, compensator_plant=str(plant), i_max_a=1.0)
+
+
+def test_an_element_level_file_is_a_compensator_model(tmp_path):
+    d = BoucWenDamper(c1=0.7, c2=1.5, alpha1=1.0, alpha2=1.0, gamma=60.0, beta=40.0, delta=80.0)
+    f = _element_file(tmp_path / "bench.json", d, alpha_bend=0.1, c_bend=-0.2, mass=2.0, force_offset=3.0)
+    m = load_compensator_model(str(f))
+    assert m.level == "element" and m.unused == ("force_offset", "mass")
+    assert "element level" in m.describe() and "mass" in m.describe()
+    comp = m.compensator("bouc-wen")
+    comp.reset(0.0)
+    comp.update(0.01)  # some travel: z > 0
+    z, v = comp.z, 0.3
+    for u in (0.0, 0.25, 0.5, 1.0):
+        # the bench structure's own bent dependence of alpha and c on the current
+        want = (bent_affine(d.c1, d.c2, -0.2, np.array(u)) * v + bent_affine(d.alpha1, d.alpha2, 0.1, np.array(u)) * z)
+        assert comp.torque_nm(v, u) == pytest.approx(float(want), rel=1e-9)
+
+
+def test_the_quadratic_inverse_gives_back_the_requested_torque():
+    plant = dataclasses.replace(SASPlant.paper_bouc_wen(),
+                                extensions=PlantExtensions(c_quadratic=-0.4, alpha_quadratic=-0.3))
+    comp = BoucWenCompensator(plant.damper, c_quadratic=-0.4, alpha_quadratic=-0.3)
+    rng = np.random.default_rng(2)
+    comp.reset(0.0)
+    for _ in range(200):
+        comp.update(comp._theta + rng.normal(0, 2e-3))
+        v = rng.normal(0, 0.5)
+        lo, hi = sorted((comp.torque_nm(v, 0.0), comp.torque_nm(v, 1.0)))
+        want = rng.uniform(lo, hi)
+        i = comp.current_for(want, v, 1.0)
+        assert 0.0 <= i <= 1.0
+        if want * v > 0 and (hi - lo) > 1e-9 and (comp.torque_nm(v, 1.0) - comp.torque_nm(v, 0.0)) * v > 0:
+            assert comp.torque_nm(v, i) == pytest.approx(want, abs=1e-9)
+        else:
+            assert i == 0.0  # a request the damper cannot dissipate with more current: 0 A
+
+
+def test_a_system_level_file_keeps_its_current_nonlinearity(tmp_path):
+    plant = dataclasses.replace(SASPlant.paper_bouc_wen(), extensions=PlantExtensions(alpha_quadratic=-0.2))
+    f = tmp_path / "fitted.json"
+    write_params(f, level="system", model="bouc-wen", payload={"plant": dataclasses.asdict(plant)}, report={})
+    comp = load_compensator_model(str(f)).compensator("bouc-wen")
+    assert comp.alpha_quadratic == -0.2 and comp.c_quadratic == 0.0
+
+
+def test_dahl_element_file_and_static_inverse(tmp_path):
+    f = _element_file(tmp_path / "dahl.json", DahlDamper.paper(), alpha_bend=0.05)
+    m = load_compensator_model(str(f))
+    assert isinstance(m.compensator("dahl"), DahlCompensator)
+    assert isinstance(m.compensator("static"), StaticCompensator)
+    with pytest.raises(ConfigError, match="needs a Bouc-Wen damper"):
+        m.compensator("bouc-wen")
+    g = _element_file(tmp_path / "dahl_c.json", DahlDamper.paper(), c_bend=0.1)
+    with pytest.raises(ConfigError, match="not in the Dahl compensator"):
+        load_compensator_model(str(g))
+
+
+def test_model_based_laws_are_built_from_presets_and_files(tmp_path):
+    law, text = _build("restoring")
+    assert isinstance(law, Restoring) and "gate 0.29 deg" in text and "f_n 1.662 Hz" in text
+    law, text = _build("scheduled:0.9,0.1")
+    assert isinstance(law, FrequencyScheduled) and (law.i_high, law.i_low) == (0.9, 0.1)
+    assert 1.4 < law.crossover_ratio < 1.9 and law.stuck_crossover_ratio >= law.crossover_ratio
+    f = _element_file(tmp_path / "bench.json", BoucWenDamper(gamma=60.0, beta=40.0, delta=80.0))
+    law, text = _build("restoring", f)
+    assert "element level" in text and math.degrees(law.gate_rad) == pytest.approx(1.12, abs=0.02)
+
+
+@pytest.mark.parametrize("spec,message", [("restoring:1.5", "I_HIGH = 1.5 A"), ("scheduled:0.5,0.8", "expected 0 <="),
+                                          ("skyhook:-1", "I_HIGH = -1 A"), ("restoring:1,2,3", "expected schedule")])
+def test_bad_currents_are_refused(spec, message):
+    with pytest.raises(ConfigError, match=message):
+        _build(spec)
+
+
+def test_rig_run_accepts_an_element_file_and_the_new_laws(tmp_path, capsys):
+    f = _element_file(tmp_path / "bench.json", BoucWenDamper.paper())
+    for controller in ("damping:3", "restoring", "scheduled"):
+        assert main(["run", "--controller", controller, "--compensator-plant", str(f), "--torque", "sine:2,4.5",
+                     "--theta0-deg", "0", "--duration", "2", "--log-dir", str(tmp_path / "logs"), "--json"]) == 0
+        out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        assert out, controller
