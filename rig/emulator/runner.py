@@ -95,11 +95,24 @@ class EmulatorRunner:
                 self._run_lockstep()
             else:
                 self._run_realtime()
+            if self._stop.is_set() and not self.device.disconnected():
+                self._drain()
         except BaseException as exc:  # noqa: BLE001 - reported to whoever started us
             self.error = exc
         finally:
             if self.device.disconnected():
                 self.transport.close()
+
+    def _drain(self, within_s: float = 0.1) -> None:
+        """Take what the host sent before it told us to stop: its last command (0 A) must be the bridge's
+        last command, as on a real bridge, which would not stop just because the host is done."""
+        deadline = time.perf_counter() + within_s
+        while time.perf_counter() < deadline:
+            messages = self.transport.receive(0.005)
+            if not messages:
+                return
+            for msg in messages:
+                self._handle(msg)
 
     # ------------------------------------------------------------------ host messages
     def _handle(self, msg: HostMessage) -> bool:

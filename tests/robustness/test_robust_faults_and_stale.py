@@ -5,7 +5,6 @@ is judged by the device's own counter and clock, so a bridge that keeps sending 
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 import pytest

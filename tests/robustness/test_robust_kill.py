@@ -179,3 +179,61 @@ def test_ctrl_c_to_the_whole_process_group_reaches_the_host_only_and_its_zero_re
     assert bridge["host_messages"] > 100
     log = read_log(s["log"])
     assert log.state["current_cmd_a"][-2] == 1.0 and log.state["current_cmd_a"][-1] == 0.0
+
+
+class _Held:
+    """A transport whose receive can be held (returns nothing) until the bridge is told to stop: the bridge
+    busy elsewhere, or not scheduled, while the host's last frames wait in the link."""
+
+    def __init__(self, inner):
+        self.inner, self.held, self.stop_event = inner, False, None
+
+    def receive(self, timeout_s):
+        if self.held and not self.stop_event.is_set():
+            time.sleep(0.002)
+            return []
+        return self.inner.receive(timeout_s)
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+
+@pytest.mark.parametrize("transport", ["serial", "can"])
+def test_the_hosts_last_command_reaches_a_bridge_told_to_stop_before_it_read_it(transport):
+    # rig run ends: the backend's close sends 0 A, then the emulator is stopped. If the bridge had not read
+    # the 0 A yet, it must still take it, so that its last command is the host's 0 A and never the 1 A
+    import can
+
+    from rig.backends.can import CanBackend, CanOptions
+    from rig.backends.serial import SerialBackend, SerialOptions
+    from rig.backends.sim import SimOptions
+    from rig.emulator.bridge import BridgeDevice
+    from rig.emulator.can_link import CanBusTransport
+    from rig.emulator.runner import EmulatorRunner
+    from rig.emulator.serial_link import PtySerialTransport
+
+    period = 1e-3
+    if transport == "serial":
+        inner = PtySerialTransport()
+        backend = SerialBackend(SerialOptions(port=inner.path, timeout_ms=200), period)
+    else:
+        inner = CanBusTransport(can.Bus(interface="virtual", channel="robust-last-command"))
+        backend = CanBackend(CanOptions(channel="robust-last-command", timeout_ms=200), period)
+    link = _Held(inner)
+    runner = EmulatorRunner(BridgeDevice(SimOptions().rig_config(period)), link, lockstep=False,
+                            period_s=period)
+    link.stop_event = runner._stop
+    runner.start()
+    backend.open()
+    for _ in range(20):
+        backend.read()
+        backend.command(1.0)
+    time.sleep(0.01)
+    assert runner.device.current_cmd_a == 1.0
+    link.held = True
+    time.sleep(0.01)  # the bridge is now busy elsewhere
+    backend.close()  # 0 A, waiting in the link
+    time.sleep(0.01)
+    runner.stop()  # told to stop before it read it
+    assert runner.error is None
+    assert runner.device.current_cmd_a == 0.0, "the bridge stopped with the 1 A before the host's 0 A"
