@@ -117,3 +117,21 @@ def test_skyhook_switches_on_motion_away_from_rest():
 def test_compensator_needs_the_matching_damper():
     with pytest.raises(ConfigError, match="needs a Dahl damper"):
         make_compensator("dahl", BoucWenDamper.paper())
+
+
+def test_the_observer_pays_where_the_loop_is_soft_and_little_where_it_saturates(tmp_path):
+    # the same 0.8 N m friction level; the softer loop needs 2.2 deg of travel to cross, the paper's 0.57
+    import json
+
+    from models.plant import SASPlant
+
+    soft = BoucWenDamper(gamma=60.0, beta=40.0, delta=80.0)
+    f = tmp_path / "soft.json"
+    f.write_text(json.dumps({"plant": dataclasses.asdict(dataclasses.replace(SASPlant.paper_bouc_wen(), damper=soft))}))
+    obs = _feasible_tracking_error(str(f), BoucWenCompensator(soft), 3.0, "drum:10,1.66", 4096)
+    static = _feasible_tracking_error(str(f), StaticCompensator(soft), 3.0, "drum:10,1.66", 4096)
+    assert static > 3 * obs
+    paper = BoucWenDamper.paper()
+    obs = _feasible_tracking_error("bouc-wen", BoucWenCompensator(paper), 3.0, "drum:10,1.66", 4096)
+    static = _feasible_tracking_error("bouc-wen", StaticCompensator(paper), 3.0, "drum:10,1.66", 4096)
+    assert obs < static < 2 * obs  # z saturates within half a degree: knowing it is worth little
