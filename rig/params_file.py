@@ -14,18 +14,25 @@ from control.errors import ConfigError
 FORMAT = "sas_rig.params/v1"
 
 
-def write_params(path: Path, *, level: str, model: str, payload: dict, report: dict) -> Path:
-    """Write a parameter file (never over an existing one unless it is a parameter file itself)."""
-    path = Path(path)
-    if path.exists():
-        try:
-            if json.loads(path.read_text()).get("format") != FORMAT:
-                raise ConfigError(f"{path} exists and is not a parameter file; not overwriting it")
-        except json.JSONDecodeError:
-            raise ConfigError(f"{path} exists and is not a parameter file; not overwriting it") from None
+def write_params(path: Path, *, level: str, model: str, payload: dict, report: dict, force: bool = False) -> Path:
+    """Write a parameter file; an existing file is replaced only with ``force``, and never half-written
+    (the JSON goes to a temporary file beside it, renamed over the target when complete)."""
+    import os
+    import tempfile
+
+    from rig.outputs import check_new_file
+
+    path = check_new_file(path, force=force, what="parameter file", create_folder=True)
     data = {"format": FORMAT, "level": level, "model": model, **payload, "fit": report}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=2, default=_default))
+    text = json.dumps(data, indent=2, default=_default)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return path
 
 

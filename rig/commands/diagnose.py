@@ -64,10 +64,10 @@ def run_element(args, split) -> int:
     if args.report:
         from rig.reports.element_diagnosis import write_element_report
 
-        out["report"] = str(write_element_report(args.report, args.model, d, train, held))
+        out["report"] = str(write_element_report(args.report, args.model, d, train, held, force=args.force))
     if args.output:
         write_params(args.output, level="element", model=args.model, payload=bench_payload(d.extended_model),
-                     report=out)
+                     report=out, force=args.force)
         out["output"] = str(args.output)
     if args.json:
         print(json.dumps(out, default=float))
@@ -92,9 +92,13 @@ def run_element(args, split) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rig.commands.measured_args import load_split
+    from rig.commands.measured_args import check_outputs, load_split
+    from rig.reports.diagnosis import REPORT_FILES
+    from rig.reports.element_diagnosis import REPORT_FILES as ELEMENT_REPORT_FILES
 
+    check_outputs(args)  # the report's files are checked once the level is known
     level, split = load_split(args)
+    check_outputs(args, ELEMENT_REPORT_FILES if level == "element" else REPORT_FILES)
     if not args.json:
         print(split.describe(), file=sys.stderr)
     if level == "element":
@@ -130,12 +134,12 @@ def run_system(args: argparse.Namespace, split) -> int:
     if args.report:
         from rig.reports.diagnosis import write_report
 
-        out["report"] = str(write_report(args.report, d, train, held))
+        out["report"] = str(write_report(args.report, d, train, held, force=args.force))
     if args.output:
         m = d.extended_model
         write_params(args.output, level="system", model=args.model,
                      payload={"plant": m.plant, "actuator_delay_s": m.actuator_delay_s,
-                              "sensor_delay_s": m.sensor_delay_s}, report=out)
+                              "sensor_delay_s": m.sensor_delay_s}, report=out, force=args.force)
         out["output"] = str(args.output)
     if args.json:
         print(json.dumps(out, default=float))

@@ -40,8 +40,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rig.commands.measured_args import load_split
+    from rig.commands.measured_args import check_outputs, load_split
 
+    check_outputs(args)
     level, split = load_split(args)
     if not args.json:
         print(split.describe(), file=sys.stderr)
@@ -98,7 +99,7 @@ def _run_system(args: argparse.Namespace, split) -> int:
     if args.output:
         write_params(args.output, level="system", model=args.model,
                      payload={"plant": fit.model_.plant, "actuator_delay_s": fit.model_.actuator_delay_s,
-                              "sensor_delay_s": fit.model_.sensor_delay_s}, report=result)
+                              "sensor_delay_s": fit.model_.sensor_delay_s}, report=result, force=args.force)
         result["output"] = str(args.output)
     if args.json:
         print(json.dumps(result, default=float))

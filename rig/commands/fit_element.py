@@ -22,7 +22,8 @@ def run_element(args, split) -> int:
               "nrmse_held_out": held_scores, "split": split.to_dict(), "force_floor": floor,
               "note": "NRMSE = RMSE of the force over its standard deviation, after a 15 % burn-in per test"}
     if args.output:
-        write_params(args.output, level="element", model=args.model, payload=bench_payload(fit.model_), report=result)
+        write_params(args.output, level="element", model=args.model, payload=bench_payload(fit.model_), report=result,
+                     force=args.force)
         result["output"] = str(args.output)
     if args.json:
         print(json.dumps(result, default=float))

@@ -30,6 +30,18 @@ def add_data_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force-noise-n", type=float, default=None,
                    help="element level: force sensor noise [N] (default: measured from the data)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--force", action="store_true", help="replace existing output files (-o, --report)")
+
+
+def check_outputs(args, report_files=()) -> None:
+    """Refuse existing outputs before any work starts (a long fit is not wasted on a name clash)."""
+    from rig.outputs import check_new_file, check_new_files
+
+    inputs = list(args.files) + list(args.held_out or [])
+    if getattr(args, "output", None):
+        check_new_file(args.output, force=args.force, inputs=inputs, what="parameter file", create_folder=True)
+    if getattr(args, "report", None):
+        check_new_files(args.report, report_files, force=args.force, inputs=inputs, what="report file")
 
 
 def import_options(args):

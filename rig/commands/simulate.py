@@ -29,6 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="integrator substeps per sample (default: the fit's choice, else 1 ms steps)")
     p.add_argument("--interp", choices=("linear", "bandlimited", "hold"), default="linear",
                    help="how the input torque is read between samples (bandlimited for multisines)")
+    p.add_argument("--force", action="store_true", help="replace an existing output file")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,8 +43,9 @@ def run(args: argparse.Namespace) -> int:
     from rig.params_file import read_params
     from rig.plants import PRESETS
 
-    if args.output.exists():
-        raise ConfigError(f"{args.output} exists; not overwriting it")
+    from rig.outputs import check_new_file
+
+    check_new_file(args.output, force=args.force, inputs=[args.input], what="output file")
     if args.substeps is not None and not 1 <= args.substeps <= 1000:
         raise ConfigError(f"--substeps {args.substeps}: expected an integer in [1, 1000]")
     data = None if args.params in PRESETS else read_params(Path(args.params))
@@ -59,11 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if bad.size:
         raise SimulationError(f"the simulation diverged at t = {t[bad[0]]:.6g} s (row {bad[0] + 1}); try more "
                               f"--substeps; nothing written")
-    with open(args.output, "x", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(list(out))
-        for row in zip(*out.values()):
-            w.writerow([repr(float(v)) for v in row])
+    _write_csv_atomically(args.output, out)
     print(f"rig simulate: {t.size} samples -> {args.output} ({', '.join(list(out)[1:])})", file=sys.stderr)
     return 0
 
@@ -116,3 +114,21 @@ def _element(args, data, cols, t):
     cols.same_length({"t": t, "x": x, "v": v, "current": current})
     # the motion on its own grid, as a fit simulates it
     return force_on_grid(model, TimeGrid.from_times(t, str(args.input)), x, v, current)
+
+
+def _write_csv_atomically(path: Path, columns: dict) -> None:
+    """The whole CSV or nothing: written beside the target, renamed over it when complete."""
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(list(columns))
+            for row in zip(*columns.values()):
+                w.writerow([repr(float(v)) for v in row])
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -114,11 +114,17 @@ def _figure_leads(path: Path, d) -> None:
     plt.close(fig)
 
 
-def write_element_report(folder: Path, model: str, d, train, held) -> Path:
+#: The files an element report consists of.
+REPORT_FILES = ("diagnosis.md", "element_residuals.png", "element_leads.png")
+
+
+def write_element_report(folder: Path, model: str, d, train, held, *, force: bool = False) -> Path:
     """Write ``diagnosis.md``, ``element_residuals.png`` and ``element_leads.png`` into ``folder``; returns
-    the markdown file's path."""
+    the markdown file's path. A folder that holds a report already is refused unless ``force``."""
+    from rig.outputs import check_new_files
+
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    check_new_files(folder, REPORT_FILES, force=force, what="report file")
     _figure_loops(folder / "element_residuals.png", d, train, held)
     _figure_leads(folder / "element_leads.png", d)
     path = folder / "diagnosis.md"

@@ -110,7 +110,7 @@ def test_simulate_writes_the_predicted_angle(tmp_path, capsys):
     assert len(rows) == 2001 and set(rows[0]) == {"t", "theta"}
     theta = np.array([float(r["theta"]) for r in rows])
     assert 0.5 < np.degrees(np.abs(theta).max()) < 20
-    assert main(["simulate", "--params", "bouc-wen", "--input", str(inp), "-o", str(out), "--current-a", "0"]) == 3
+    assert main(["simulate", "--params", "bouc-wen", "--input", str(inp), "-o", str(out), "--current-a", "0"]) == 6  # never overwrites
 
 
 def test_element_fit_on_the_utfsm_bench_data(shared_data, tmp_path, capsys):

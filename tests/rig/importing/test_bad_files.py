@@ -156,3 +156,18 @@ def test_missing_files_and_folders(tmp_path, capsys):
     assert code == 4 and "nothere.mcap: no such file" in lines[0]
     code, err, lines = _run("diagnose", [tmp_path], capsys)
     assert code == 4 and "a folder, not a test file" in lines[0]
+
+
+def test_outputs_are_never_replaced_without_force(tmp_path, capsys):
+    good = tmp_path / "good.csv"
+    good.write_text(GOOD_HEADER + _rows(400))
+    out = tmp_path / "p.json"
+    out.write_text("precious")
+    assert main(["fit", str(good), "-o", str(out)]) == 6
+    assert "exists; use --force" in capsys.readouterr().err and out.read_text() == "precious"
+    assert main(["fit", str(good), "-o", str(good)]) == 6  # never over an input, even with --force
+    assert main(["fit", str(good), "-o", str(good), "--force"]) == 6
+    assert good.read_text().startswith(GOOD_HEADER)
+    assert main(["fit", str(good), "-o", str(out), "--force", "--json"]) == 0
+    capsys.readouterr()
+    assert out.read_text().startswith("{") and not list(tmp_path.glob(".p.json.*"))  # no temporary left
