@@ -184,8 +184,8 @@ class FrequencyScheduled(Restoring):
         super().__init__(compensator, natural_frequency_hz, gate_rad, name=name, **kwargs)
         stuck = crossover_ratio if stuck_crossover_ratio is None else stuck_crossover_ratio
         for label, v in (("crossover ratio", crossover_ratio), ("stuck crossover ratio", stuck)):
-            if not (math.isfinite(v) and v > 0):
-                raise ConfigError(f"{name}: {label} {v!r}: expected a positive number")
+            if not v > 0:  # inf: no crossover, the restoring law throughout
+                raise ConfigError(f"{name}: {label} {v!r}: expected a positive number (or inf)")
         self.crossover_ratio, self.stuck_crossover_ratio = crossover_ratio, stuck
         self.hysteresis = hysteresis
         self.reset()

@@ -156,13 +156,12 @@ def model_based_law(kind: str, model: CompensatorModel, compensator: str, i_high
 
     cross = passive_crossover(plant, currents_a=(i_low_a, i_high_a))
     low, high = cross.ratio, cross.highest
-    if not math.isfinite(low):
-        raise ConfigError(f"--controller scheduled: the model's {i_low_a:g} A and {i_high_a:g} A responses never "
-                          f"cross between ratios "
-                          f"{cross.ratios[0]:g} and {cross.ratios[-1]:g}; use restoring")
+    if not math.isfinite(low):  # full current wins over the whole sweep: never less current
+        low = high = math.inf
     law = FrequencyScheduled(comp, fn, gate, low, high, **common)
-    return law, (f"scheduled {i_high_a:g}/{i_low_a:g} A, crossover ratio {low:.2f} (sliding) / {high:.2f} "
-                 f"(stuck) ({what})")
+    where = (f"crossover ratio {low:.2f} (sliding) / {high:.2f} (stuck)" if math.isfinite(low) else
+             f"no crossover up to ratio {cross.ratios[-1]:g}: restoring throughout")
+    return law, f"scheduled {i_high_a:g}/{i_low_a:g} A, {where} ({what})"
 
 
 def build_controller(spec: str, *, schedule: str, compensator: str, compensator_plant: str,

@@ -14,7 +14,7 @@ EXAMPLES = """examples:
   rig experiment drop                      # drop test, figure in logs/figures/drop.png
   rig experiment resonance --torque-nm 2 --json
   rig experiment loops -o /tmp/figs --no-plot
-  rig experiment controllers               # every law across frequency and on a road (about a minute)
+  rig experiment controllers               # every law across frequency and on a road (20 s on 2 cores)
   rig experiment controllers --ratios 0.5:3:6 --amplitudes-nm 2 --law skyhook:1,0.2 --law scheduled --json
 """
 
