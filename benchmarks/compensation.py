@@ -149,8 +149,9 @@ def main() -> None:
           f"files), drum torque at resonance; RMS error against the feasible request [N m]")
     print(f"  {'plant':14s} {'observer':>9s} {'(element)':>9s} {'static':>9s} {'none':>9s} {'static/obs':>10s} "
           f"{'none/obs':>9s} | exact: {'observer':>8s} {'static':>8s} {'ratio':>6s} | {'feasible':>8s} {'h in loop':>9s}")
+    written = {}
     for key, plant_spec, plant, torque in cases:
-        system, element = files(folder, key, plant)
+        system, element = written[key] = files(folder, key, plant)
         kind = "dahl" if isinstance(plant.damper, DahlDamper) else "bouc-wen"
         sys_model = load_compensator_model(str(system))
         el_model = load_compensator_model(str(element))
@@ -173,7 +174,7 @@ def main() -> None:
     print("2. RMS arm angle under resonant drum excitation (drum:10,1.66), Bouc-Wen plant, through the loop, "
           "last 10 s of 20 s")
     sim = SimOptions(theta0_deg=0.0, torque="drum:10,1.66")
-    system, _ = files(folder, "bouc_wen", SASPlant.paper_bouc_wen())
+    system, _ = written["bouc_wen"]
     specs = {"0A": ("schedule", "const:0"), "1A": ("schedule", "const:1"), "skyhook": ("skyhook", "const:0"),
              "damping_8": ("damping:8", "const:0"), "restoring": ("restoring", "const:0"),
              "scheduled": ("scheduled", "const:0")}
