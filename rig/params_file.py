@@ -106,21 +106,3 @@ def _default(o):
     if hasattr(o, "tolist"):
         return o.tolist()
     return str(o)
-
-
-#: Element-level extension fields stored beside the damper's own parameters.
-_ELEMENT_EXTRAS = ("force_offset_n", "mass_kg", "alpha_quadratic", "c_quadratic")
-
-
-def element_model_from_params(data: dict, source: str):
-    """The element model (damper plus extensions) of an element-level parameter file."""
-    from models.identification.element_fit import ElementModel
-    from rig.plants import plant_from_dict
-
-    params = data.get("damper")
-    if not isinstance(params, dict):
-        raise ConfigError(f"parameter file {source!r}: no 'damper' table for an element-level model")
-    damper = plant_from_dict({"J_kgm2": 1, "k1_nm_per_rad": 1,
-                              "damper": {k: v for k, v in params.items() if k not in _ELEMENT_EXTRAS}},
-                             f"parameter file {source!r}").damper
-    return ElementModel(damper, **{k: params[k] for k in _ELEMENT_EXTRAS if k in params})
