@@ -25,6 +25,7 @@ EXAMPLES = """examples:
   rig run --backend serial --port /dev/ttyACM0 --schedule "step:0@0,0.5@2" --duration 5
   rig run --controller skyhook --torque drum:10,1.66 --theta0-deg 0 --duration 20
   rig run --controller damping:3 --compensator dahl --plant dahl --torque drum:6,1.66
+  rig run --controller scheduled --torque drum:2,2.0 --theta0-deg 0 --duration 20
 """
 
 DEFAULT_SCHEDULE = "step:0@0,1@1"
@@ -39,8 +40,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"current schedule, e.g. const:0.5, step:0@0,1@2, prbs:0,1,0.05, or ident (the standard "
                         f"identification experiment, one log per test) (default {DEFAULT_SCHEDULE})")
     p.add_argument("--controller", default="schedule",
-                   help="schedule (open loop, --schedule), skyhook[:I_HIGH[,I_LOW]] (on-off), or damping:C "
-                        "(continuous damping c omega through --compensator)")
+                   help="schedule (open loop, --schedule), skyhook[:I_HIGH[,I_LOW]] (on-off), damping:C "
+                        "(continuous damping c omega through --compensator), restoring[:I_HIGH[,I_LOW]] or "
+                        "scheduled[:I_HIGH[,I_LOW]] (model-based: see rig experiment controllers)")
     p.add_argument("--compensator", choices=("bouc-wen", "dahl", "static"), default="bouc-wen",
                    help="inverse of the damper for torque-requesting laws (default bouc-wen)")
     p.add_argument("--compensator-plant", default=None,
@@ -192,7 +194,7 @@ def resolve(args: argparse.Namespace):
     ident = settings.schedule == "ident"  # the standard experiment: each test brings its own schedule
     controller, controller_spec = build_controller(
         args.controller, schedule="const:0" if ident else settings.schedule, compensator=args.compensator,
-        compensator_plant=args.compensator_plant or sim.plant, i_max_a=limits.i_max_a)
+        compensator_plant=args.compensator_plant or sim.plant, i_max_a=limits.i_max_a, period_s=1.0 / settings.rate)
     req = RunRequest(
         backend=backend_name, options=options, sim_options=sim, controller=controller,
         controller_spec=controller_spec, limits=limits, duration_s=settings.duration,
