@@ -234,6 +234,7 @@ def run(args: argparse.Namespace) -> int:
         "view": args.view,
         "view_problem": outcome.view_problem,
         "rows_not_viewed": outcome.rows_not_viewed,
+        **_motion_figures(outcome.log),
     }
     if args.json:
         print(json.dumps(summary))
@@ -241,6 +242,32 @@ def run(args: argparse.Namespace) -> int:
         _print_summary(summary)
     _print_ending(result, outcome.log_problem)
     return outcome.exit_code
+
+
+def _motion_figures(log_path) -> dict:
+    """RMS arm angle and mean commanded current of the run, from its own log (the closing row, which
+    holds no sample, left out); empty when there is no readable log."""
+    import math
+
+    import numpy as np
+
+    from models.errors import RigError
+    from rig.recording.reader import read_log
+
+    if not log_path:
+        return {}
+    try:
+        st = read_log(log_path).state
+    except (RigError, OSError):
+        return {}
+    theta, cmd = st.get("theta_rad"), st.get("current_cmd_a")
+    if theta is None or cmd is None:
+        return {}
+    keep = np.isfinite(theta)
+    if not keep.any():
+        return {}
+    return {"rms_angle_deg": math.degrees(float(np.sqrt(np.mean(theta[keep] ** 2)))),
+            "mean_current_a": float(np.mean(cmd[keep]))}
 
 
 def _print_ending(result, log_problem: str | None) -> None:
@@ -317,6 +344,8 @@ def _print_summary(s: dict) -> None:
     print(f"rig run: {s['backend']} backend, {s['clock']} clock, {s['rate_hz']:g} Hz, {s['controller']}")
     ended = s["stop_reason"] if s["detail"] == "completed" else f"{s['stop_reason']} ({s['detail']})"
     print(f"  {s['ticks']} ticks, {s['duration_s']:.3f} s, ended: {ended}")
+    if "rms_angle_deg" in s:
+        print(f"  RMS arm angle {s['rms_angle_deg']:.4f} deg, mean current {s['mean_current_a']:.3f} A")
     print(f"  lateness p50 {t['lateness_p50_us']:.1f} us, p99 {t['lateness_p99_us']:.1f} us, "
           f"max {t['lateness_max_us']:.1f} us; compute p99 {t['compute_p99_us']:.1f} us")
     print(f"  overruns {t['overruns']}, missed deadlines {t['missed_deadlines']}, clamped ticks {s['clamped_ticks']}")

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from rig.backends.serial import SerialBackend, SerialOptions
@@ -96,3 +97,18 @@ def test_emulate_serial_serves_a_rig_another_process_can_drive():
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=10)
     assert proc.returncode == 0
+
+
+def test_the_summary_gives_rms_angle_and_mean_current_from_the_log(tmp_path, capsys):
+    import json
+
+    from rig.recording.reader import read_log
+
+    assert main(["run", "--backend", "sim", "--duration", "2", "--schedule", "step:0@0,1@1", "--log-dir",
+                 str(tmp_path), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    st = read_log(s["log"]).state
+    keep = np.isfinite(st["theta_rad"])
+    assert s["mean_current_a"] == pytest.approx(np.mean(st["current_cmd_a"][keep]))
+    assert 0.45 < s["mean_current_a"] < 0.55  # half the ticks at 1 A
+    assert s["rms_angle_deg"] == pytest.approx(np.degrees(np.sqrt(np.mean(st["theta_rad"][keep] ** 2))))
