@@ -95,7 +95,7 @@ def test_emulate_serial_serves_a_rig_another_process_can_drive():
             assert s.seq != first.seq and abs(s.theta_rad) < abs(first.theta_rad)  # the arm fell
     finally:
         proc.send_signal(signal.SIGINT)
-        proc.communicate(timeout=10)
+        proc.communicate(timeout=60)  # generous: a loaded machine starts and stops Python slowly
     assert proc.returncode == 0
 
 

@@ -161,7 +161,11 @@ def test_the_emulator_outlives_no_host_it_stops_when_the_host_is_killed(tmp_path
 @pytest.mark.slow
 def test_ctrl_c_to_the_whole_process_group_reaches_the_host_only_and_its_zero_reaches_the_bridge(tmp_path):
     # the terminal sends SIGINT to every process of the foreground group: the run is its own group here
-    proc = start_run(tmp_path, "--backend", "serial", "--emulate", "--schedule", "const:1", new_session=True)
+    # what is tested is the signal path, not sample freshness: a stale limit a loaded machine cannot trip
+    config = tmp_path / "slack.toml"
+    config.write_text("[safety]\nstale_periods = 1000\n")
+    proc = start_run(tmp_path, "--backend", "serial", "--emulate", "--schedule", "const:1", "--config", str(config),
+                     new_session=True)
     try:
         emulator = child_running(proc.pid, "emulate --serial")
         assert os.getsid(emulator) != os.getsid(proc.pid)  # the bridge is not in the terminal's session

@@ -88,7 +88,7 @@ def test_live_view_streams_to_a_headless_rerun_server(tmp_path):
     server = subprocess.Popen([RERUN, "--bind", "127.0.0.1", "--port", str(port), "--save", str(saved)],
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        deadline = time.monotonic() + 15
+        deadline = time.monotonic() + 60  # generous: the viewer binary starts slowly on a loaded machine
         while time.monotonic() < deadline:
             with socket.socket() as s:
                 if s.connect_ex(("127.0.0.1", port)) == 0:
@@ -100,7 +100,7 @@ def test_live_view_streams_to_a_headless_rerun_server(tmp_path):
         time.sleep(1.0)
     finally:
         server.send_signal(signal.SIGINT)
-        server.wait(15)
+        server.wait(60)
     rows = entity_rows(saved)
     assert rows["/angle/theta_deg"] == 501
 
