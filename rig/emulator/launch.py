@@ -53,7 +53,7 @@ class EmulatorProcess:
             cmd += ["--" + f.name.replace("_", "-"), str(getattr(sim, f.name))]
         self.stats: dict = {}
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                      text=True, start_new_session=True)
+                                      text=True, start_new_session=True, preexec_fn=default_sigint)
         line = self._proc.stdout.readline()
         if "serial rig bridge on" not in line:
             err = self._proc.stderr.read() if self._proc.poll() is not None else ""
@@ -89,3 +89,13 @@ class EmulatorProcess:
                 break
         if self._proc.returncode not in (0, -signal.SIGINT) and not self.stats:
             self.stats = {"error": (err.strip().splitlines() or [f"exit code {self._proc.returncode}"])[-1]}
+
+
+def default_sigint() -> None:
+    """In a child before exec: SIGINT back to its default. An ignored signal stays ignored across exec, so a
+    host started with SIGINT ignored (nohup, a background job) would hand that to the bridge, which the host
+    stops with SIGINT."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})  # a mask is inherited too

@@ -11,6 +11,7 @@ import time
 import numpy as np
 import pytest
 
+from rig.emulator.launch import default_sigint
 from rig.backends.serial import SerialBackend, SerialOptions
 from rig.cli import main
 
@@ -81,7 +82,7 @@ def test_sigterm_ends_a_wall_clock_run_at_zero_current_with_its_exit_code(tmp_pa
 
 def test_emulate_serial_serves_a_rig_another_process_can_drive():
     proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "emulate", "--serial", "--run-for", "20"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
     try:
         line = proc.stdout.readline()
         assert "serial rig bridge on" in line, line + proc.stderr.read()

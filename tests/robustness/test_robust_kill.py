@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from rig.emulator.launch import default_sigint
 from rig.recording.reader import read_log
 
 
@@ -55,7 +56,8 @@ def wait_for_ticks(log_dir: Path, min_bytes: int = 2500, timeout_s: float = 30.0
 def start_run(log_dir: Path, *extra: str, new_session: bool = False) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "rig.cli", "run", "--json", "--clock", "wall", "--duration", "60",
                              "--realtime", "off", "--log-dir", str(log_dir), *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=new_session)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=new_session,
+                            preexec_fn=default_sigint)
 
 
 def one_line(err: str) -> str:
@@ -159,7 +161,7 @@ def test_the_emulator_outlives_no_host_it_stops_when_the_host_is_killed(tmp_path
 
 
 @pytest.mark.slow
-def test_ctrl_c_to_the_whole_process_group_reaches_the_host_only_and_its_zero_reaches_the_bridge(tmp_path):
+def test_ctrl_c_to_the_whole_process_group_reaches_the_host_only_and_its_zero_reaches_the_bridge(tmp_path, sigint_reaches_children):
     # the terminal sends SIGINT to every process of the foreground group: the run is its own group here
     # what is tested is the signal path, not sample freshness: a stale limit a loaded machine cannot trip
     config = tmp_path / "slack.toml"

@@ -16,6 +16,7 @@ import pyarrow as pa
 import pytest
 import rerun.chunk as rrc
 
+from rig.emulator.launch import default_sigint
 from rig.cli import main
 from rig.recording.reader import _read_stream, read_log
 
@@ -82,11 +83,11 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_live_view_streams_to_a_headless_rerun_server(tmp_path):
+def test_live_view_streams_to_a_headless_rerun_server(tmp_path, sigint_reaches_children):
     port = _free_port()
     saved = tmp_path / "received.rrd"
     server = subprocess.Popen([RERUN, "--bind", "127.0.0.1", "--port", str(port), "--save", str(saved)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, preexec_fn=default_sigint)
     try:
         deadline = time.monotonic() + 60  # generous: the viewer binary starts slowly on a loaded machine
         while time.monotonic() < deadline:
