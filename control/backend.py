@@ -15,19 +15,31 @@ from typing import Protocol, runtime_checkable
 
 
 class SampleFlag(IntFlag):
-    """Status bits of a sample. The low five match the rig bridge's wire protocol status field."""
+    """Status bits of a sample: the bits a device reports (:data:`DEVICE_FLAGS`, the wire protocols' status
+    flags, defined only here: ``rig.protocol.flags.StatusFlag`` is derived from them) and, above the status
+    byte, the host's own judgements."""
 
     NONE = 0
+    #: No valid command or heartbeat within the watchdog timeout: the output is forced to 0 A.
     WATCHDOG_TRIPPED = 1
+    #: The commanded current was clamped to the bridge's current limit.
     CURRENT_LIMITED = 2
+    #: An encoder reading is implausible (stuck or jumping).
     SENSOR_FAULT = 4
+    #: The current amplifier reports a fault.
     AMPLIFIER_FAULT = 8
+    #: The amplifier output is enabled (current may flow).
     OUTPUT_ENABLED = 16
     # Host-side judgements, never sent by a device:
     STALE = 1 << 8
     MISSED = 1 << 9
     #: The closing row of a run log: the 0 A command after the stop, no new sample (never on a sample).
     FINAL = 1 << 10
+
+
+#: The bits a device reports (status bits 0-4 of the wire protocols); the others are the host's.
+DEVICE_FLAGS = (SampleFlag.WATCHDOG_TRIPPED | SampleFlag.CURRENT_LIMITED | SampleFlag.SENSOR_FAULT
+                | SampleFlag.AMPLIFIER_FAULT | SampleFlag.OUTPUT_ENABLED)
 
 
 def flag_names(flags: int) -> str:

@@ -14,6 +14,7 @@ from control.errors import BackendError, PortError
 from rig.backends.bridge import BridgeBackend, DeviceClock
 from rig.options import finite_in, option, require
 from rig.protocol import can_frames as cf
+from rig.protocol.rolling_counter import CounterTracker
 
 HANDSHAKE_TIMEOUT_S = 1.0
 
@@ -57,7 +58,7 @@ class CanBackend(BridgeBackend):
         self._owns_bus = bus is None
         self._opened = False
         self._counter = 0
-        self._tracker = cf.CounterTracker()
+        self._tracker = CounterTracker()
         self._seq = 0
         self.status: cf.StatusFrame | None = None
         self.rejected = 0
@@ -166,7 +167,7 @@ class CanBackend(BridgeBackend):
             while msg is not None:
                 try:
                     frame = cf.decode_message(msg)
-                except cf.CanFrameError:
+                except cf.FrameError:
                     self.rejected += 1
                     frame = None
                 if isinstance(frame, cf.SampleFrame):

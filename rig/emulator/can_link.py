@@ -27,7 +27,7 @@ class CanBusTransport:
         while msg is not None:
             try:
                 frame = cf.decode_message(msg)
-            except cf.CanFrameError:
+            except cf.FrameError:
                 self.rejected += 1
                 frame = None
             if isinstance(frame, cf.CommandFrame):

@@ -9,52 +9,16 @@ The encoder follows the paper's reference code (a packet that ends in a full 254
 ``01``); the decoder also accepts the shorter form that omits it (as on Wikipedia), so either kind of
 firmware encoder interoperates.
 
-:class:`FrameError` lives in this module, the lowest of the package, so that COBS decoding can raise it
-without an import cycle; :mod:`rig.protocol.serial_frames` re-exports it.
+Decoding errors raise :class:`rig.protocol.errors.FrameError` with reason ``BAD_COBS``.
 """
 
 from __future__ import annotations
 
-import enum
+from rig.protocol.errors import FrameError, FrameErrorReason
 
-from models.errors import RigError
-
-__all__ = ["FrameError", "FrameErrorReason", "cobs_decode", "cobs_encode"]
+__all__ = ["cobs_decode", "cobs_encode"]
 
 _MAX_RUN = 254
-
-
-class FrameErrorReason(enum.Enum):
-    """Why a received frame was rejected (the keys of ``FrameDecoder.errors``)."""
-
-    BAD_COBS = "bad_cobs"
-    BAD_CRC = "bad_crc"
-    TOO_SHORT = "too_short"
-    BAD_VERSION = "bad_version"
-    UNKNOWN_TYPE = "unknown_type"
-    BAD_LENGTH = "bad_length"
-    OVERSIZE = "oversize"
-
-
-class FrameError(RigError, ValueError):
-    """A received frame is malformed.
-
-    Parameters
-    ----------
-    reason : FrameErrorReason
-        The class of defect, also available as the ``reason`` attribute.
-    detail : str
-        A human-readable description (values found and expected).
-    """
-
-    def __init__(self, reason: FrameErrorReason, detail: str = "") -> None:
-        # Both go to args so that the exception pickles and copies faithfully.
-        super().__init__(reason, detail)
-        self.reason = reason
-        self.detail = detail
-
-    def __str__(self) -> str:
-        return f"{self.reason.value}: {self.detail}" if self.detail else self.reason.value
 
 
 def cobs_encode(data: bytes) -> bytes:

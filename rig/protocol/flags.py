@@ -1,29 +1,25 @@
 """Status flags and fault codes of the rig bridge, shared by the serial and the CAN protocols.
 
 The bit values and codes are part of the wire format: both transports carry them unchanged, so a host
-can treat samples from either the same way.
+can treat samples from either the same way. The status bits are defined once, by the control loop's
+:class:`control.backend.SampleFlag` (the layers let ``rig`` import ``control``, not the reverse):
+:class:`StatusFlag` is its device-reported part, the bits ``control.backend.DEVICE_FLAGS`` selects,
+under the same names and values, so ``SampleFlag(status)`` reads a wire status byte as it is.
 """
 
 from __future__ import annotations
 
 import enum
 
-__all__ = ["FaultCode", "StatusFlag"]
+from control.backend import DEVICE_FLAGS, SampleFlag
 
+__all__ = ["FaultCode", "StatusFlag", "fault_code"]
 
-class StatusFlag(enum.IntFlag):
-    """Status bits the bridge reports with every sample (one byte on the wire; bits 5-7 reserved)."""
-
-    WATCHDOG_TRIPPED = 1
-    """No valid command or heartbeat within the watchdog timeout: the output is forced to 0 A."""
-    CURRENT_LIMITED = 2
-    """The commanded current was clamped to the bridge's current limit."""
-    SENSOR_FAULT = 4
-    """An encoder reading is implausible (stuck or jumping)."""
-    AMPLIFIER_FAULT = 8
-    """The current amplifier reports a fault."""
-    OUTPUT_ENABLED = 16
-    """The amplifier output is enabled (current may flow)."""
+StatusFlag = enum.IntFlag(
+    "StatusFlag", [(flag.name, flag.value) for flag in SampleFlag if flag & DEVICE_FLAGS],
+    module=__name__, qualname="StatusFlag")
+StatusFlag.__doc__ = ("Status bits the bridge reports with every sample (the device bits of "
+                      "control.backend.SampleFlag; the rest of the wire field is reserved).")
 
 
 class FaultCode(enum.IntEnum):
@@ -35,3 +31,19 @@ class FaultCode(enum.IntEnum):
     OVERCURRENT = 3
     AMPLIFIER = 4
     BAD_COMMAND = 5
+
+
+def fault_code(value: int) -> FaultCode | int:
+    """``value`` as a :class:`FaultCode`, or the plain number for a code this host does not define.
+
+    Newer firmware may add codes; a frame that announces a fault is kept rather than rejected.
+
+    Examples
+    --------
+    >>> fault_code(3), fault_code(9)
+    (<FaultCode.OVERCURRENT: 3>, 9)
+    """
+    try:
+        return FaultCode(value)
+    except ValueError:
+        return value

@@ -28,16 +28,16 @@ from types import MappingProxyType
 from typing import ClassVar, Union
 
 from models.errors import ParameterError
-from rig.protocol.cobs import FrameError, FrameErrorReason, cobs_decode, cobs_encode
+from rig.protocol.cobs import cobs_decode, cobs_encode
 from rig.protocol.crc import crc16_ccitt
+from rig.protocol.errors import FrameError, FrameErrorReason
 # One definition for both transports, so flags and codes compare alike whichever carried them.
-from rig.protocol.flags import FaultCode, StatusFlag
+from rig.protocol.flags import FaultCode, StatusFlag, fault_code
 
 __all__ = [
     "MAX_FRAME_BYTES", "PAYLOAD_TYPES", "PROTOCOL_VERSION",
-    "CommandPayload", "FaultCode", "FaultPayload", "Frame", "FrameDecoder", "FrameError",
-    "FrameErrorReason", "FrameType", "HeartbeatPayload", "HelloPayload", "HelloReplyPayload",
-    "Payload", "SamplePayload", "StatusFlag", "StatusPayload",
+    "CommandPayload", "FaultCode", "FaultPayload", "Frame", "FrameDecoder", "FrameType", "HeartbeatPayload",
+    "HelloPayload", "HelloReplyPayload", "Payload", "SamplePayload", "StatusFlag", "StatusPayload",
     "command_frame", "decode_body", "decode_frame", "encode_body", "encode_frame", "heartbeat_frame",
     "hello_frame", "make_frame", "next_seq",
 ]
@@ -66,14 +66,6 @@ class FrameType(enum.IntEnum):
     SAMPLE = 0x82
     STATUS = 0x85
     FAULT = 0x86
-
-
-def _fault_code(value: int) -> FaultCode | int:
-    # Newer firmware may add codes: keep the raw number rather than fail.
-    try:
-        return FaultCode(value)
-    except ValueError:
-        return value
 
 
 @dataclass(frozen=True)
@@ -176,7 +168,7 @@ class StatusPayload(_Payload):
     @property
     def fault_code(self) -> FaultCode | int:
         """``fault`` as :class:`FaultCode`, or the raw number if this host does not know it."""
-        return _fault_code(self.fault)
+        return fault_code(self.fault)
 
 
 @dataclass(frozen=True)
@@ -192,7 +184,7 @@ class FaultPayload(_Payload):
     @property
     def fault_code(self) -> FaultCode | int:
         """``fault`` as :class:`FaultCode`, or the raw number if this host does not know it."""
-        return _fault_code(self.fault)
+        return fault_code(self.fault)
 
 
 Payload = Union[HelloPayload, HelloReplyPayload, SamplePayload, CommandPayload, HeartbeatPayload,

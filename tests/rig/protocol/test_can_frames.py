@@ -1,7 +1,9 @@
-"""CAN codec of the rig bridge: the DBC, the CRC, byte layouts, round trips and a virtual bus."""
+"""CAN codec of the rig bridge: the DBC, the frame types against it, byte layouts, round trips, bad frames
+and a virtual bus."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import uuid
@@ -10,31 +12,24 @@ from pathlib import Path
 import can
 import cantools
 import pytest
+from crc_reference import reference_crc8
 from hypothesis import given
 from hypothesis import strategies as st
 
 import rig.protocol
 from models.errors import RigError
+from rig.protocol import can_frames
 from rig.protocol.can_frames import (
-    CanFrameError, CanFrameErrorReason, CommandFrame, CounterTracker, HeartbeatFrame, SampleAuxFrame,
-    SampleFrame, StatusFrame, crc8_sae_j1850, decode_message, encode_command, encode_frame,
-    encode_heartbeat, encode_sample, encode_sample_aux, encode_status,
+    FRAME_TYPES, CommandFrame, HeartbeatFrame, SampleAuxFrame, SampleFrame, StatusFrame, decode_message,
+    encode_command, encode_frame, encode_heartbeat, encode_sample, encode_sample_aux, encode_status, frame_id,
 )
+from rig.protocol.errors import FrameError, FrameErrorReason
 from rig.protocol.flags import FaultCode, StatusFlag
+from rig.protocol.rolling_counter import CounterTracker
 
 DBC_PATH = Path(rig.protocol.__file__).with_name("sas_rig.dbc")
 EXPECTED_IDS = {"SAS_COMMAND": 0x100, "SAS_HEARTBEAT": 0x101, "SAS_SAMPLE": 0x200,
                 "SAS_SAMPLE_AUX": 0x201, "SAS_STATUS": 0x210}
-
-
-def reference_crc8(data: bytes) -> int:
-    """Bit-by-bit CRC-8/SAE-J1850, written from the definition, independent of the codec's table."""
-    crc = 0xFF
-    for byte in data:
-        crc ^= byte
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
-    return crc ^ 0xFF
 
 
 def with_crc(frame_id: int, seven: bytes) -> bytes:
@@ -71,33 +66,29 @@ def test_dbc_signal_widths_scaling_and_fault_table():
 
 
 def test_commands_win_arbitration_over_samples():
-    assert max(EXPECTED_IDS["SAS_COMMAND"], EXPECTED_IDS["SAS_HEARTBEAT"]) < min(
-        EXPECTED_IDS["SAS_SAMPLE"], EXPECTED_IDS["SAS_SAMPLE_AUX"], EXPECTED_IDS["SAS_STATUS"])
+    # The IDs the codec sends (from the shipped DBC), not the table above: a lower ID wins the bus.
+    host = [frame_id(CommandFrame), frame_id(HeartbeatFrame)]
+    bridge = [frame_id(SampleFrame), frame_id(SampleAuxFrame), frame_id(StatusFrame)]
+    assert max(host) < min(bridge)
+    assert [encode_command(0.0, 0).arbitration_id, encode_heartbeat(0).arbitration_id] == host
 
 
-# ------------------------------------------------------------------------------------------------ CRC
-def test_crc8_check_value():
-    assert crc8_sae_j1850(b"123456789") == 0x4B
+def test_each_frame_type_maps_every_signal_of_its_message_but_the_checksum():
+    db = cantools.database.load_file(DBC_PATH, strict=True)
+    assert {t.MESSAGE for t in FRAME_TYPES} == {m.name for m in db.messages}
+    for frame_type in FRAME_TYPES:
+        message = db.get_message_by_name(frame_type.MESSAGE)
+        carried = [f.metadata["signal"] for f in dataclasses.fields(frame_type)]
+        assert sorted(carried + ["Checksum"]) == sorted(s.name for s in message.signals)
+        assert frame_id(frame_type) == EXPECTED_IDS[frame_type.MESSAGE]
 
 
-@pytest.mark.parametrize(("data", "crc"), [
-    # AUTOSAR SWS CRC Library, CRC8 (SAE-J1850) test vectors.
-    (bytes([0x00, 0x00, 0x00, 0x00]), 0x59),
-    (bytes([0xF2, 0x01, 0x83]), 0x37),
-    (bytes([0x0F, 0xAA, 0x00, 0x55]), 0x79),
-    (bytes([0x00, 0xFF, 0x55, 0x11]), 0xB8),
-    (bytes([0x33, 0x22, 0x55, 0xAA, 0xBB, 0xCC, 0xDD, 0xEE, 0xFF]), 0xCB),
-    (bytes([0x92, 0x6B, 0x55]), 0x8C),
-    (bytes([0xFF, 0xFF, 0xFF, 0xFF]), 0x74),
-])
-def test_crc8_autosar_vectors(data, crc):
-    assert crc8_sae_j1850(data) == crc
-    assert reference_crc8(data) == crc
-
-
-@given(st.binary(max_size=64))
-def test_crc8_matches_bitwise_definition(data):
-    assert crc8_sae_j1850(data) == reference_crc8(data)
+def test_a_dbc_that_disagrees_with_the_frame_types_is_refused():
+    text = DBC_PATH.read_text(encoding="utf-8").replace(" SG_ Enable :", " SG_ Enabled :")
+    text = text.replace("256 Enable ", "256 Enabled ")
+    db = cantools.database.load_string(text, database_format="dbc", strict=True)
+    with pytest.raises(RuntimeError, match="SAS_COMMAND.*Enabled"):
+        can_frames._resolve(CommandFrame, db)
 
 
 # --------------------------------------------------------------------------------------- byte layouts
@@ -205,32 +196,32 @@ def test_any_flipped_bit_is_a_bad_checksum(frame, bit):
     data = bytearray(msg.data)
     data[bit // 8] ^= 1 << (bit % 8)
     bad = can.Message(arbitration_id=msg.arbitration_id, data=data, is_extended_id=False)
-    with pytest.raises(CanFrameError) as info:
+    with pytest.raises(FrameError) as info:
         decode_message(bad)
-    assert info.value.reason is CanFrameErrorReason.BAD_CHECKSUM
+    assert info.value.reason is FrameErrorReason.BAD_CRC
 
 
 def test_payload_under_another_id_is_a_bad_checksum():
     data = encode_command(1.0, 4).data
-    with pytest.raises(CanFrameError) as info:
+    with pytest.raises(FrameError) as info:
         decode_message(can.Message(arbitration_id=0x101, data=data, is_extended_id=False))
-    assert info.value.reason is CanFrameErrorReason.BAD_CHECKSUM
+    assert info.value.reason is FrameErrorReason.BAD_CRC
 
 
 @pytest.mark.parametrize("length", [0, 7])
 @pytest.mark.parametrize("frame_id", sorted(EXPECTED_IDS.values()))
 def test_wrong_length_is_bad_length(frame_id, length):
-    with pytest.raises(CanFrameError) as info:
+    with pytest.raises(FrameError) as info:
         decode_message(can.Message(arbitration_id=frame_id, data=bytes(length), is_extended_id=False))
-    assert info.value.reason is CanFrameErrorReason.BAD_LENGTH
+    assert info.value.reason is FrameErrorReason.BAD_LENGTH
     assert isinstance(info.value, RigError) and isinstance(info.value, ValueError)
 
 
 def test_seven_byte_command_is_bad_length():
     data = bytes(encode_command(0.5, 3).data)[:7]
-    with pytest.raises(CanFrameError) as info:
+    with pytest.raises(FrameError) as info:
         decode_message(can.Message(arbitration_id=0x100, data=data, is_extended_id=False))
-    assert info.value.reason is CanFrameErrorReason.BAD_LENGTH
+    assert info.value.reason is FrameErrorReason.BAD_LENGTH
 
 
 @pytest.mark.parametrize("frame_id", [0x000, 0x0FF, 0x102, 0x1FF, 0x202, 0x211, 0x7FF])
@@ -253,9 +244,9 @@ def test_undefined_fault_code_is_kept_as_a_number():
 
 
 def test_remote_frame_with_our_id_is_a_decode_error():
-    with pytest.raises(CanFrameError) as info:
+    with pytest.raises(FrameError) as info:
         decode_message(can.Message(arbitration_id=0x200, is_remote_frame=True, dlc=8, is_extended_id=False))
-    assert info.value.reason is CanFrameErrorReason.DECODE
+    assert info.value.reason is FrameErrorReason.DECODE
 
 
 @pytest.mark.parametrize(("build", "signal", "value"), [
@@ -272,9 +263,9 @@ def test_remote_frame_with_our_id_is_a_decode_error():
     (lambda: encode_status(0, 16, 0.0, 4096, 50, 0), "Fault", "16"),
 ])
 def test_out_of_range_value_names_signal_value_and_range(build, signal, value):
-    with pytest.raises(CanFrameError) as info:
+    with pytest.raises(FrameError) as info:
         build()
-    assert info.value.reason is CanFrameErrorReason.OUT_OF_RANGE
+    assert info.value.reason is FrameErrorReason.OUT_OF_RANGE
     text = str(info.value)
     assert signal in text and value in text and ".." in text
 
@@ -285,40 +276,9 @@ def test_out_of_range_value_names_signal_value_and_range(build, signal, value):
     lambda: encode_command(1.0, 2.5),
 ])
 def test_non_finite_or_non_integer_values_are_rejected(build):
-    with pytest.raises(CanFrameError) as info:
+    with pytest.raises(FrameError) as info:
         build()
-    assert info.value.reason is CanFrameErrorReason.OUT_OF_RANGE
-
-
-# ------------------------------------------------------------------------------------ rolling counter
-def test_counter_gap_of_three_reports_two_missed():
-    tracker = CounterTracker()
-    steps = [tracker.update(c) for c in (5, 6, 9, 10)]
-    assert [s.missed for s in steps] == [0, 0, 2, 0]
-    assert tracker.missed == 2 and tracker.duplicates == 0 and tracker.received == 4
-
-
-def test_counter_wrap_is_not_a_gap():
-    tracker = CounterTracker()
-    for c in (13, 14, 15, 0, 1):
-        assert tracker.update(c).missed == 0
-    assert tracker.missed == 0
-
-
-def test_counter_gap_across_the_wrap_and_duplicates():
-    tracker = CounterTracker()
-    tracker.update(14)
-    assert tracker.update(1).missed == 2  # 15 and 0 lost
-    step = tracker.update(1)
-    assert step.duplicate and step.missed == 0
-    assert (tracker.missed, tracker.duplicates) == (2, 1)
-    tracker.reset()
-    assert tracker.update(7).missed == 0 and tracker.missed == 0
-
-
-def test_counter_rejects_values_outside_four_bits():
-    with pytest.raises(CanFrameError):
-        CounterTracker().update(16)
+    assert info.value.reason is FrameErrorReason.OUT_OF_RANGE
 
 
 # -------------------------------------------------------------------------------------- virtual bus

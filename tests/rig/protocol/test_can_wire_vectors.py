@@ -2,14 +2,15 @@
 tables of ``docs/protocol.md`` (the DBC's start bits, widths and scales), never from the codec's output.
 
 Each vector lists all eight data bytes; the checksum byte was computed with the bitwise CRC-8/SAE-J1850
-below (written from the algorithm's definition) over bytes 0-6 and the ID's low byte, and the first
-vector is the example printed in ``docs/protocol.md``.
+of ``crc_reference`` (written from the algorithm's definition) over bytes 0-6 and the ID's low byte.
+The first vector is the example printed in ``docs/protocol.md``.
 """
 
 from __future__ import annotations
 
 import can
 import pytest
+from crc_reference import reference_crc8
 
 from rig.protocol.can_frames import (
     CommandFrame, HeartbeatFrame, SampleAuxFrame, SampleFrame, StatusFrame, decode_message, encode_frame,
@@ -36,31 +37,24 @@ VECTORS = [
     # ArmCount 2**23 - 1 = 0x7FFFFF, CurrentMeas -32768 mA = 0x8000.
     (SampleFrame(arm_count=2 ** 23 - 1, current_meas_a=-32.768, status=F(0), counter=8),
      0x200, "FF FF 7F 00 80 00 08 CC"),
-    (SampleAuxFrame(drum_count=0x123456, device_time_us=0xABCDEF, counter=7), 0x201, "56 34 12 EF CD AB 07 AD"),
+    (SampleAuxFrame(drum_count=0x123456, device_time_us=0xABCDEF, counter=7),
+     0x201, "56 34 12 EF CD AB 07 AD"),
     (SampleAuxFrame(drum_count=-1, device_time_us=0, counter=0), 0x201, "FF FF FF 00 00 00 00 1E"),
     (SampleAuxFrame(drum_count=-(2 ** 23), device_time_us=2 ** 24 - 1, counter=14),
      0x201, "00 00 80 FF FF FF 0E FC"),
     # Status 0x01, 1000 mA = 0x03E8, 4096 = 0x1000, 50 ms = 0x32, byte 6 = fault 1 << 4 | counter 5.
     (StatusFrame(status=F.WATCHDOG_TRIPPED, fault=FaultCode.WATCHDOG, current_cmd_a=1.0,
-                 encoder_counts_per_rev=4096, watchdog_timeout_ms=50, counter=5), 0x210, "01 E8 03 00 10 32 15 A8"),
+                 encoder_counts_per_rev=4096, watchdog_timeout_ms=50, counter=5),
+     0x210, "01 E8 03 00 10 32 15 A8"),
     # Every defined flag, 65535 mA, 65535 counts, 255 ms, fault 5 and counter 15.
     (StatusFrame(status=F(0x1F), fault=FaultCode.BAD_COMMAND, current_cmd_a=65.535,
                  encoder_counts_per_rev=65535, watchdog_timeout_ms=255, counter=15),
      0x210, "1F FF FF FF FF FF 5F B9"),
     # 731 mA = 0x02DB.
     (StatusFrame(status=F.OUTPUT_ENABLED, fault=FaultCode.NONE, current_cmd_a=0.731,
-                 encoder_counts_per_rev=1, watchdog_timeout_ms=1, counter=0), 0x210, "10 DB 02 01 00 01 00 27"),
+                 encoder_counts_per_rev=1, watchdog_timeout_ms=1, counter=0),
+     0x210, "10 DB 02 01 00 01 00 27"),
 ]
-
-
-def reference_crc8(data: bytes) -> int:
-    """Bit-by-bit CRC-8/SAE-J1850 (poly 0x1D, init 0xFF, xorout 0xFF, not reflected)."""
-    crc = 0xFF
-    for byte in data:
-        crc ^= byte
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
-    return crc ^ 0xFF
 
 
 def _ids(vector) -> str:

@@ -1,18 +1,19 @@
-"""COBS and CRC-16/CCITT-FALSE against published vectors and independent references."""
+"""COBS, CRC-16/CCITT-FALSE (serial) and CRC-8/SAE-J1850 (CAN) against published vectors and independent
+references."""
 
 from __future__ import annotations
 
 import binascii
-import doctest
 
 import pytest
+from crc_reference import reference_crc8
 from hypothesis import given
 from hypothesis import strategies as st
 
 from models.errors import RigError
-from rig.protocol import cobs, crc
-from rig.protocol.cobs import FrameError, FrameErrorReason, cobs_decode, cobs_encode
-from rig.protocol.crc import crc16_ccitt
+from rig.protocol.cobs import cobs_decode, cobs_encode
+from rig.protocol.crc import crc8_sae_j1850, crc16_ccitt
+from rig.protocol.errors import FrameError, FrameErrorReason
 
 RUN_01_FE = bytes(range(0x01, 0xFF))  # 254 non-zero bytes
 RUN_01_FF = bytes(range(0x01, 0x100))  # 255 non-zero bytes
@@ -115,7 +116,26 @@ def test_crc_continues_over_chunks(a, b):
     assert crc16_ccitt(b, initial=crc16_ccitt(a)) == crc16_ccitt(a + b)
 
 
-@pytest.mark.parametrize("module", [cobs, crc])
-def test_module_doctests(module):
-    result = doctest.testmod(module)
-    assert result.attempted > 0 and result.failed == 0
+# ------------------------------------------------------------------------------- CRC-8/SAE-J1850 (CAN)
+def test_crc8_check_value():
+    assert crc8_sae_j1850(b"123456789") == 0x4B
+
+
+@pytest.mark.parametrize(("data", "crc"), [
+    # AUTOSAR SWS CRC Library, CRC8 (SAE-J1850) test vectors.
+    (bytes([0x00, 0x00, 0x00, 0x00]), 0x59),
+    (bytes([0xF2, 0x01, 0x83]), 0x37),
+    (bytes([0x0F, 0xAA, 0x00, 0x55]), 0x79),
+    (bytes([0x00, 0xFF, 0x55, 0x11]), 0xB8),
+    (bytes([0x33, 0x22, 0x55, 0xAA, 0xBB, 0xCC, 0xDD, 0xEE, 0xFF]), 0xCB),
+    (bytes([0x92, 0x6B, 0x55]), 0x8C),
+    (bytes([0xFF, 0xFF, 0xFF, 0xFF]), 0x74),
+])
+def test_crc8_autosar_vectors(data, crc):
+    assert crc8_sae_j1850(data) == crc
+    assert reference_crc8(data) == crc
+
+
+@given(st.binary(max_size=64))
+def test_crc8_matches_bitwise_definition(data):
+    assert crc8_sae_j1850(data) == reference_crc8(data)

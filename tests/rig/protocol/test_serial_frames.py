@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import binascii
-import doctest
 import struct
 
 import pytest
@@ -13,11 +12,11 @@ from hypothesis import strategies as st
 from models.errors import ParameterError, RigError
 from rig.protocol import serial_frames
 from rig.protocol.cobs import cobs_encode
+from rig.protocol.errors import FrameError, FrameErrorReason
 from rig.protocol.serial_frames import (
-    CommandPayload, FaultCode, FaultPayload, Frame, FrameDecoder, FrameError, FrameErrorReason,
-    FrameType, HeartbeatPayload, HelloPayload, HelloReplyPayload, SamplePayload, StatusFlag,
-    StatusPayload, command_frame, decode_body, decode_frame, encode_body, encode_frame, heartbeat_frame,
-    make_frame,
+    CommandPayload, FaultCode, FaultPayload, Frame, FrameDecoder, FrameType, HeartbeatPayload, HelloPayload,
+    HelloReplyPayload, SamplePayload, StatusFlag, StatusPayload, command_frame, decode_body, decode_frame,
+    encode_body, encode_frame, heartbeat_frame, make_frame,
 )
 
 u8, u16, u32 = st.integers(0, 0xFF), st.integers(0, 0xFFFF), st.integers(0, 0xFFFF_FFFF)
@@ -57,17 +56,9 @@ frames = frame_and_fields().map(lambda pair: pair[0])
 
 
 def test_enum_values_match_spec():
+    # (the status flags and fault codes of both transports: test_flags.py)
     assert {t.name: t.value for t in FrameType} == {name: spec[0] for name, spec in SPEC.items()}
-    assert [(f.name, f.value) for f in StatusFlag] == [
-        ("WATCHDOG_TRIPPED", 1), ("CURRENT_LIMITED", 2), ("SENSOR_FAULT", 4), ("AMPLIFIER_FAULT", 8),
-        ("OUTPUT_ENABLED", 16)]
-    assert [(f.name, f.value) for f in FaultCode] == [
-        ("NONE", 0), ("WATCHDOG", 1), ("SENSOR_STUCK", 2), ("OVERCURRENT", 3), ("AMPLIFIER", 4),
-        ("BAD_COMMAND", 5)]
     assert serial_frames.PROTOCOL_VERSION == 1
-    # the CAN codec reports the same flags and codes: one class for both transports
-    from rig.protocol import flags
-    assert StatusFlag is flags.StatusFlag and FaultCode is flags.FaultCode
 
 
 def test_known_heartbeat_wire_bytes():
@@ -274,8 +265,3 @@ def test_reset_drops_the_partial_frame():
     decoder.reset()
     assert decoder.feed(wire) == [NEXT_FRAME]
     assert not decoder.errors
-
-
-def test_module_doctests():
-    result = doctest.testmod(serial_frames)
-    assert result.attempted > 0 and result.failed == 0
