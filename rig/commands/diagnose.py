@@ -34,13 +34,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "the compensator)")
 
 
-def _progress_printer(args):
-    from rig.progress import ProgressLine
-
-    line = ProgressLine(not args.json)
-    return line.say, line.clear
-
-
 def _require_held(split) -> None:
     from control.errors import ConfigError
 
@@ -52,13 +45,13 @@ def run_element(args, split) -> int:
     from models.identification.element_diagnose import diagnose_element
     from rig.commands.measured_args import force_floor
     from rig.bench_params import bench_payload
+    from rig.progress import ProgressLine
     from rig.params_file import write_params
 
     _require_held(split)
     train, held = split.train, split.held
-    progress, clear = _progress_printer(args)
-    d = diagnose_element(args.model, train, held, progress=progress)
-    clear()
+    with ProgressLine(not args.json) as line:
+        d = diagnose_element(args.model, train, held, progress=line.say)
     out = {"level": "element", **d.to_dict(), "force_floor": force_floor(args, train + held),
            "split": split.to_dict(), "train": [t.name for t in train], "held_out": [t.name for t in held]}
     if args.report:
@@ -113,6 +106,7 @@ def run_system(args: argparse.Namespace, split) -> int:
     from rig.commands.measured_args import system_floor
     from rig.params_file import write_params
     from rig.plants import load_plant
+    from rig.progress import ProgressLine
 
     from rig.commands.fit import ELEMENT_ONLY
 
@@ -121,10 +115,9 @@ def run_system(args: argparse.Namespace, split) -> int:
     _require_held(split)
     train, held = split.train, split.held
     floor = system_floor(args, train + held)
-    progress, clear = _progress_printer(args)
     nominal = SystemModel(load_plant(args.params or args.model))
-    d = diagnose(train, held, nominal, floor.floor, progress=progress)
-    clear()
+    with ProgressLine(not args.json) as line:
+        d = diagnose(train, held, nominal, floor.floor, progress=line.say)
     out = d.to_dict()
     out["sensor_floor"] = floor.to_dict()
     out["split"] = split.to_dict()

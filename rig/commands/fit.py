@@ -68,24 +68,23 @@ def _run_system(args: argparse.Namespace, split) -> int:
     if args.substeps is not None and not 1 <= args.substeps <= 1000:
         raise ConfigError(f"--substeps {args.substeps}: expected an integer in [1, 1000]")
     train, held = split.train, split.held
-    line = ProgressLine(not args.json)
-    progress = line.say
-    if args.start:
-        start, how = SystemModel(load_plant(args.start)), f"the start given ({args.start})"
-    else:
-        start, how = find_start(args.model, train, torque_interp=args.interp, progress=progress)
-    substeps = args.substeps or choose_substeps(start, train, torque_interp=args.interp)
-    free = tuple(f.strip() for f in args.free.split(",")) if args.free else default_free(type(start.plant.damper), train)
-    fit = SystemFit(start, free, progress=progress, substeps=substeps, torque_interp=args.interp)
-    fit.fit(train)
-    line.clear()
+    with ProgressLine(not args.json) as line:
+        if args.start:
+            start, how = SystemModel(load_plant(args.start)), f"the start given ({args.start})"
+        else:
+            start, how = find_start(args.model, train, torque_interp=args.interp, progress=line.say)
+        substeps = args.substeps or choose_substeps(start, train, torque_interp=args.interp)
+        free = tuple(f.strip() for f in args.free.split(",")) if args.free else default_free(type(start.plant.damper), train)
+        fit = SystemFit(start, free, progress=line.say, substeps=substeps, torque_interp=args.interp)
+        fit.fit(train)
     rep = fit.report()
     floor = system_floor(args, train)
     held_rmse = fit.held_out_rmse(held) if held else {}
     result = {
         "level": "system", "model": args.model, "params": rep.params, "stderr": rep.stderr,
         "unidentified": rep.unidentified,
-        "largest_correlations": rep.largest_correlations, "identifiable": rep.identifiable,
+        "largest_correlations": rep.largest_correlations, "correlation": correlation_table(fit),
+        "identifiable": rep.identifiable,
         "fixed": {"damper.delta": getattr(fit.model_.plant.damper, "delta", None),
                   "damper.gamma": getattr(fit.model_.plant.damper, "gamma", None), "J_kgm2": fit.model_.plant.J_kgm2},
         "start": how, "substeps": substeps,
@@ -106,6 +105,17 @@ def _run_system(args: argparse.Namespace, split) -> int:
     else:
         _print_system(result)
     return 0
+
+
+def correlation_table(fit) -> dict:
+    """The fit's full correlation matrix, ``{"names": [...], "matrix": [[...]]}`` in the order of
+    ``names`` (null where a parameter is not identified), so that a study can draw plants from the fit
+    (``rig sweep``'s [uncertainty]); files without it still read."""
+    import numpy as np
+
+    corr = np.asarray(fit.corr_, dtype=float)
+    return {"names": list(fit.free),
+            "matrix": [[float(v) if np.isfinite(v) else None for v in row] for row in corr]}
 
 
 def _print_system(r: dict) -> None:

@@ -13,9 +13,8 @@ def run_element(args, split) -> int:
     from rig.progress import ProgressLine
 
     train, held = split.train, split.held
-    line = ProgressLine(not args.json)
-    fit = ElementFit(args.model, progress=line.say).fit(train)
-    line.clear()
+    with ProgressLine(not args.json) as line:
+        fit = ElementFit(args.model, progress=line.say).fit(train)
     held_scores = {t.name: fit.score(t) for t in held}
     floor = force_floor(args, train + held)
     result = {"level": "element", "model": args.model, "params": fit.params(), "nrmse_train": fit.nrmse_train_,
