@@ -26,6 +26,7 @@ COMMANDS = {
     "diagnose": "rig.commands.diagnose",
     "simulate": "rig.commands.simulate",
     "experiment": "rig.commands.experiment",
+    "sweep": "rig.commands.sweep",
 }
 
 EPILOG = """examples:

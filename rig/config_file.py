@@ -15,9 +15,22 @@ def load_config(path: Path | None) -> dict[str, dict]:
     """The tables of a TOML config file (empty when no file is given); clear errors for bad files."""
     if path is None:
         return {}
-    where = f"config file {str(path)!r}"
+    data = read_toml(path, "config file")
+    unknown = sorted(set(data) - set(TABLES))
+    if unknown:
+        raise ConfigError(f"config file {str(path)!r}: unknown table [{unknown[0]}]; expected {', '.join(TABLES)}")
+    for name, table in data.items():
+        if not isinstance(table, dict):
+            raise ConfigError(f"config file {str(path)!r}: {name} must be a table ([{name}])")
+    return data
+
+
+def read_toml(path: Path, what: str) -> dict:
+    """The TOML document in ``path``; one ConfigError line naming ``what`` and the path for a missing,
+    unreadable, binary, malformed or absurdly nested file."""
+    where = f"{what} {str(path)!r}"
     try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"{where}: no such file") from None
     except IsADirectoryError:
@@ -32,10 +45,3 @@ def load_config(path: Path | None) -> dict[str, dict]:
         raise ConfigError(f"{where}: not valid TOML ({str(exc).splitlines()[0]})") from None
     except RecursionError:
         raise ConfigError(f"{where}: nested too deeply") from None
-    unknown = sorted(set(data) - set(TABLES))
-    if unknown:
-        raise ConfigError(f"config file {str(path)!r}: unknown table [{unknown[0]}]; expected {', '.join(TABLES)}")
-    for name, table in data.items():
-        if not isinstance(table, dict):
-            raise ConfigError(f"config file {str(path)!r}: {name} must be a table ([{name}])")
-    return data

@@ -129,6 +129,10 @@ def _from_element_file(data: dict, spec: str) -> CompensatorModel:
     return CompensatorModel(plant, spec, "element", tuple(sorted(extra)))
 
 
+def _model(spec: str | CompensatorModel) -> CompensatorModel:
+    return spec if isinstance(spec, CompensatorModel) else load_compensator_model(spec)
+
+
 def _currents(kind: str, args: list[str], i_max_a: float) -> tuple[float, float]:
     hi = float(args[0]) if args else i_max_a
     lo = float(args[1]) if len(args) > 1 else 0.0
@@ -164,9 +168,10 @@ def model_based_law(kind: str, model: CompensatorModel, compensator: str, i_high
     return law, f"scheduled {i_high_a:g}/{i_low_a:g} A, {where} ({what})"
 
 
-def build_controller(spec: str, *, schedule: str, compensator: str, compensator_plant: str,
+def build_controller(spec: str, *, schedule: str, compensator: str, compensator_plant: str | CompensatorModel,
                      i_max_a: float, period_s: float = 1e-3) -> tuple[Controller, str]:
-    """The controller for ``spec`` and a one-line description of it for the log."""
+    """The controller for ``spec`` and a one-line description of it for the log. ``compensator_plant`` is a
+    preset or file name, or a model already loaded (a sweep's workers need not see the file)."""
     kind, _, rest = spec.partition(":")
     args = [a for a in rest.split(",") if a] if rest else []
     try:
@@ -177,13 +182,13 @@ def build_controller(spec: str, *, schedule: str, compensator: str, compensator_
             return OnOffSkyhook(hi, lo), f"skyhook on-off {hi:g}/{lo:g} A"
         if kind == "damping" and len(args) == 1:
             c = float(args[0])
-            model = load_compensator_model(compensator_plant)
+            model = _model(compensator_plant)
             comp = model.compensator(compensator)
             return ContinuousDamping(c, comp, i_max_a), (f"damping {c:g} N m s/rad, {compensator} compensator "
                                                         f"({model.describe()})")
         if kind in ("restoring", "scheduled") and len(args) <= 2:
             hi, lo = _currents(kind, args, i_max_a)
-            return model_based_law(kind, load_compensator_model(compensator_plant), compensator, hi, lo, period_s)
+            return model_based_law(kind, _model(compensator_plant), compensator, hi, lo, period_s)
     except ValueError as exc:
         if isinstance(exc, ConfigError):
             raise

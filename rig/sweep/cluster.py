@@ -1,0 +1,99 @@
+"""A Dask client: a LocalCluster of worker processes on this machine, or an existing scheduler.
+
+Used by ``rig sweep`` and by ``rig fit`` / ``rig diagnose --scheduler``. Dask is imported only here, inside
+the functions, so that the commands' ``--help`` stays light.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator, Sequence
+
+from models.errors import RigError
+
+
+class ClusterError(RigError, ConnectionError):
+    """The Dask scheduler cannot be reached, or the local cluster does not start."""
+
+    exit_code = 9
+
+
+def check_address(address: str) -> str:
+    """``--scheduler`` must be a scheduler address such as tcp://HOST:PORT (checked before any work)."""
+    from control.errors import ConfigError
+
+    scheme, sep, rest = address.partition("://")
+    if not sep or scheme not in ("tcp", "tls", "ucx", "inproc", "ws", "wss") or not rest:
+        raise ConfigError(f"--scheduler {address!r}: expected a scheduler address such as tcp://HOST:8786")
+    return address
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int = 2, timeout_s: float = 20.0) -> Iterator:
+    """A ``distributed.Client``: on ``scheduler`` if given, else on a LocalCluster of ``workers`` processes
+    with one thread each (the kernel's own threads are capped per task, so the cores are not oversubscribed).
+    The cluster we started is closed on every exit path."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(check_address(scheduler), timeout=f"{timeout_s}s")
+        except (OSError, TimeoutError) as exc:
+            raise ClusterError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({type(exc).__name__}: "
+                               f"{str(exc).splitlines()[0] if str(exc) else 'no reply'})") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    try:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+    except (OSError, TimeoutError) as exc:
+        raise ClusterError(f"cannot start a local Dask cluster of {workers} workers: {exc}") from None
+    try:
+        client = Client(cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+def worker_count(client) -> int:
+    """Workers the scheduler knows now."""
+    return len(client.scheduler_info().get("workers", {}))
+
+
+def map_tasks(fn: Callable, items: Sequence, *, client=None, shared=None,
+              progress: Callable[[int, int], None] | None = None) -> list:
+    """``[fn(shared, item) for item in items]``, each call one Dask task when ``client`` is given (``shared``
+    sent to the workers once), in order of ``items`` whatever order the tasks finish in. A task that fails
+    raises its own error here (a project error keeps its one line and exit code)."""
+    n = len(items)
+    if client is None:
+        out = []
+        for k, item in enumerate(items):
+            out.append(fn(shared, item))
+            if progress:
+                progress(k + 1, n)
+        return out
+    from distributed import as_completed
+
+    shared_f = client.scatter(shared, broadcast=True) if shared is not None else None
+    futures = [client.submit(fn, shared_f, item, key=f"rig-{k}-{id(items)}", pure=False) for k, item in enumerate(items)]
+    index = {f.key: k for k, f in enumerate(futures)}
+    out = [None] * n
+    done = 0
+    try:
+        for f in as_completed(futures):
+            out[index[f.key]] = f.result()
+            done += 1
+            if progress:
+                progress(done, n)
+    finally:
+        client.cancel(futures)
+    return out

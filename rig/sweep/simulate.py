@@ -1,0 +1,178 @@
+"""One task of a sweep: its rows simulated, each a pure function of the row and the shared context.
+
+Open-loop rows (the ``schedule`` law: the current is known in advance) go through
+:func:`models.simulation.simulate_batch`, one call per drum torque and duration in the task. Closed-loop rows
+run tick by tick in virtual time as ``rig experiment controllers`` does: the encoder reads the true angle
+(quantised, with the row's seeded noise), the law (``rig run --controller``, through the loop's velocity
+estimator and clamp) returns a current held over the tick, and the compiled kernel advances the plant.
+
+Metrics are taken over the ticks after ``settle_s``, on the true angle: RMS and peak angle [deg], mean
+current [A], and, for laws that ask the damper for a torque (``damping``), the RMS difference between the
+torque asked at a tick and the damper's torque at the end of that tick [N m] (NaN for the other laws).
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import math
+
+import numpy as np
+
+from rig.sweep.plan import Context, Row
+
+OK, DIVERGED, INVALID = "ok", "diverged", "invalid_draw"
+
+
+def run_task(ctx: Context, rows: list[Row], numba_threads: int | None = None) -> list[dict]:
+    """Simulate ``rows``; one result per row (``row``, ``status`` and the context's metrics), in row order.
+
+    ``numba_threads`` caps the kernel's threads in this thread (a worker of a cluster gets one: the
+    cluster's tasks are the parallelism); None leaves the default (all cores, for a serial run).
+    """
+    if numba_threads is not None:
+        import numba
+
+        numba.set_num_threads(min(numba_threads, numba.config.NUMBA_NUM_THREADS))
+    out: dict[int, dict] = {}
+    open_loop: dict[tuple[str, float], list[tuple[Row, object]]] = {}
+    for row in rows:
+        plant = _plant(ctx, row)
+        if plant is None:
+            out[row.row] = _result(ctx, row, INVALID, None)
+        elif row.law == "schedule":
+            open_loop.setdefault((row.torque, row.duration_s), []).append((row, plant))
+        else:
+            out[row.row] = _closed_loop(ctx, row, plant)
+    for (torque, duration), group in open_loop.items():
+        for row, res in zip((r for r, _ in group), _open_loop(ctx, torque, duration, group)):
+            out[row.row] = res
+    return [out[r.row] for r in rows]
+
+
+def _plant(ctx: Context, row: Row):
+    """The row's plant, or None when its drawn values describe no damper (a positive parameter drawn at or
+    below zero, or values the model refuses)."""
+    from models.errors import ParameterError
+
+    if not row.params:
+        return ctx.plant
+    nominal = ctx.plant.to_vector(ctx.param_names)
+    if any(m > 0 >= v for m, v in zip(nominal, row.params)):
+        return None
+    try:
+        return ctx.plant.from_vector(ctx.param_names, row.params)
+    except ParameterError:
+        return None
+
+
+def _result(ctx: Context, row: Row, status: str, values: dict | None) -> dict:
+    res = {"row": row.row, "status": status}
+    for m in ctx.metrics:
+        res[m] = math.nan if values is None else values[m]
+    return res
+
+
+def _metrics(ctx: Context, theta: np.ndarray, current: np.ndarray, request: np.ndarray | None,
+             damper: np.ndarray | None) -> dict:
+    w = slice(int(round(ctx.settle_s / ctx.dt_s)), theta.size)
+    th = theta[w]
+    err = math.nan
+    if request is not None and np.any(np.isfinite(request[w])):
+        d = request[w] - damper[w]
+        err = float(np.sqrt(np.nanmean(d**2)))
+    return {"rms_angle_deg": math.degrees(float(np.sqrt(np.mean(th**2)))),
+            "peak_angle_deg": math.degrees(float(np.max(np.abs(th)))),
+            "mean_current_a": float(np.mean(current[w])), "torque_tracking_error_nm": err}
+
+
+def _stage_times(n: int, dt_s: float, substeps: int) -> np.ndarray:
+    two_s = 2 * substeps
+    return np.arange(n * two_s + 1) * (dt_s / two_s)
+
+
+class _Recorder:
+    """A controller that remembers the damper torque its law asked for at each tick (NaN: none asked)."""
+
+    def __init__(self, inner, n: int):
+        self.inner = inner
+        self.name = inner.name
+        self.request = np.full(n, math.nan)
+        self._k = 0
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self._k = 0
+
+    def compute(self, sample, t_s: float, omega_rad_s: float):
+        out = self.inner.compute(sample, t_s, omega_rad_s)
+        if self._k < self.request.size:
+            self.request[self._k] = out.torque_request_nm
+        self._k += 1
+        return out
+
+
+@functools.lru_cache(maxsize=64)
+def _prototype(law: str, model, compensator: str, i_max_a: float, dt_s: float):
+    """A law built once per process (``scheduled`` sweeps its model for seconds); rows get fresh copies."""
+    from rig.controllers import build_controller
+
+    controller, _ = build_controller(law, schedule="const:0", compensator=compensator, compensator_plant=model,
+                                     i_max_a=i_max_a, period_s=dt_s)
+    return controller
+
+
+def _closed_loop(ctx: Context, row: Row, plant) -> dict:
+    from control.controller import SampledController
+    from models import kernel
+    from models.excitation import parse_profile
+    from models.simulation import default_substeps
+
+    dt = ctx.dt_s
+    n = int(round(row.duration_s / dt))
+    substeps = default_substeps(dt)
+    two_s = 2 * substeps
+    tin = np.ascontiguousarray(parse_profile(row.torque)(_stage_times(n, dt, substeps)), dtype=float)
+    law = _Recorder(copy.deepcopy(_prototype(row.law, ctx.compensator_model, ctx.compensator, ctx.i_max_a, dt)), n)
+    policy = SampledController(law, dt, i_max_a=ctx.i_max_a)
+    p = plant.kernel_vector()
+    x = plant.initial_state(0.0)
+    q = 2 * math.pi / ctx.encoder_counts
+    noise = (np.random.default_rng(row.seed).normal(0.0, ctx.noise_rad, n) if ctx.noise_rad > 0 else np.zeros(n))
+    theta, current, damper = np.empty(n), np.empty(n), np.empty(n)
+    advance = kernel.advance
+    policy.reset()
+    for k in range(n):
+        th = x[0]
+        if not math.isfinite(th):
+            return _result(ctx, row, DIVERGED, None)
+        theta[k] = th
+        i = policy(round((th + noise[k]) / q) * q, k * dt)
+        current[k] = i
+        damper[k] = advance(p, x, i, tin[k * two_s:(k + 1) * two_s + 1], dt, substeps)
+    return _result(ctx, row, OK, _metrics(ctx, theta, current, law.request, damper))
+
+
+def _open_loop(ctx: Context, torque: str, duration_s: float, group: list) -> list[dict]:
+    from control.schedules import parse_schedule
+    from models.excitation import parse_profile
+    from models.simulation import simulate_batch
+
+    dt = ctx.dt_s
+    n = int(round(duration_s / dt))
+    t = np.arange(n + 1) * dt
+    currents = []
+    for row, _ in group:
+        s = parse_schedule(row.schedule)
+        i = np.array([s(float(tk)) for tk in t])
+        currents.append(np.clip(np.where(np.isfinite(i), i, 0.0), 0.0, ctx.i_max_a))  # the supervisor's clamp
+    plants = [p for _, p in group]
+    tr = simulate_batch(plants, n_samples=n + 1, dt_s=dt, current_a=currents, torque_in_nm=parse_profile(torque),
+                        x0=plants[0].initial_state(0.0))
+    out = []
+    for b, (row, _) in enumerate(group):
+        if tr.diverged[b]:
+            out.append(_result(ctx, row, DIVERGED, None))
+        else:
+            out.append(_result(ctx, row, OK, _metrics(ctx, tr.theta_rad[b, :n], currents[b][:n], None, None)))
+    return out
