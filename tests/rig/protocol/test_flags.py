@@ -27,7 +27,7 @@ def _documented_bits(heading: str) -> dict[int, str]:
 
 
 def test_the_document_gives_both_transports_the_same_bits():
-    assert _documented_bits("`status` flags:") == SPEC_BITS
+    assert _documented_bits("`status` flags (") == SPEC_BITS
     assert _documented_bits("`Status` flags (the same bits") == SPEC_BITS
 
 
