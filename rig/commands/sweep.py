@@ -29,6 +29,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     where.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                        help="run on this existing Dask scheduler (default: a LocalCluster on this machine)")
     where.add_argument("--serial", action="store_true", help="run every task in this process, without Dask")
+    p.add_argument("--connect-timeout-s", type=float, default=20.0,
+                   help="how long to wait for --scheduler to answer (default 20 s)")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2)")
     p.add_argument("--rows-per-task", type=int, default=None,
                    help="simulations per task (default: the spec's [study] rows_per_task)")
@@ -53,6 +55,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--rows-per-task {args.rows_per_task}: expected 1 to 100000")
     if args.scheduler is not None:
         check_address(args.scheduler)
+    if not 0.1 <= args.connect_timeout_s <= 3600:
+        raise ConfigError(f"--connect-timeout-s {args.connect_timeout_s!r}: expected 0.1 to 3600 s")
     output = args.output or Path("logs/sweeps") / f"{args.spec.stem}.parquet"
     check_suffix(output)
     output = check_new_file(output, force=args.force, inputs=[args.spec], what="table", create_folder=True)
@@ -70,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     if args.serial:
         result = run_study(spec, progress=progress, rows_per_task=args.rows_per_task)
     else:
-        with dask_client(args.scheduler, args.workers) as client:
+        with dask_client(args.scheduler, args.workers, args.connect_timeout_s) as client:
             result = run_study(spec, client=client, progress=progress, rows_per_task=args.rows_per_task)
     line.clear()
     write_table(output, result.table)

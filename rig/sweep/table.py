@@ -76,6 +76,15 @@ def write_table(path: Path, cols: dict[str, list]) -> Path:
     return path
 
 
+def tables_equal(a: dict[str, list], b: dict[str, list]) -> bool:
+    """Same columns, same values bit for bit, NaN equal to NaN (``==`` on lists says NaN != NaN unless the
+    two are one object)."""
+    def same(x, y) -> bool:
+        return x == y or (isinstance(x, float) and isinstance(y, float) and x != x and y != y)
+
+    return list(a) == list(b) and all(len(a[k]) == len(b[k]) and all(map(same, a[k], b[k])) for k in a)
+
+
 def _cell(v) -> str:
     return repr(v) if isinstance(v, float) else str(v)  # repr: the shortest text that reads back exactly
 

@@ -14,6 +14,7 @@ from rig.sweep import plan
 from rig.sweep.simulate import run_task
 from rig.sweep.spec import load_spec
 from rig.sweep.study import run_study
+from rig.sweep.table import tables_equal
 
 SPEC = """
 [study]
@@ -53,10 +54,10 @@ def test_rows_do_not_depend_on_chunking_or_neighbours(tmp_path):
     spec = spec_file(tmp_path)
     one = run_study(spec, rows_per_task=1).table
     many = run_study(spec, rows_per_task=7).table
-    assert one == many  # identical floats, same order
+    assert tables_equal(one, many)  # identical floats, same order
     ctx, rows = plan.build(spec)
     alone = run_task(ctx, [rows[5]])[0]  # a row simulated alone, without the rows it shared a task with
-    assert alone == {k: one[k][5] for k in ("row", "status", *ctx.metrics)}
+    assert tables_equal({k: [v] for k, v in alone.items()}, {k: [one[k][5]] for k in ("row", "status", *ctx.metrics)})
 
 
 def test_the_seed_sets_the_sensor_noise_and_only_that(tmp_path):

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import math
 
 import numpy as np
@@ -14,23 +12,7 @@ from models.plant import SASPlant
 from rig.sweep import plan
 from rig.sweep.spec import load_spec
 from rig.sweep.study import run_study
-
-NAMES = ["k1_nm_per_rad", "damper.c1", "damper.alpha2"]
-SE = [2.0, 0.05, 0.3]
-CORR = [[1.0, 0.6, -0.3], [0.6, 1.0, 0.2], [-0.3, 0.2, 1.0]]
-
-
-def fit_file(tmp_path, *, correlation=True, stderr=None):
-    plant = SASPlant.paper_bouc_wen()
-    fit = {"params": {n: float(plant.to_vector([n])[0]) for n in NAMES},
-           "stderr": dict(zip(NAMES, stderr or SE))}
-    if correlation:
-        fit["correlation"] = {"names": NAMES, "matrix": CORR}
-    path = tmp_path / "fitted.json"
-    path.write_text(json.dumps({"format": "sas_rig.params/v1", "level": "system", "model": "bouc-wen",
-                                "plant": dataclasses.asdict(plant), "fit": fit}))
-    return path
-
+from sweep_files import CORR, NAMES, SE, fit_file
 
 def spec(tmp_path, fit, uncertainty: str, durations="[30.0]"):
     path = tmp_path / "mc.toml"
