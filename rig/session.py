@@ -13,13 +13,14 @@ import platform
 import socket
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from control.clock import VirtualClock, WallClock
 from control.controller import Controller
-from control.loop import RunResult, run_loop
+from control.loop import RunResult, TickRow, run_loop
 from control.pacing import Pacer
 from control.realtime import RealtimeStatus, realtime
 from control.supervisor import SafetyLimits, Supervisor
@@ -81,8 +82,9 @@ def _jsonable(obj) -> str:
     return json.dumps(obj, default=str)
 
 
-def run_session(req: RunRequest) -> RunOutcome:
-    """Run the loop as ``req`` says and leave a complete log; returns how it ended.
+def run_session(req: RunRequest, on_row: Callable[[TickRow], None] | None = None) -> RunOutcome:
+    """Run the loop as ``req`` says and leave a complete log; returns how it ended. ``on_row`` sees every
+    row after the log has it (the command's progress line); it must be cheap and must not raise.
 
     A run that fails before its first tick (the backend cannot open, the emulator does not start) raises
     and leaves no log. Once the loop runs, every way out ends at 0 A with a log that holds every tick, the
@@ -123,6 +125,8 @@ def run_session(req: RunRequest) -> RunOutcome:
         recorder.row(row)  # a dead recorder raises here: the loop stops at 0 A (LOG_FAILED)
         if viewer is not None:
             viewer.row(row)
+        if on_row is not None:
+            on_row(row)
 
     def on_event(t_s, kind, detail):
         events.append({"t_s": t_s, "kind": kind, "detail": detail})

@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import sys
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -212,7 +213,8 @@ def run(args: argparse.Namespace) -> int:
     req, ident = resolve(args)
     if ident:
         return _run_ident(req, args)
-    outcome = run_session(req)
+    with run_progress(args) as progress:
+        outcome = run_session(req, on_row=progress)
     backend_name, clock_name, controller_spec = req.backend, req.clock, req.controller_spec
     result = outcome.result
     summary = {
@@ -242,6 +244,35 @@ def run(args: argparse.Namespace) -> int:
         _print_summary(summary)
     _print_ending(result, outcome.log_problem)
     return outcome.exit_code
+
+
+class RunProgress:
+    """The progress line of a run, once a second on a terminal: the run's time, the arm angle, the
+    commanded current and the worst lateness since the last line. Called with every row, in the loop's
+    thread: it only compares, and formats once a second; the line is written by a background thread, so a
+    terminal that stops reading never holds up the loop."""
+
+    def __init__(self, line):
+        self.line = line
+        self.worst_s = 0.0
+
+    def __call__(self, row) -> None:
+        if row.lateness_s > self.worst_s:  # NaN (the closing row) compares False
+            self.worst_s = row.lateness_s
+        if self.line.due() and math.isfinite(row.theta_rad):
+            self.line.say(f"rig run {row.t_s:6.1f} s  angle {math.degrees(row.theta_rad):+7.3f} deg  current "
+                          f"{row.current_cmd_a:5.3f} A  late max {self.worst_s * 1e3:.2f} ms")
+            self.worst_s = 0.0
+
+
+@contextmanager
+def run_progress(args):
+    """The row callback that shows a run's progress (None when there is nothing to show: not a terminal,
+    or --json); the line is cleared on the way out."""
+    from rig.progress import ProgressLine
+
+    with ProgressLine(not args.json, every_s=1.0, background=True) as line:
+        yield RunProgress(line) if line.enabled else None
 
 
 def _motion_figures(log_path) -> dict:
@@ -318,7 +349,8 @@ def _run_ident(req, args) -> int:
                                 controller=ScheduleController(_SpecSchedule(spec)),
                                 controller_spec=f"ident test {spec.name}", duration_s=spec.duration_s,
                                 name=f"{args.name}-{spec.name}")
-        out = run_session(r)
+        with run_progress(args) as progress:
+            out = run_session(r, on_row=progress)
         results.append({"test": spec.name, "held_out": spec.held_out, "log": str(out.log),
                         "stop_reason": out.result.reason.name.lower(), "ticks": out.result.ticks,
                         "exit_code": out.exit_code, "detail": out.result.detail, "log_problem": out.log_problem})
