@@ -31,6 +31,8 @@ def add_data_arguments(p: argparse.ArgumentParser) -> None:
                    help="element level: force sensor noise [N] (default: measured from the data)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--force", action="store_true", help="replace existing output files (-o, --report)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="load the files on this Dask scheduler, one task per file (the workers must see them)")
 
 
 def check_outputs(args, report_files=()) -> None:
@@ -72,7 +74,12 @@ def load_split(args):
     overlap = {str(f) for f in args.files} & {str(f) for f in held_files}
     if overlap:
         raise InputDataError(f"{sorted(overlap)[0]}: given both as a training and as a held-out test")
-    tests = load_tests(list(args.files) + held_files, opts)
+    if args.scheduler:
+        from rig.remote_files import load_tests_on
+
+        tests = load_tests_on(args.scheduler, list(args.files) + held_files, opts)
+    else:
+        tests = load_tests(list(args.files) + held_files, opts)
     train, held = tests[: len(args.files)], tests[len(args.files):]
     split = choose_split(train, held if args.held_out is not None else None, known_layouts())
     return level_of(tests[0]), split

@@ -102,3 +102,103 @@ def test_an_unreachable_scheduler_is_one_line(spec_path, tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 9 and err.count("\n") == 1 and "cannot reach the Dask scheduler" in err
     assert not (tmp_path / "x.csv").exists()
+
+
+# ---------------------------------------------------------------- rig fit / rig diagnose --scheduler
+
+def write_tests(folder, duration_s: float):
+    """Three short tests of the standard experiment from a drifted plant (CSV, angle in degrees)."""
+    import csv
+
+    import numpy as np
+
+    from models import SASPlant
+    from models.experiments.ident import generate, standard_experiment, with_drift
+    from models.identification.model import SystemModel
+
+    names = ("drop_5deg_1A", "step_5deg_0to1A_at_0.15s", "drop_3deg_0.5A")
+    specs = [s for s in standard_experiment(duration_s) if s.name in names]
+    paths = {}
+    for t in generate(with_drift(SystemModel(SASPlant.paper_bouc_wen()), 5), specs, seed=5):
+        paths[t.name] = folder / f"{t.name}.csv"
+        with open(paths[t.name], "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["t", "angle_deg", "I"])
+            w.writerows([repr(float(v)) for v in row] for row in zip(t.t_s, np.degrees(t.theta_rad), t.current_a))
+    return [str(paths[n]) for n in names[:2]], [str(paths[names[2]])]
+
+
+@pytest.fixture(scope="module")
+def serial_fit(tmp_path_factory):
+    """rig fit on two training files and one held out, serially, with its parameter file."""
+    import json
+
+    folder = tmp_path_factory.mktemp("fit")
+    train, held = write_tests(folder, 2.0)
+    args = ["fit", *train, "--held-out", *held, "--columns", "theta=angle_deg:deg,current=I", "--json"]
+    out = folder / "fitted.json"
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main([*args, "-o", str(out)]) == 0
+    return args, json.loads(buf.getvalue()), out
+
+
+def test_fit_on_a_scheduler_gives_the_serial_result(client, serial_fit, capsys):
+    import json
+
+    args, serial, _ = serial_fit
+    assert main([*args, "--scheduler", client.scheduler.address]) == 0
+    remote = json.loads(capsys.readouterr().out)
+    assert remote == {k: v for k, v in serial.items() if k != "output"}  # every number, the split, the grids
+
+
+def test_fit_writes_its_full_correlation_matrix(serial_fit):
+    import json
+
+    import numpy as np
+
+    from rig.params_file import read_params
+    from rig.plants import load_plant
+
+    _, result, path = serial_fit
+    c = json.loads(path.read_text())["fit"]["correlation"]
+    assert c["names"] == list(result["params"])
+    r = np.array(c["matrix"], dtype=float)
+    assert r.shape == (len(c["names"]),) * 2 and np.all(np.isfinite(r))
+    assert np.allclose(r, r.T, atol=1e-12) and np.allclose(np.diag(r), 1.0, atol=1e-9)
+    assert np.linalg.eigvalsh(r).min() > -1e-9  # a correlation matrix: positive semi-definite
+    for a, b, v in result["largest_correlations"]:  # the strongest pairs the report lists are its entries
+        assert r[c["names"].index(a), c["names"].index(b)] == pytest.approx(v, abs=1e-12)
+    # the file still reads where parameter files are read (the key is an addition)
+    read_params(path)
+    load_plant(str(path))
+
+
+def test_a_sweep_draws_plants_from_a_real_fit(serial_fit, tmp_path):
+    import numpy as np
+
+    from rig.sweep import plan
+
+    _, result, path = serial_fit
+    spec = tmp_path / "mc.toml"
+    spec.write_text(SPEC.replace("{fit}", str(path)).replace("{{gain}}", "{gain}")
+                    .replace('params = ["damper.c1", "k1_nm_per_rad"]', "").replace("draws = 3", "draws = 2000"))
+    ctx, rows = plan.build(load_spec(spec))
+    assert ctx.param_names == tuple(result["params"])
+    x = np.array([r.params for r in rows if r.law == "skyhook" and r.torque == "sine:2,1.66"])
+    se = np.array([result["stderr"][n] for n in ctx.param_names])
+    assert np.all(np.abs(x.std(axis=0) / se - 1) < 4.5 / np.sqrt(2 * len(x)))
+
+
+def test_diagnose_on_a_scheduler_gives_the_serial_result(client, tmp_path, capsys):
+    import json
+
+    train, held = write_tests(tmp_path, 1.0)
+    args = ["diagnose", *train, "--held-out", *held, "--columns", "theta=angle_deg:deg,current=I", "--json"]
+    assert main(args) == 0
+    serial = json.loads(capsys.readouterr().out)
+    assert main([*args, "--scheduler", client.scheduler.address]) == 0
+    assert json.loads(capsys.readouterr().out) == serial
