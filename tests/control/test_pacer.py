@@ -168,6 +168,18 @@ def test_the_record_buffers_grow_past_their_capacity():
     assert pacer.summary().ticks == 11
 
 
+@pytest.mark.xfail(strict=True, reason="Pacer(capacity=0) is accepted, then record() fails with numpy's "
+                                       "IndexError (doubling an empty buffer leaves it empty)")
+def test_a_zero_capacity_is_refused_or_still_records():
+    try:
+        pacer = Pacer(P, VirtualClock(), capacity=0)
+    except ConfigError:
+        return  # refused up front: fine
+    pacer.start()
+    pacer.record(0.0, 0.0)
+    assert list(pacer.lateness_s) == [0.0]
+
+
 def test_a_restart_begins_a_new_grid_at_the_new_now():
     pacer, clock = _started()
     for _ in range(5):

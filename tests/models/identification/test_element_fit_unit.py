@@ -106,3 +106,10 @@ def test_an_unknown_mechanism_lists_the_known_ones():
 def test_no_tests_is_an_input_data_error():
     with pytest.raises(InputDataError, match="no tests"):
         ElementFit("bingham").fit([])
+
+
+@pytest.mark.xfail(strict=True, reason="a name given twice in free= is accepted silently (two optimiser "
+                                       "coordinates for one value, the last one wins)")
+def test_a_parameter_freed_twice_is_refused(clean):
+    with pytest.raises(ParameterError, match="c1"):
+        ElementFit("bouc-wen", start=TRUTH, free=["c1", "alpha1", "c1"], max_nfev=5).fit(clean)
