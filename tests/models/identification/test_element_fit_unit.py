@@ -37,7 +37,7 @@ def test_clean_data_give_back_the_truth(clean):
     # The truth itself misses the data only by the fine-grid integration: a cost (sum of squared NRMSE)
     # below 1e-8, i.e. about 1e-4 of each test's force spread. A parameter that carries at least a few
     # per cent of the force is then pinned to about 1e-4 / 0.03 ~ 3e-3: the tolerance is 5e-3, while the
-    # fit's own starting grid steps the loop shape by factors of 5 to 20.
+    # fit's own starting grid steps the loop shape by factors of 4 to 20.
     assert truth_cost < 1e-8
     for name, value in TRUTH.values.items():
         assert fit.model_.values[name] == pytest.approx(value, rel=5e-3), name
