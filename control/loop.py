@@ -95,6 +95,10 @@ def run_loop(
     orderly end, "fault" for a safety stop; controller notes come as "controller"). A failing publisher
     (the log) stops the run too: a run that is not recorded must not go on.
 
+    A backend whose device samples on its own clock (``free_running`` true, a streaming rig bridge) sets
+    the pace: the deadlines lock to its samples' arrival (:meth:`Pacer.follow`), so that a tick does not wait
+    most of a period for its sample, nor use one nearly a period old.
+
     ``on_start(t0)`` is called once with the clock time of the first deadline (tick 0), before the first
     read. After the stop, ``publish`` gets one closing row: the next tick's number and nominal time, the
     0 A command, no sample (angle and the other measurements NaN) and the flag ``SampleFlag.FINAL``; the
@@ -131,7 +135,10 @@ def run_loop(
                 except BackendError as exc:
                     reason, detail = StopReason.BACKEND_ERROR, str(exc)
                     break
+                got = clock.now()
                 last_seq = sample.seq
+                if getattr(backend, "free_running", False):
+                    pacer.follow(sample.t_s)  # wake the next ticks just before their samples are due
                 stop = supervisor.check_sample(sample, clock.now())
                 if stop is not None:
                     reason, detail = stop, _sample_detail(stop, sample, clock.now(), backend)
@@ -156,7 +163,7 @@ def run_loop(
                     reason, detail = StopReason.BACKEND_ERROR, str(exc)
                     break
                 compute = clock.now() - woke
-                pacer.record(lateness, compute)
+                pacer.record(lateness, compute, got - sample.t_s)
                 if publish is not None:
                     attempted = tick
                     try:

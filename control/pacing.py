@@ -2,17 +2,21 @@
 
 Deadlines are absolute (start + k period), never "sleep for a period", so timing errors do not add up.
 When a tick is later than a whole period, the deadlines it missed are skipped (counted in ``missed``)
-rather than run back to back.
+rather than run back to back. With a device that samples on its own clock, :meth:`Pacer.follow` locks the
+deadlines to the samples' arrival (see :mod:`control.phase_lock`): the grid then moves with the device's
+clock, and lateness is measured against the moved deadlines.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from control.clock import Clock
 from control.errors import ConfigError
+from control.phase_lock import PhaseLock
 
 
 @dataclass(frozen=True)
@@ -28,9 +32,17 @@ class TimingSummary:
     compute_max_s: float
     overruns: int
     missed: int
+    sample_age_p50_s: float = math.nan  # age of the tick's sample when the loop had it (NaN: unknown)
+    sample_age_p99_s: float = math.nan
+    phase_locked: bool = False  # the deadlines followed a free-running device's samples
+    phase_offset_s: float = 0.0  # how far they moved from the nominal grid by the end
 
     def to_dict(self) -> dict:
         us = 1e6
+
+        def age(x):
+            return round(x * us, 2) if math.isfinite(x) else None
+
         return {
             "ticks": self.ticks,
             "lateness_p50_us": round(self.lateness_p50_s * us, 2),
@@ -41,6 +53,10 @@ class TimingSummary:
             "compute_max_us": round(self.compute_max_s * us, 2),
             "overruns": self.overruns,
             "missed_deadlines": self.missed,
+            "sample_age_p50_us": age(self.sample_age_p50_s),
+            "sample_age_p99_us": age(self.sample_age_p99_s),
+            "phase_locked": self.phase_locked,
+            "phase_offset_us": round(self.phase_offset_s * us, 2),
         }
 
 
@@ -58,8 +74,12 @@ class Pacer:
         self.overruns = 0
         self._late = np.empty(capacity)
         self._compute = np.empty(capacity)
+        self._age = np.empty(capacity)
         self._n = 0
         self._wake = 0.0
+        self._lock: PhaseLock | None = None
+        self._offset = 0.0
+        self._skip = 0  # deadlines to skip at the next wait: a tick did their work (see follow)
 
     @property
     def tick(self) -> int:
@@ -71,15 +91,28 @@ class Pacer:
         self._start = self.clock.now()
         self._k = 0
         self._wake = self._start
+        self._lock, self._offset, self._skip = None, 0.0, 0
         return self._start
 
     def deadline(self, k: int | None = None) -> float:
-        """Absolute time of deadline ``k`` (the current one by default)."""
-        return self._start + (self._k if k is None else k) * self.period_s
+        """Absolute time of deadline ``k`` (the current one by default), phase lock included."""
+        return self._start + (self._k if k is None else k) * self.period_s + self._offset
+
+    def follow(self, sample_t_s: float) -> None:
+        """Lock the coming deadlines to a free-running device: the sample used by the current tick arrived
+        at ``sample_t_s`` (host clock); the next ticks wake just before their samples are due. A tick that
+        got a later slot's sample (it waited for it) makes the next wait skip that slot's deadline."""
+        if self._lock is None:
+            self._lock = PhaseLock(self.period_s)
+        skip, step = self._lock.update(self.deadline(), sample_t_s)
+        self._skip += skip
+        self._offset += step
 
     def wait_next(self) -> float:
         """Wait for the next deadline; returns the lateness of the wake-up [s]."""
-        self._k += 1
+        self._k += 1 + self._skip
+        self.missed += self._skip
+        self._skip = 0
         now = self.clock.now()
         late_by = now - self.deadline()
         if late_by > self.period_s:  # overran: skip the deadlines already gone
@@ -90,13 +123,16 @@ class Pacer:
         self._wake = woke
         return woke - self.deadline()
 
-    def record(self, lateness_s: float, compute_s: float) -> None:
-        """Store one tick's lateness and compute time (grows the buffers when full)."""
+    def record(self, lateness_s: float, compute_s: float, sample_age_s: float = math.nan) -> None:
+        """Store one tick's lateness, compute time and the age of its sample when the loop had it in hand
+        (grows the buffers when full)."""
         if self._n == self._late.size:
             self._late = np.concatenate([self._late, np.empty(self._late.size)])
             self._compute = np.concatenate([self._compute, np.empty(self._compute.size)])
+            self._age = np.concatenate([self._age, np.empty(self._age.size)])
         self._late[self._n] = lateness_s
         self._compute[self._n] = compute_s
+        self._age[self._n] = sample_age_s
         if compute_s + lateness_s > self.period_s:
             self.overruns += 1
         self._n += 1
@@ -111,11 +147,17 @@ class Pacer:
         first = min(self._n, int(round(skip_s / self.period_s)))
         late = self._late[first:self._n]
         comp = self._compute[first:self._n]
+        locked = self._lock is not None
         if late.size == 0:
-            return TimingSummary(self._n, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.overruns, self.missed)
+            return TimingSummary(self._n, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.overruns, self.missed,
+                                 phase_locked=locked, phase_offset_s=self._offset)
         p = np.percentile
+        age = self._age[first:self._n]
+        age = age[np.isfinite(age)]
+        age50, age99 = (float(p(age, 50)), float(p(age, 99))) if age.size else (math.nan, math.nan)
         return TimingSummary(self._n, float(p(late, 50)), float(p(late, 99)), float(late.max()),
-                             float(p(comp, 50)), float(p(comp, 99)), float(comp.max()), self.overruns, self.missed)
+                             float(p(comp, 50)), float(p(comp, 99)), float(comp.max()), self.overruns, self.missed,
+                             age50, age99, locked, self._offset)
 
     @property
     def lateness_s(self) -> np.ndarray:
@@ -124,3 +166,8 @@ class Pacer:
     @property
     def compute_s(self) -> np.ndarray:
         return self._compute[:self._n]
+
+    @property
+    def sample_age_s(self) -> np.ndarray:
+        """Per recorded tick: how old its sample was when the loop had it (NaN where unknown)."""
+        return self._age[:self._n]

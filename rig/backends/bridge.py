@@ -14,6 +14,8 @@ from rig.protocol.flags import FaultCode
 
 #: How long the first read tries to re-arm a bridge whose watchdog tripped during start-up.
 REARM_S = 0.25
+#: Samples over which the bridge's sample period is measured (a median: robust to a bridge's jitter).
+RATE_WINDOW = 16
 
 
 class DeviceClock:
@@ -64,13 +66,43 @@ class DeviceClock:
 
 
 class BridgeBackend(BackendBase):
-    """Base of the backends that talk to a rig bridge. Subclasses provide ``_receive_samples(timeout_s)``
+    """Base of the backends that talk to a rig bridge. ``free_running`` says that the loop may lock its
+    ticks to the bridge's samples: a read has found more than one new sample (the bridge samples on its
+    own clock; one in lockstep answers each command with one) and the bridge's sample period, from its time
+    stamps and counters, is the loop's (within 5 %: a bridge set to another rate must not set the loop's).
+
+    Subclasses provide ``_receive_samples(timeout_s)``
     (the decoded samples that arrive within the timeout, oldest first), ``_to_sample(item, skipped)``,
     ``command(current_a)``, ``where`` (for messages), ``options.timeout_ms`` and ``_frames_rejected()``,
     and call ``_link_gap(gap)`` for every sample received, ``_account(flags, skipped)`` for every sample
     they return and ``_fault_seen(code)`` for every fault code the bridge reports."""
 
     _armed = False
+    _streaming = False  # a read found more than one new sample
+    _rate_matches = False  # the median sample period of the last RATE_WINDOW samples is the loop's
+    _spacing: list[float] | None = None
+    _prev_sample: Sample | None = None
+
+    @property
+    def free_running(self) -> bool:
+        return self._streaming and self._rate_matches
+
+    def _watch_rate(self, sample: Sample) -> None:
+        """The bridge's sample period from consecutive samples' device times and counters."""
+        prev, self._prev_sample = self._prev_sample, sample
+        if prev is None:
+            return
+        steps = (sample.seq - prev.seq) % 65536  # serial counters wrap at 16 bits; CAN's count on
+        dt = sample.device_time_s - prev.device_time_s
+        if steps == 0 or not 0 < dt < 1.0:  # the same sample again, or a device clock that wrapped
+            return
+        if self._spacing is None:
+            self._spacing = []
+        self._spacing.append(dt / steps)
+        if len(self._spacing) == RATE_WINDOW:
+            median = sorted(self._spacing)[RATE_WINDOW // 2]
+            self._rate_matches = abs(median / self.period_s - 1.0) < 0.05
+            self._spacing.clear()
 
     def _init_accounting(self) -> None:
         self.missed = 0  # samples lost on the link or skipped by the newest-sample read
@@ -102,6 +134,7 @@ class BridgeBackend(BackendBase):
             self._tripped = bool(sample.flags & SampleFlag.WATCHDOG_TRIPPED)
             self.faults_seen.pop(FaultCode.WATCHDOG.name, None)
             self._rejected_before = self._frames_rejected()
+        self._watch_rate(sample)
         return sample
 
     def _read_newest(self) -> Sample:
@@ -117,6 +150,8 @@ class BridgeBackend(BackendBase):
                     skipped += 1
                 newest = item
             if newest is not None and not items:
+                if skipped:
+                    self._streaming = True
                 return self._to_sample(newest, skipped)
             if newest is None and time.perf_counter() >= deadline:
                 raise SensorTimeout(f"{self.where}: no sample for {self.options.timeout_ms:g} ms")

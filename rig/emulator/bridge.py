@@ -7,8 +7,14 @@ emulators wrap it with their frame codecs.
 Two ways to keep time:
 * ``lockstep``: the rig advances one period per command received (deterministic: a run through the bridge
   integrates exactly what the ``sim`` backend integrates);
-* real time: the transport calls :meth:`BridgeDevice.tick` every period of the wall clock, and the watchdog
+* real time: the runner calls :meth:`BridgeDevice.step` every period of the wall clock, and the watchdog
   drops the output to 0 A when no valid command or heartbeat came for ``watchdog_timeout_s``.
+
+Like the rig, whose arm is held at its release angle until the experiment starts, the emulated arm is held
+there until the host's first command: the samples show it at rest at the release angle, the plant does not
+move, and the drum's torque profile starts with the release. A HELLO (a new host session) puts the arm back
+there, as the operator does between runs. The watchdog is armed by the first command: before it the output
+is off anyway, and a host that takes a while to start must not find a tripped bridge.
 """
 
 from __future__ import annotations
@@ -152,14 +158,26 @@ class BridgeDevice:
         self.current_cmd_a = 0.0
         self.last_valid_s = 0.0
         self.watchdog_tripped = False
+        self.released = False  # the arm is held at its release angle until the host's first command
+        self.ticks = 0  # periods of the bridge's own clock (the rig's only move once the arm is released)
         self.seq = 0
         self._stuck_count: int | None = None
         self._repeated: DeviceSample | None = None
         self.trips = 0
 
     # ------------------------------------------------------------------ host -> device
+    def hold(self) -> None:
+        """Put the arm back at its release angle, at rest, and hold it there until the next command (a new
+        host session: the output off, the watchdog disarmed, the drum's torque profile back at its start)."""
+        self.rig.reset()
+        self.released = False
+        self.current_cmd_a = 0.0
+        self.watchdog_tripped = False
+
     def on_command(self, current_a: float, now_s: float) -> None:
-        """A valid current command: resets the watchdog and, after a trip, re-enables the output."""
+        """A valid current command: resets the watchdog and, after a trip, re-enables the output; the first
+        one releases the arm."""
+        self.released = True
         self.current_cmd_a = current_a if math.isfinite(current_a) else 0.0
         self.last_valid_s = now_s
         if self.watchdog_tripped:
@@ -172,8 +190,9 @@ class BridgeDevice:
     # ------------------------------------------------------------------ device time
     @property
     def now_s(self) -> float:
-        """The rig's clock."""
-        return self.rig.t_s
+        """The bridge's clock (its periods since it started): the watchdog, the injected faults and the
+        samples' time stamps run on it. In lockstep it is the rig's time."""
+        return self.ticks * self.config.dt_s
 
     @property
     def applied_current_a(self) -> float:
@@ -184,15 +203,18 @@ class BridgeDevice:
 
     def check_watchdog(self, now_s: float) -> bool:
         """Trip the watchdog when the last valid command is too old; returns True on a new trip."""
-        if not self.watchdog_tripped and now_s - self.last_valid_s > self.watchdog_timeout_s:
+        if self.released and not self.watchdog_tripped and now_s - self.last_valid_s > self.watchdog_timeout_s:
             self.watchdog_tripped = True
             self.trips += 1
             return True
         return False
 
     def step(self) -> None:
-        """Advance the rig one period with the applied current."""
-        self.rig.step(self.applied_current_a)
+        """Advance the bridge's clock one period, and the rig with the applied current once the arm is
+        released (until then it stays at rest at the release angle)."""
+        self.ticks += 1
+        if self.released:
+            self.rig.step(self.applied_current_a)
 
     def sample(self, device_time_s: float | None = None) -> DeviceSample:
         """The current sensor values as the bridge reports them, stamped with ``device_time_s`` (the
@@ -215,7 +237,7 @@ class BridgeDevice:
             status |= SampleFlag.OUTPUT_ENABLED
         self.seq = (self.seq + 1) & 0xFFFF
         meas_ma = int(round(r.current_meas_a * 1000)) if math.isfinite(r.current_meas_a) else 0
-        t = r.t_s if device_time_s is None else device_time_s
+        t = self.now_s if device_time_s is None else device_time_s
         out = DeviceSample(self.seq, int(round(t * 1e6)) & 0xFFFFFFFF, arm, r.drum_count, meas_ma, int(status))
         if self.now_s >= self.faults.repeat_after_s:
             self._repeated = out  # the acquisition hangs here: this sample is sent from now on

@@ -120,6 +120,7 @@ class EmulatorRunner:
         dev = self.device
         self.received += 1
         if msg.kind == "hello":
+            dev.hold()  # a new session finds the arm at its release angle, as after the operator reset it
             self.transport.send_hello_reply(dev)
             self.transport.send_status(dev)
             if self.lockstep:
@@ -167,7 +168,7 @@ class EmulatorRunner:
                 # stamped on the bridge's own clock (the wall clock since it started), as a real bridge's:
                 # rig time falls behind it when this process is held up, the bridge's clock does not
                 self._send_sample(time.perf_counter() - self._t0)
-                if dev.rig.k % status_every == 0:
+                if dev.ticks % status_every == 0:
                     self.transport.send_status(dev)
 
     def _send_sample(self, device_time_s: float | None = None) -> None:

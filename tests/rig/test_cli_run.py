@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ import pytest
 from rig.emulator.launch import default_sigint
 from rig.backends.serial import SerialBackend, SerialOptions
 from rig.cli import main
+from rig.recording.reader import read_log
 
 
 def run_json(capsys, *argv):
@@ -80,13 +82,23 @@ def test_sigterm_ends_a_wall_clock_run_at_zero_current_with_its_exit_code(tmp_pa
     assert "terminated" in out and "stopped at 0 A" in err
 
 
-def test_emulate_serial_serves_a_rig_another_process_can_drive():
-    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "emulate", "--serial", "--run-for", "20"],
+@contextmanager
+def rig_emulate_serial(run_for_s: float):
+    """``rig emulate --serial`` in a child process; yields the path of its pty."""
+    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "emulate", "--serial", "--run-for", str(run_for_s)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
     try:
         line = proc.stdout.readline()
         assert "serial rig bridge on" in line, line + proc.stderr.read()
-        path = line.rsplit(" ", 1)[-1].strip()
+        yield line.rsplit(" ", 1)[-1].strip()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)  # generous: a loaded machine starts and stops Python slowly
+    assert proc.returncode == 0
+
+
+def test_emulate_serial_serves_a_rig_another_process_can_drive():
+    with rig_emulate_serial(20) as path:
         with SerialBackend(SerialOptions(port=path, timeout_ms=100), 1e-3) as backend:
             assert backend.info.encoder_counts_per_rev == 4096
             first = backend.read()
@@ -94,10 +106,19 @@ def test_emulate_serial_serves_a_rig_another_process_can_drive():
                 s = backend.read()
                 backend.command(0.0)
             assert s.seq != first.seq and abs(s.theta_rad) < abs(first.theta_rad)  # the arm fell
-    finally:
-        proc.send_signal(signal.SIGINT)
-        proc.communicate(timeout=60)  # generous: a loaded machine starts and stops Python slowly
-    assert proc.returncode == 0
+
+
+def test_runs_against_rig_emulate_started_long_before_each_log_the_drop_from_the_release_angle(tmp_path, capsys):
+    q, release = 2 * np.pi / 4096, np.radians(5.0)
+    with rig_emulate_serial(120) as path:
+        time.sleep(1.0)  # the bridge has been sampling for a second before the first run starts
+        for run in range(2):  # and the second run finds the arm put back (a new session: HELLO)
+            assert main(["run", "--json", "--log-dir", str(tmp_path), "--backend", "serial", "--port", path,
+                         "--duration", "0.4", "--name", f"r{run}"]) == 0
+            theta = read_log(json.loads(capsys.readouterr().out)["log"]).state["theta_rad"]
+            theta = theta[np.isfinite(theta)]
+            assert abs(theta[0] - release) <= q / 2, run  # the first logged sample is the release angle
+            assert theta.min() < release - np.radians(3), run  # not a flat trace: the drop
 
 
 def test_the_summary_gives_rms_angle_and_mean_current_from_the_log(tmp_path, capsys):

@@ -1,0 +1,65 @@
+"""The emulated rig starts as the rig does: the arm held at its release angle until the host's first
+command, for every new host session; over a real pseudo-terminal and python-can's virtual bus."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from emulators import PERIOD, can_emulator, serial_emulator
+
+from control.backend import SampleFlag
+from rig.backends.can import CanBackend, CanOptions
+from rig.backends.serial import SerialBackend, SerialOptions
+from rig.backends.sim import SimOptions
+from rig.cli import main
+from rig.recording.reader import read_log
+
+Q = 2 * math.pi / 4096  # the arm encoder's quantum
+RELEASE = math.radians(SimOptions().theta0_deg)
+
+BACKENDS = [
+    (serial_emulator, lambda where: SerialBackend(SerialOptions(port=where, timeout_ms=100), PERIOD)),
+    (can_emulator, lambda where: CanBackend(CanOptions(channel=where, timeout_ms=100), PERIOD)),
+]
+
+
+@pytest.mark.parametrize("emulator, make", BACKENDS, ids=["serial", "can"])
+def test_the_arm_does_not_move_before_the_first_command_then_drops(emulator, make):
+    with emulator(lockstep=False) as (where, runner), make(where) as backend:
+        held = [backend.read() for _ in range(200)]  # 0.2 s of the bridge's samples, no command
+        assert held[-1].device_time_s - held[0].device_time_s > 0.15  # the bridge's clock ran meanwhile
+        angles = np.array([s.theta_rad for s in held])
+        assert np.all(np.abs(angles - RELEASE) <= Q / 2)  # at the release angle, within the sensor quantum
+        assert angles.max() - angles.min() <= Q
+        assert not any(s.flags & SampleFlag.WATCHDOG_TRIPPED for s in held)  # nothing to guard yet
+        assert runner.device.trips == 0 and runner.device.rig.k == 0  # the plant has not moved
+        dropped = []
+        for _ in range(300):
+            backend.command(0.0)
+            dropped.append(backend.read().theta_rad)
+        assert min(dropped) < RELEASE - math.radians(2)  # released: the arm falls towards rest
+
+
+def test_each_new_host_session_finds_the_arm_back_at_its_release_angle():
+    with serial_emulator(lockstep=False) as (path, runner):
+        for session in range(2):
+            with SerialBackend(SerialOptions(port=path, timeout_ms=100), PERIOD) as backend:
+                first = backend.read()
+                assert abs(first.theta_rad - RELEASE) <= Q / 2, session
+                for _ in range(300):
+                    backend.command(0.0)
+                    last = backend.read()
+                assert last.theta_rad < RELEASE - math.radians(2)
+
+
+@pytest.mark.parametrize("backend", ["serial", "can"])
+def test_a_wall_clock_emulated_run_logs_the_drop_from_its_release_angle(backend, tmp_path, capsys):
+    assert main(["run", "--json", "--log-dir", str(tmp_path), "--backend", backend, "--emulate", "--clock", "wall",
+                 "--duration", "0.4"]) == 0
+    theta = read_log(json.loads(capsys.readouterr().out)["log"]).state["theta_rad"]
+    theta = theta[np.isfinite(theta)]
+    assert abs(theta[0] - RELEASE) <= Q / 2  # the first logged sample is the release angle
+    assert theta.min() < RELEASE - math.radians(3)  # and the drop follows

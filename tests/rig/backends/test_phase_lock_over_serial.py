@@ -1,0 +1,67 @@
+"""The loop locks its ticks to a free-running bridge's samples: over a real pseudo-terminal, the bridge in
+its own process as ``rig run --emulate`` starts it; and it does not follow a bridge set to another rate."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from control.clock import WallClock
+from control.loop import run_loop
+from control.pacing import Pacer
+from control.schedules import ScheduleController, parse_schedule
+from control.supervisor import SafetyLimits, StopReason, Supervisor
+from rig.backends.serial import SerialBackend, SerialOptions
+from rig.backends.sim import SimOptions
+from rig.emulator.launch import EmulatorProcess
+
+P = 1e-3
+
+
+def locked_run(bridge_period_s: float, seconds: float = 1.5):
+    emulator = EmulatorProcess(SimOptions(), bridge_period_s, faults="")
+    try:
+        clock = WallClock()
+        backend = SerialBackend(SerialOptions(port=emulator.path, timeout_ms=100), P, clock)
+        pacer = Pacer(P, clock)
+        with backend:
+            s = backend.read()  # waits for a fresh sample: now is about its arrival
+            clock.wait_until(s.t_s + 0.5 * P)  # start the loop's grid half a period after the samples'
+            result = run_loop(backend, ScheduleController(parse_schedule("const:0")),
+                              Supervisor(SafetyLimits(), P), pacer, seconds)
+    finally:
+        emulator.stop()
+    assert result.reason is StopReason.COMPLETED, result.detail
+    assert emulator.stats.get("last_command_a") == 0.0  # the bridge's last word from the host: 0 A
+    return backend, pacer, result
+
+
+def test_ticks_lock_to_the_bridges_samples_wait_little_and_use_fresh_samples():
+    backend, pacer, result = locked_run(P)
+    assert backend.free_running and result.timing.phase_locked
+    keep = slice(int(0.4 / P), None)  # after the lock-in
+    wait = pacer.compute_s[keep]  # wake-up to command sent: mostly the wait for the sample
+    age = pacer.sample_age_s[keep]
+    # unlocked, the ticks here start half a period off the samples, and the phases then drift: a tick finds
+    # an old sample or waits for a new one (measured: a median wait of 0.9 period)
+    assert np.median(age) < 0.25 * P, np.percentile(age, [50, 90])
+    assert np.median(wait) < 0.4 * P, np.percentile(wait, [50, 90])
+    assert np.mean(age < 0.5 * P) > 0.8
+
+
+def test_a_bridge_at_another_rate_does_not_set_the_loops_pace():
+    # a bridge sampling at 2 kHz (rig emulate --rate 2000) under a 1 kHz loop: no lock, and the loop keeps
+    # its own period (locking to it would shorten the ticks)
+    backend, pacer, result = locked_run(P / 2, seconds=1.0)
+    assert not backend.free_running and not result.timing.phase_locked
+    assert pacer.deadline(1000) - pacer.deadline(0) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_in_lockstep_the_bridge_is_not_free_running():
+    from emulators import serial_emulator
+
+    with serial_emulator(lockstep=True) as (path, _), SerialBackend(SerialOptions(port=path), P) as backend:
+        for _ in range(100):
+            backend.read()
+            backend.command(0.0)
+        assert not backend.free_running
