@@ -3,7 +3,7 @@ scaling ratio, and the cost of one task.
 
 1. A robustness study (the shape of docs/sweeps/robustness.toml, smaller): passive 0 A / 1 A (open loop,
    simulate_batch), skyhook, damping:4 and restoring (closed loop, tick by tick) on two drum torques, 10 s
-   each, over 8 plants drawn from a fit's uncertainty: 80 simulations in tasks of 4.
+   each, over 16 plants drawn from a fit's uncertainty: 160 simulations in tasks of 4.
    Run serially (this process, no Dask), then on a LocalCluster of 1 and of 2 worker processes (one thread
    each); the three tables must be identical.
 2. Overhead per task: 40 tasks of one 0.05 s open-loop simulation each on one worker, against the same rows
@@ -41,7 +41,7 @@ rows_per_task = 4
 [plant]
 model = "{fit}"
 [uncertainty]
-draws = 8
+draws = 16
 [sensor]
 noise_deg = 0.02
 [excitation]
