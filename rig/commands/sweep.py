@@ -65,18 +65,17 @@ def run(args: argparse.Namespace) -> int:
         folder = args.figures or output.parent
         figures = check_new_files(folder, [f"{output.stem}_{m}.png" for m in spec.study.metrics], force=args.force,
                                   inputs=[args.spec, output], what="figure")
-    line = ProgressLine(not args.json)
+    with ProgressLine(not args.json, every_s=0.2) as line:  # cleared on every way out, errors included
 
-    def progress(done: int, total: int) -> None:
-        if line.say:
-            line.say(f"sweep: {done}/{total} tasks")
+        def progress(done: int, total: int) -> None:
+            if line.say:
+                line.say(f"sweep: {bar(done, total)} {done}/{total} tasks")
 
-    if args.serial:
-        result = run_study(spec, progress=progress, rows_per_task=args.rows_per_task)
-    else:
-        with dask_client(args.scheduler, args.workers, args.connect_timeout_s) as client:
-            result = run_study(spec, client=client, progress=progress, rows_per_task=args.rows_per_task)
-    line.clear()
+        if args.serial:
+            result = run_study(spec, progress=progress, rows_per_task=args.rows_per_task)
+        else:
+            with dask_client(args.scheduler, args.workers, args.connect_timeout_s) as client:
+                result = run_study(spec, client=client, progress=progress, rows_per_task=args.rows_per_task)
     write_table(output, result.table)
     summary = result.summary()
     summary["table"] = str(output)
@@ -87,6 +86,12 @@ def run(args: argparse.Namespace) -> int:
     else:
         _print(summary)
     return 0
+
+
+def bar(done: int, total: int, width: int = 24) -> str:
+    """``[#########---------------]``: the share of tasks done."""
+    k = round(width * done / total) if total else width
+    return "[" + "#" * k + "-" * (width - k) + "]"
 
 
 def _print(s: dict) -> None:
