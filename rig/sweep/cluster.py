@@ -83,8 +83,11 @@ def map_tasks(fn: Callable, items: Sequence, *, client=None, shared=None,
         return out
     from distributed import as_completed
 
+    import uuid
+
     shared_f = client.scatter(shared, broadcast=True) if shared is not None else None
-    futures = [client.submit(fn, shared_f, item, key=f"rig-{k}-{id(items)}", pure=False) for k, item in enumerate(items)]
+    run = uuid.uuid4().hex  # keys unique per call: a key the scheduler still holds would return its old result
+    futures = [client.submit(fn, shared_f, item, key=f"rig-{k}-{run}", pure=False) for k, item in enumerate(items)]
     index = {f.key: k for k, f in enumerate(futures)}
     out = [None] * n
     done = 0
