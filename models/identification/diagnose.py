@@ -10,7 +10,9 @@
 4. Accept the best candidate only if it lowers held-out RMSE clearly: by at least 10 %, and
    significantly in a paired test over blocks of the held-out tests (so the decision needs no sensor
    floor, and holds for sensors the project was not told about); repeat greedily, so two effects can be
-   found together. The floor is a report: warn when the result still sits well above it (the cause may
+   found together. Steps 3 and 4 are the loop both levels share
+   (:func:`~models.identification.search.greedy_search`); the library is the rig side of the one
+   registry (:mod:`models.identification.mechanisms`). The floor is a report: warn when the result still sits well above it (the cause may
    lie outside the library).
 """
 
@@ -23,13 +25,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.elements import BoucWenDamper
-from models.identification.acceptance import judge
 from models.identification.data import SystemTest
 from models.identification.fit import DEFAULT_FREE, SystemFit
 from models.identification.model import SystemModel
 from models.identification.rig_mechanism import RigMechanism
-from models.identification.rig_mechanisms import MECHANISMS
+from models.identification.mechanisms import RIG_MECHANISMS
 from models.identification.residual_leads import describe_lead, residual_leads
+from models.identification.search import Screened, Trial, greedy_search, lowest_held
 
 #: Acceptance (the rule both levels use, :func:`models.identification.acceptance.judge`): a candidate must
 #: lower held-out RMSE by this fraction, significantly, in a paired test over held-out blocks this long [s].
@@ -148,12 +150,60 @@ def _screen(base: SystemFit, effect: RigMechanism, train, progress) -> SystemFit
     return best
 
 
-def _fit_nested(screened: SystemFit, effect: RigMechanism, train, free_base, progress) -> SystemFit:
-    return SystemFit(screened.model_, free_base + effect.param_names, max_nfev=30, progress=progress).fit(train)
+class _RigLevel:
+    """The rig level of :func:`~models.identification.search.greedy_search`: screening by the training
+    RMSE of the candidate's own parameters (baseline frozen, multi-start), refits nested on the baseline
+    with every baseline parameter free, held-out RMSE in rad."""
+
+    def __init__(self, base: SystemFit, train, held, free: tuple[str, ...], evidence: dict, progress):
+        self.train, self.held, self.free, self.evidence, self.progress = train, held, free, evidence, progress
+        self.say = progress or (lambda s: None)
+        self.dts = {t.name: float(np.median(np.diff(t.t_s))) for t in held}
+        self.blocks = {t.name: BLOCK_S for t in held}
+        self.findings: list[Finding] = []
+        self.chosen_params: tuple[str, ...] = ()
+        self.current = base
+        self.current_held = _rms(base.held_out_rmse(held))
+        self.residuals = self._by_name(base.held_out_residuals(held))
+
+    def _by_name(self, residuals) -> dict[str, np.ndarray]:
+        return {t.name: r for t, r in zip(self.held, residuals)}
+
+    def screen(self, e: RigMechanism, round_no: int) -> Screened | None:
+        if any(f.effect == e.name for f in self.findings):
+            return None
+        self.say(f"round {round_no}: screening {e.name}")
+        s = _screen(self.current, e, self.train, self.progress)
+        if s is None:
+            return None
+        entry = {"round": round_no, "effect": e.name, "rmse_train_screened": s.rmse_train_,
+                 "params_screened": {p: s.model_.get(p) for p in e.param_names}}
+        return Screened(e, s.rmse_train_, entry, state=s)
+
+    def refit(self, s: Screened) -> Trial:
+        e = s.candidate
+        self.say(f"round {s.entry['round']}: fitting {e.name} nested on the baseline")
+        f = SystemFit(s.state.model_, self.free + self.chosen_params + e.param_names, max_nfev=30,
+                      progress=self.progress).fit(self.train)
+        res = f.held_out_residuals(self.held)
+        per_test = {t.name: float(np.sqrt(np.mean(r**2))) for t, r in zip(self.held, res)}
+        held = _rms(per_test)
+        s.entry.update({"rmse_train": f.rmse_train_, "rmse_held_out": held,
+                        "params": {p: f.model_.get(p) for p in e.param_names}})
+        return Trial(s, held, f, self._by_name(res), per_test=per_test)
+
+    pick = staticmethod(lowest_held)
+
+    def accept(self, t: Trial) -> None:
+        e, f = t.screened.candidate, t.fit
+        self.findings.append(Finding(e.name, {p: f.model_.get(p) for p in e.param_names}, self.current_held, t.held,
+                                     _evidence_text(e, self.evidence), t.verdict.to_dict()))
+        self.current, self.current_held, self.residuals = f, t.held, t.residuals
+        self.chosen_params += e.param_names
 
 
 def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: SystemModel, floor_rad: float,
-             *, library: tuple[RigMechanism, ...] = MECHANISMS, max_effects: int = 2,
+             *, library: tuple[RigMechanism, ...] = RIG_MECHANISMS, max_effects: int = 2,
              progress: Callable[[str], None] | None = None) -> Diagnosis:
     """Run the whole diagnosis; see the module doc."""
     say = progress or (lambda s: None)
@@ -166,57 +216,14 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
     base = SystemFit(nominal, free, progress=progress).fit(train)
     base_held = base.held_out_rmse(held_out)
     evidence = residual_evidence(base, train)
-    skipped = [why for e in library if (why := e.testable(all_tests))]
-    testable = [e for e in library if e.testable(all_tests) is None]
-
-    dts = {t.name: float(np.median(np.diff(t.t_s))) for t in held_out}
-    blocks = {t.name: BLOCK_S for t in held_out}
-
-    def by_name(residuals):
-        return {t.name: r for t, r in zip(held_out, residuals)}
-
-    current = base
-    current_held = _rms(base_held)
-    current_res = by_name(base.held_out_residuals(held_out))
-    findings: list[Finding] = []
-    candidates = []
-    chosen_params: tuple[str, ...] = ()
-    for round_no in range(max_effects):
-        screened = []
-        for e in testable:
-            if any(f.effect == e.name for f in findings):
-                continue
-            say(f"round {round_no + 1}: screening {e.name}")
-            s = _screen(current, e, train, progress)
-            if s is not None:
-                screened.append((s.rmse_train_, e, s))
-        screened.sort(key=lambda x: x[0])
-        results = []
-        for rank, (train_rmse, e, s) in enumerate(screened):
-            entry = {"round": round_no + 1, "effect": e.name, "rmse_train_screened": train_rmse,
-                     "params_screened": {p: s.model_.get(p) for p in e.param_names}}
-            if rank < SHORTLIST:
-                say(f"round {round_no + 1}: fitting {e.name} nested on the baseline")
-                f = _fit_nested(s, e, train, free + chosen_params, progress)
-                res = f.held_out_residuals(held_out)
-                held = _rms({t.name: float(np.sqrt(np.mean(r**2))) for t, r in zip(held_out, res)})
-                verdict = judge(current_res, by_name(res), dts, blocks, min_gain=MIN_RELATIVE_GAIN)
-                results.append((held, e, f, verdict, res))
-                entry.update({"rmse_train": f.rmse_train_, "rmse_held_out": held,
-                              "params": {p: f.model_.get(p) for p in e.param_names},
-                              "paired_test": verdict.to_dict()})
-            candidates.append(entry)
-        if not results:
-            break
-        results.sort(key=lambda x: x[0])
-        held, e, f, verdict, res = results[0]
-        if not verdict.accepted:
-            break
-        findings.append(Finding(e.name, {p: f.model_.get(p) for p in e.param_names}, current_held, held,
-                                _evidence_text(e, evidence), verdict.to_dict()))
-        current, current_held = f, held
-        current_res = by_name(res)
-        chosen_params += e.param_names
+    skipped = [why for e in library if (why := e.untestable(all_tests))]
+    testable = [e for e in library if e.untestable(all_tests) is None]
+    # 2. the shared search: screen, refit the shortlist, judge on the held-out tests, accept, repeat
+    level = _RigLevel(base, train, held_out, free, evidence, progress)
+    candidates: list[dict] = []
+    greedy_search(level, testable, rounds=max_effects, shortlist=SHORTLIST, min_gain=MIN_RELATIVE_GAIN,
+                  log=candidates)
+    current, current_held, findings = level.current, level.current_held, level.findings
     warnings = []
     leads = _leads(current, held_out)
     evidence["leads"] = leads

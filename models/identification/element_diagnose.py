@@ -14,7 +14,9 @@
 5. Fit the most promising ``shortlist``: their own parameters first (the current model frozen), then
    nested on the current model (every parameter free), and score them on the held-out tests; accept the
    best if :func:`~models.identification.acceptance.judge` says it is clearly better. Repeat, so that
-   two or three mechanisms can be found together.
+   two or three mechanisms can be found together. Steps 4 and 5 are the loop both levels share
+   (:func:`~models.identification.search.greedy_search`); the library is the bench side of the one
+   registry (:mod:`models.identification.mechanisms`).
 6. Report what the final residual still correlates with: the leads when the library is not enough.
 """
 
@@ -27,12 +29,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.errors import InputDataError
-from models.identification.acceptance import MIN_GAIN, block_length, judge
+from models.identification.acceptance import MIN_GAIN, block_length
 from models.identification.element_evidence import residual_correlations
 from models.identification.element_fit import BURN_IN, ElementFit, simulate_on_test, kept, rms
 from models.identification.element_library import CANDIDATES, MECHANISMS, Candidate, structure
 from models.identification.element_model import BenchModel
 from models.identification.element_screen import basis, fit_own, place, screen, simplest_good
+from models.identification.search import Screened, Trial, greedy_search
 
 #: Optimiser budget (cost evaluations, Jacobians not counted) of the nested fits.
 NESTED_NFEV = 40
@@ -123,7 +126,8 @@ def sort_library(model: str, candidates: Sequence[Candidate], train, held) -> tu
 
 
 class _Search:
-    """The state of a diagnosis between rounds: the current fit, its held-out figures, what was found."""
+    """The state of a diagnosis between rounds (the current fit, its held-out figures, what was found), and
+    the bench level of the shared search loop."""
 
     def __init__(self, model: str, base: ElementFit, train, held, min_gain: float, progress):
         self.model, self.train, self.held, self.min_gain, self.progress = model, train, held, min_gain, progress
@@ -133,6 +137,7 @@ class _Search:
         self.pinned: set[str] = set()
         self.findings: list[dict] = []
         self.log: list[dict] = []
+        self._basis = (None, None)
         self._set(base, {t.name: base.score(t) for t in held})
 
     def _set(self, fit: ElementFit, held_scores: dict) -> None:
@@ -176,49 +181,45 @@ class _Search:
         self.findings.append(self._finding(c, f, "measured from the data", after, 1.0 - (after / before) ** 2, text))
         self._set(f, h)
 
-    def round(self, round_no: int, pool: Sequence[Candidate], shortlist: int) -> bool:
-        """Screen, refit the shortlist nested, judge the best; True when a mechanism was accepted."""
-        q = basis(self.current)
-        screened = []
-        for c in pool:
-            placed = place(c, self.current.model_)
-            if placed is None:
-                continue
-            base_model, replaced = placed
-            self.say(f"{self.model}, round {round_no}: screening {c.key}")
-            sc, start = screen(self.current, q, c, base_model)
-            entry = {"round": round_no, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
-                     "how": "fitted", "score": sc}
-            if replaced:
-                entry["replaces"] = list(replaced)
-            screened.append((sc, c, start, entry, base_model, replaced))
-        screened.sort(key=lambda x: -x[0])
-        results = []
-        for rank, (_, c, start, entry, base_model, replaced) in enumerate(screened):
-            # one that would replace an accepted, simpler mechanism cannot be ranked against the current
-            # residual (it first undoes what that one explains): it is always refitted
-            if rank < shortlist or replaced:
-                self.say(f"{self.model}, round {round_no}: fitting {c.key}")
-                s = fit_own(self.current, c, base_model, start, self.train, self.progress)
-                f, h = self._nested(s.model_)
-                results.append((rms(h.values()), c, f, h, replaced))
-                entry.update(params_screened={p.name: s.model_.values[p.name] for p in c.params},
-                             nrmse_train=rms(f.nrmse_train_.values()), nrmse_held_out=rms(h.values()),
-                             params={p.name: f.model_.values[p.name] for p in c.params})
-            self.log.append(entry)
-        if not results:
-            return False
-        after, c, f, h, replaced = simplest_good(results)
-        res = held_residuals(f.model_, self.held)
-        verdict = judge(self.residuals, res, self.dts, self.blocks, min_gain=self.min_gain)
-        self.log.append({"round": round_no, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
-                         "verdict": verdict.text})
-        if not verdict.accepted:
-            return False
+    # ---- the level of the shared search (models.identification.search.greedy_search)
+    def screen(self, c: Candidate, round_no: int) -> Screened | None:
+        """The score test of one candidate against the current model (None: it cannot be placed)."""
+        placed = place(c, self.current.model_)
+        if placed is None:
+            return None
+        if self._basis[0] is not self.current:  # the current model's own directions, once per round
+            self._basis = (self.current, basis(self.current))
+        base_model, replaced = placed
+        self.say(f"{self.model}, round {round_no}: screening {c.key}")
+        sc, start = screen(self.current, self._basis[1], c, base_model)
+        entry = {"round": round_no, "effect": c.mechanism.name, "form": c.form.name, "key": c.key,
+                 "how": "fitted", "score": sc}
+        if replaced:
+            entry["replaces"] = list(replaced)
+        # one that would replace an accepted, simpler mechanism cannot be ranked against the current
+        # residual (it first undoes what that one explains): it is always refitted
+        return Screened(c, -sc, entry, state=(start, base_model, replaced), must_refit=bool(replaced))
+
+    def refit(self, s: Screened) -> Trial:
+        c, (start, base_model, replaced) = s.candidate, s.state
+        self.say(f"{self.model}, round {s.entry['round']}: fitting {c.key}")
+        own = fit_own(self.current, c, base_model, start, self.train, self.progress)
+        f, h = self._nested(own.model_)
+        s.entry.update(params_screened={p.name: own.model_.values[p.name] for p in c.params},
+                       nrmse_train=rms(f.nrmse_train_.values()), nrmse_held_out=rms(h.values()),
+                       params={p.name: f.model_.values[p.name] for p in c.params})
+        return Trial(s, rms(h.values()), f, held_residuals(f.model_, self.held), per_test=h)
+
+    @staticmethod
+    def pick(trials: Sequence[Trial]) -> Trial:
+        return simplest_good(trials)
+
+    def accept(self, t: Trial) -> None:
+        c, replaced = t.screened.candidate, t.screened.state[2]
         self.findings = [fd for fd in self.findings if fd["key"] not in replaced]
-        self.findings.append(self._finding(c, f, "fitted", after, verdict.relative_gain, verdict.text, replaced))
-        self._set(f, h)
-        return True
+        self.findings.append(self._finding(c, t.fit, "fitted", t.held, t.verdict.relative_gain, t.verdict.text,
+                                           replaced))
+        self._set(t.fit, t.per_test)
 
     def final_findings(self) -> list[dict]:
         """The findings with their values in the final model (every round refits all of them)."""
@@ -272,9 +273,7 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
         if c.form.estimate is not None:
             search.apply_measured(c)
     searched = [c for c in pool if c.form.estimate is None]
-    for round_no in range(1, max_effects + 1):
-        if not search.round(round_no, searched, shortlist):
-            break
+    greedy_search(search, searched, rounds=max_effects, shortlist=shortlist, min_gain=min_gain, log=search.log)
     findings = search.final_findings()
     final = search.current
     say(f"{model}: residual evidence")

@@ -169,6 +169,9 @@ class ElementFit:
         self.mechanisms = tuple(mechanisms)
         self.start = start
         self.free = None if free is None else tuple(free)
+        twice = sorted({n for n in self.free or () if self.free.count(n) > 1})
+        if twice:
+            raise ParameterError(f"parameter {twice[0]!r} is freed twice")
         self.burn_in = burn_in
         self.max_nfev = max_nfev
         self.progress = progress

@@ -93,9 +93,9 @@ def fit_own(current: ElementFit, c: Candidate, base: BenchModel, start: dict, tr
                       progress=progress).fit(train)
 
 
-def simplest_good(results: list[tuple]) -> tuple:
-    """Of ``(held-out NRMSE, candidate, ...)`` tuples, the one with the fewest parameters among those within
-    :data:`OCCAM_MARGIN` of the best."""
-    best = min(r[0] for r in results)
-    good = [r for r in results if r[0] <= best * (1.0 + OCCAM_MARGIN)]
-    return min(good, key=lambda r: (len(r[1].params), r[0]))
+def simplest_good(trials: list):
+    """Of refitted trials (:class:`~models.identification.search.Trial`), the one with the fewest parameters
+    among those within :data:`OCCAM_MARGIN` of the best held-out NRMSE."""
+    best = min(t.held for t in trials)
+    good = [t for t in trials if t.held <= best * (1.0 + OCCAM_MARGIN)]
+    return min(good, key=lambda t: (len(t.screened.candidate.params), t.held))

@@ -346,3 +346,7 @@ SPENCER = Structure(
      ParamSpec("shape_unloading", "1/m^2", 1.0, 1e14, "log",
                description="gamma - beta: how fast the element turns after a reversal")),
     {"A": 1.0, "n": 2.0}, _spencer_starts, _spencer_force, spencer_damper)
+
+
+#: Every element structure, in the order the commands list them.
+STRUCTURES: tuple[Structure, ...] = (BINGHAM, BOUC_WEN, DAHL, LUGRE, SPENCER)

@@ -52,7 +52,7 @@ def default_free(damper_type: type, tests: Sequence[SystemTest]) -> tuple[str, .
 
 def spec(name: str) -> ParamSpec:
     """The declaration of a fittable parameter: the base model's or a mechanism's."""
-    from models.identification.rig_mechanisms import MECHANISMS
+    from models.identification.mechanisms import RIG_MECHANISMS as MECHANISMS
 
     if name in BASE.names:
         return BASE[name]
@@ -107,6 +107,11 @@ class SystemFit:
     def __init__(self, start: SystemModel, free: Sequence[str], *, substeps: int = 1, fit_theta0: bool = True,
                  max_nfev: int = 60, progress: Callable[[str], None] | None = None, torque_interp: str = "linear"):
         self.specs = tuple(spec(n) for n in free)  # an unknown name is an error here, never skipped
+        twice = sorted({n for n in free if list(free).count(n) > 1})
+        if twice:
+            raise ParameterError(f"parameter {twice[0]!r} is freed twice")
+        if not (isinstance(max_nfev, int) and max_nfev >= 1):
+            raise ParameterError(f"max_nfev = {max_nfev!r}: expected at least 1 evaluation")
         self.start = start
         self.free = tuple(free)
         self.substeps = substeps

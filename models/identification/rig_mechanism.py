@@ -1,6 +1,9 @@
-"""A candidate mechanism of the rig-level diagnosis, declared once: name, physics, parameters, and what the
-data must contain for it to be testable. Declarations are checked when the library is built
-(:mod:`models.identification.rig_mechanisms`), so an incomplete one fails at import, never silently.
+"""How a mechanism enters the rig model, and the rig level's testability rules.
+
+A :class:`RigMechanism` is the rig view of a declaration (:class:`models.identification.mechanism.Mechanism`):
+name, physics, parameters, and what the data must contain for it to be testable. Views check themselves
+when they are made and the rig library as a whole in :mod:`models.identification.mechanisms`, so an
+incomplete one fails at import, never silently.
 
 How a mechanism enters the rig model follows from its parameter names: a ``extensions.*`` path is a plant
 extension integrated by the kernel, ``actuator_delay_s`` and ``sensor_delay_s`` are dead times on the
@@ -41,6 +44,11 @@ class RigMechanism:
         if not callable(self.testable):
             raise ParameterError(f"{where}: testable is not callable")
 
+    def untestable(self, tests) -> str | None:
+        """Why ``tests`` cannot show this mechanism (a sentence naming it), or None when they can."""
+        why = self.testable(tests)
+        return None if why is None else f"{self.name}: {why}"
+
     @property
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
@@ -55,29 +63,22 @@ def always(tests) -> str | None:
     return None
 
 
-def needs_switching(name: str):
-    def rule(tests) -> str | None:
-        if any(t.switches_while_moving for t in tests):
-            return None
-        return (f"{name}: no test switches the current while the arm moves; constant-current drops carry no "
-                f"information about the current path")
-    return rule
+def needs_switching(tests) -> str | None:
+    if any(t.switches_while_moving for t in tests):
+        return None
+    return "no test switches the current while the arm moves; constant-current drops carry no information " \
+           "about the current path"
 
 
-def needs_three_currents(name: str):
-    def rule(tests) -> str | None:
-        levels = set().union(*(t.current_levels for t in tests))
-        if len(levels) >= 3:
-            return None
-        return (f"{name}: only {len(levels)} current level(s) {sorted(levels)}; a non-affine dependence needs "
-                f"at least three")
-    return rule
+def needs_three_currents(tests) -> str | None:
+    levels = set().union(*(t.current_levels for t in tests))
+    if len(levels) >= 3:
+        return None
+    return f"only {len(levels)} current level(s) {sorted(levels)}; a non-affine dependence needs at least three"
 
 
-def needs_two_amplitudes(name: str):
-    def rule(tests) -> str | None:
-        amps = {round(float(np.max(np.abs(t.theta_rad[: max(2, t.n // 20)]))), 3) for t in tests}
-        if len(amps) >= 2:
-            return None
-        return f"{name}: all tests start from one amplitude; stiffening needs two"
-    return rule
+def needs_two_amplitudes(tests) -> str | None:
+    amps = {round(float(np.max(np.abs(t.theta_rad[: max(2, t.n // 20)]))), 3) for t in tests}
+    if len(amps) >= 2:
+        return None
+    return "all tests start from one amplitude; stiffening needs two"

@@ -1,6 +1,6 @@
 """The rig model's base parameters (plant and damper), declared once with units, bounds and scales.
 
-Mechanism parameters live with their mechanisms (:mod:`models.identification.rig_mechanisms`); together
+Mechanism parameters live with their mechanisms (:mod:`models.identification.mechanisms`, one registry for both levels); together
 they are everything a system fit can free (:func:`spec`).
 """
 

@@ -16,6 +16,7 @@ import pytest
 from models import PlantExtensions, SASPlant
 from models.experiments.ident import constant_current_experiment, generate, split, standard_experiment, with_drift
 from models.identification.diagnose import diagnose
+from models.identification.mechanisms import RIG_MECHANISMS
 from models.identification.model import SystemModel, sensor_floor_rad
 
 NOMINAL = SystemModel(SASPlant.paper_bouc_wen())
@@ -52,6 +53,11 @@ CASES = [
     ("stribeck_friction", dict(extensions={"stribeck_friction_nm": 0.2, "stribeck_velocity_rad_s": 0.05}),
      "extensions.stribeck_friction_nm", 0.2, 0.2, 18),
 ]
+
+
+def test_every_rig_mechanism_of_the_registry_has_a_hidden_effect_case():
+    # adding a mechanism is its module plus its case here; one without a case fails this test
+    assert {c[0] for c in CASES} == {m.name for m in RIG_MECHANISMS}
 
 
 @pytest.mark.parametrize("name, kwargs, param, value, tol, seed", CASES, ids=[c[0] for c in CASES])

@@ -12,6 +12,7 @@ import pytest
 
 from models.errors import InputDataError
 from models.identification.element_diagnose import diagnose_element
+from models.identification.element_library import CANDIDATES
 from models.identification.element_model import BenchModel
 from models.identification.element_synthetic import bench_programme, synthesize, synthesize_all, utfsm_like_bouc_wen
 
@@ -41,10 +42,18 @@ HIDDEN = {
     "shear_thinning": ("shear_thinning", {"shear_velocity": 0.05}, None, {"shear_velocity": (0.05, 0.0075)}),
     "inertia": ("inertia", {"mass": 8.0}, None, {"mass": (8.0, 1.2)}),
     "force_offset": ("force_offset", {"force_offset": 30.0}, None, {"force_offset": (30.0, 2.0)}),
+    "free_play": ("free_play", {"play_width": 2e-4}, None, {"play_width": (2e-4, 3e-5)}),
 }
 EXPECTED_KEY = {"force_lowpass": "measurement_filter/force_lowpass",
                 "force_average": "measurement_filter/force_average",
                 "motion_delay": "measurement_filter/motion_delay"}
+
+
+def test_every_fitted_bench_mechanism_of_the_registry_has_a_hidden_effect_case():
+    # forms measured from the data (a late velocity channel) are checked on the UTFSM files instead
+    fitted = {c.key for c in CANDIDATES if c.form.estimate is None}
+    hidden = {EXPECTED_KEY.get(case, case) for case in HIDDEN}
+    assert fitted == hidden, fitted ^ hidden
 
 
 @pytest.mark.slow

@@ -17,7 +17,7 @@ from models.errors import InputDataError, ParameterError
 from models.identification.data import ElementTest
 from models.identification.element_fit import ElementFit, ElementModel, simulate_on_test, nrmse, rms
 from models.identification.element_inputs import BenchInputs, bent_affine, lagged_current, sheared
-from models.identification.element_mechanisms import advance, first_order_lowpass, moving_average
+from models.identification.channel_filters import advance, first_order_lowpass, moving_average
 from models.identification.element_model import BenchModel
 from models.identification.element_synthetic import bench_programme, synthesize_all, utfsm_like_bouc_wen
 

@@ -108,8 +108,6 @@ def test_no_tests_is_an_input_data_error():
         ElementFit("bingham").fit([])
 
 
-@pytest.mark.xfail(strict=True, reason="a name given twice in free= is accepted silently (two optimiser "
-                                       "coordinates for one value, the last one wins)")
 def test_a_parameter_freed_twice_is_refused(clean):
     with pytest.raises(ParameterError, match="c1"):
         ElementFit("bouc-wen", start=TRUTH, free=["c1", "alpha1", "c1"], max_nfev=5).fit(clean)

@@ -4,16 +4,16 @@ declarations, at construction (so at import) and in the library-wide check."""
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import math
-import sys
 
 import numpy as np
 import pytest
 
 from models.errors import ParameterError
 from models.identification import element_library as lib
-from models.identification.element_mechanisms import Form, Mechanism
+from models.identification.bench_mechanism import BenchMechanism, Form
+from models.identification.element_structures import STRUCTURES
+from models.identification.mechanisms import check_bench
 from models.identification.params import ParamSpec, ParamTable
 
 
@@ -71,7 +71,7 @@ def _mech(**changes):
     base = dict(name="spring_like", description="a test mechanism with a spring", params=(GOOD,), role="force",
                 apply=_ok, testable=_always)
     base.update(changes)
-    return Mechanism(**base)
+    return BenchMechanism(**base)
 
 
 @pytest.mark.parametrize("changes,match", [
@@ -96,40 +96,26 @@ def test_incomplete_mechanisms_are_refused(changes, match):
 
 def test_library_check_refuses_inconsistent_libraries():
     good = _mech()
-    lib.check_declarations(lib.STRUCTURES, lib.MECHANISMS + (good,))
+    check_bench(STRUCTURES, lib.MECHANISMS + (good,))
     with pytest.raises(ParameterError, match="mechanism 'spring_like' is declared twice"):
-        lib.check_declarations(lib.STRUCTURES, (good, good))
+        check_bench(STRUCTURES, (good, good))
     clash = _mech(name="other", params=(ParamSpec("c1", "N s/m", 1.0, 10.0, "log", starts=(2.0,)),))
     with pytest.raises(ParameterError, match="'c1' of structure"):
-        lib.check_declarations(lib.STRUCTURES, (clash,))
+        check_bench(STRUCTURES, (clash,))
     with pytest.raises(ParameterError, match="unknown structure 'nope'"):
-        lib.check_declarations(lib.STRUCTURES, (_mech(absorbed_by=frozenset({"nope"})),))
+        check_bench(STRUCTURES, (_mech(absorbed_by=frozenset({"nope"})),))
     with pytest.raises(ParameterError, match="unknown mechanism 'ghost'"):
-        lib.check_declarations(lib.STRUCTURES, (_mech(overlaps=frozenset({"ghost"})),))
+        check_bench(STRUCTURES, (_mech(overlaps=frozenset({"ghost"})),))
     twice = _mech(name="twin")
     with pytest.raises(ParameterError, match="'k' is declared by both"):
-        lib.check_declarations(lib.STRUCTURES, (good, twice))
-
-
-def test_a_broken_declaration_fails_when_its_module_is_imported(tmp_path):
-    src = tmp_path / "broken_mechanism.py"
-    src.write_text(
-        "from models.identification.element_mechanisms import Mechanism\n"
-        "from models.identification.params import ParamSpec\n"
-        "LAG = Mechanism('lag2', 'a lag declared without starting values',\n"
-        "                (ParamSpec('eta2', '1/s', 1.0, 1e3, 'log'),), 'inputs', lambda v, i: i, lambda t: None)\n")
-    spec = importlib.util.spec_from_file_location("broken_mechanism", src)
-    module = importlib.util.module_from_spec(spec)
-    with pytest.raises(ParameterError, match="'eta2' has no starting values"):
-        spec.loader.exec_module(module)
-    sys.modules.pop("broken_mechanism", None)
+        check_bench(STRUCTURES, (good, twice))
 
 
 def test_the_shipped_library():
     names = {m.name for m in lib.MECHANISMS}
     assert {"current_lag", "measurement_filter", "stiffness", "current_nonlinearity", "inertia",
             "force_offset"} <= names
-    assert {s.name for s in lib.STRUCTURES} == {"bingham", "bouc-wen", "dahl", "lugre", "spencer"}
+    assert {s.name for s in STRUCTURES} == {"bingham", "bouc-wen", "dahl", "lugre", "spencer"}
     forms = {c.key for c in lib.CANDIDATES if c.mechanism.name == "measurement_filter"}
     assert {"measurement_filter/force_lowpass", "measurement_filter/force_average",
             "measurement_filter/motion_delay"} <= forms
@@ -143,4 +129,4 @@ def test_the_shipped_library():
         lib.candidate("measurement_filter")  # a multi-form mechanism needs its form
     with pytest.raises(ParameterError, match="element model 'maxwell'"):
         lib.structure("maxwell")
-    assert np.isfinite([p.lower for s in lib.STRUCTURES for p in s.params]).all()
+    assert np.isfinite([p.lower for s in STRUCTURES for p in s.params]).all()

@@ -10,7 +10,7 @@ import pytest
 
 from models.identification.data import ElementTest
 from models.identification.element_diagnose import diagnose_element
-from models.identification.element_mechanisms import velocity_channel_lag
+from models.identification.mechanisms.measurement_filter import velocity_channel_lag
 
 HELD_OUT = ("10mm1Hz0x5A", "25mm0x5Hz", "2mm5Hz")  # the split rig fit uses for these files
 

@@ -154,16 +154,11 @@ def test_no_tests_is_a_parameter_error():
     assert isinstance(info.value, RigError) and isinstance(info.value, ValueError)
 
 
-@pytest.mark.xfail(strict=True, reason="SystemFit does not check max_nfev: 0 reaches scipy's least_squares, "
-                                       "which raises its own ValueError instead of a ParameterError naming it")
 def test_a_budget_of_no_evaluations_is_a_parameter_error(clean):
     with pytest.raises(ParameterError, match="max_nfev"):
         SystemFit(TRUTH, FREE, max_nfev=0).fit(clean)
 
 
-@pytest.mark.xfail(strict=True, reason="a name given twice in free is accepted: the fit then reports it "
-                                       "unidentified (NaN, 'does not change the output') instead of refusing "
-                                       "the duplicate")
 def test_a_parameter_freed_twice_is_refused():
     with pytest.raises(ParameterError, match="k1_nm_per_rad"):
         SystemFit(TRUTH, ("k1_nm_per_rad", "damper.c1", "k1_nm_per_rad"))

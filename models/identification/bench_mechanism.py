@@ -1,0 +1,194 @@
+"""How a mechanism enters a bench (element) model, and the bench level's testability rules.
+
+A :class:`BenchMechanism` is the bench view of a declaration in :mod:`models.identification.mechanisms`:
+its name (the ``effect`` of a finding), a description, its parameters as
+:class:`~models.identification.params.ParamSpec` rows, a testability rule and one way of changing
+the model, its *role*:
+
+``inputs``
+    changes what the element is driven by (:class:`BenchInputs`): a lag of the field behind the command,
+    a delay of the motion channels;
+``coefficients``
+    changes the structure's own terms: bends of its affine current dependences (:func:`bent_affine`),
+    shear thinning of its viscous term (:func:`sheared`);
+``force``
+    adds a force beside the element (a spring, the moving mass, an offset);
+``output``
+    filters the force the way the acquisition chain filtered the recorded one.
+
+A mechanism with several *forms* (``measurement_filter``: a low-pass or a moving average on the force, or a
+delay on the motion) is fitted one form at a time; forms on the same channel exclude each other.
+Each view checks itself when it is made (at import) and the bench library as a whole is checked in
+:mod:`models.identification.element_library`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from models.errors import ParameterError
+from models.identification.params import ParamSpec
+
+ROLES = ("inputs", "coefficients", "force", "output")
+
+
+@dataclass(frozen=True)
+class Form:
+    """One way a mechanism can appear: the parameters it uses, the channel it acts on (forms on one channel
+    exclude each other) and, when they differ from the mechanism's, its own role and ``apply``.
+
+    ``estimate(tests) -> dict | None`` is an optional direct measurement of the form's parameters from the
+    data (not a fit); when it returns values they are used as they are and only the baseline is refitted.
+    """
+
+    name: str
+    params: tuple[str, ...]
+    channel: str
+    role: str | None = None
+    apply: Callable | None = None
+    estimate: Callable | None = None
+
+
+@dataclass(frozen=True)
+class BenchMechanism:
+    """A candidate mechanism of the element diagnosis (the bench view of a declaration).
+
+    Parameters
+    ----------
+    name : str
+        The effect's name in findings.
+    description : str
+        What it is physically, one sentence.
+    params : tuple of ParamSpec
+        Its parameters; every one needs ``starts`` for the multi-start screening fit.
+    role : str
+        One of :data:`ROLES` (a form may have its own); fixes the signature of ``apply``: ``inputs``: (values, BenchInputs) ->
+        BenchInputs; ``coefficients``: (values) -> {"alpha": bend, "c": bend, "v_shear": velocity}; ``force``: (values,
+        BenchInputs) -> force [N]; ``output``: (values, force [N], dt_s) -> force [N]. ``values`` holds the
+        active form's parameters only.
+    apply : callable
+        How it changes the model.
+    testable : callable
+        ``testable(tests) -> None | reason``: None when the tests can show the mechanism.
+    forms : tuple of Form
+        Ways it can appear; by default one form with every parameter.
+    absorbed_by : frozenset of str
+        Structures that already contain it (Spencer's accumulator spring is a ``stiffness``); it is not a
+        candidate for them.
+    overlaps : frozenset of str
+        Mechanisms it makes redundant once accepted (a spring k0 (x - x0) contains a force offset).
+    """
+
+    name: str
+    description: str
+    params: tuple[ParamSpec, ...]
+    role: str
+    apply: Callable
+    testable: Callable[[Sequence], str | None]
+    forms: tuple[Form, ...] = ()
+    absorbed_by: frozenset[str] = field(default_factory=frozenset)
+    overlaps: frozenset[str] = field(default_factory=frozenset)
+
+    def __post_init__(self) -> None:
+        where = f"mechanism {self.name!r}"
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ParameterError(f"{where}: the name must be an identifier")
+        if not isinstance(self.description, str) or len(self.description.strip()) < 10:
+            raise ParameterError(f"{where}: no description")
+        if not self.params or not all(isinstance(p, ParamSpec) for p in self.params):
+            raise ParameterError(f"{where}: params must be a non-empty tuple of ParamSpec")
+        names = [p.name for p in self.params]
+        if len(set(names)) != len(names):
+            raise ParameterError(f"{where}: a parameter is declared twice ({names})")
+        for p in self.params:
+            if not p.starts:
+                raise ParameterError(f"{where}: parameter {p.name!r} has no starting values for the screening fit")
+        if self.role not in ROLES:
+            raise ParameterError(f"{where}: role {self.role!r}, expected one of {', '.join(ROLES)}")
+        for label in ("apply", "testable"):
+            if not callable(getattr(self, label)):
+                raise ParameterError(f"{where}: {label} is not callable")
+        forms = self.forms or (Form(self.name, tuple(names), self.name),)
+        forms = tuple(Form(f.name, tuple(f.params), f.channel, f.role or self.role, f.apply or self.apply,
+                           f.estimate) for f in forms)
+        object.__setattr__(self, "forms", forms)
+        object.__setattr__(self, "absorbed_by", frozenset(self.absorbed_by))
+        object.__setattr__(self, "overlaps", frozenset(self.overlaps))
+        seen = set()
+        for f in self.forms:
+            if f.role not in ROLES:
+                raise ParameterError(f"{where}: form {f.name!r} has role {f.role!r}, expected one of {', '.join(ROLES)}")
+            if not callable(f.apply):
+                raise ParameterError(f"{where}: form {f.name!r}: apply is not callable")
+            if f.estimate is not None and not callable(f.estimate):
+                raise ParameterError(f"{where}: form {f.name!r}: estimate is not callable")
+            if f.name in seen:
+                raise ParameterError(f"{where}: form {f.name!r} is declared twice")
+            seen.add(f.name)
+            if not f.params:
+                raise ParameterError(f"{where}: form {f.name!r} has no parameters")
+            unknown = [p for p in f.params if p not in names]
+            if unknown:
+                raise ParameterError(f"{where}: form {f.name!r} uses undeclared parameter {unknown[0]!r}")
+        unused = [n for n in names if not any(n in f.params for f in self.forms)]
+        if unused:
+            raise ParameterError(f"{where}: parameter {unused[0]!r} is in no form")
+
+    def spec(self, name: str) -> ParamSpec:
+        return next(p for p in self.params if p.name == name)
+
+
+# ------------------------------------------------------------------------------------------ testability
+def switches_while_moving(test) -> bool:
+    """True when the current changes while the piston moves (above 5 % of the test's top speed)."""
+    i = np.asarray(test.current_a, dtype=float)
+    di = np.flatnonzero(np.abs(np.diff(i)) > 1e-6)
+    if di.size == 0:
+        return False
+    v = np.abs(np.asarray(test.velocity, dtype=float))
+    return bool(np.any(v[di] > 0.05 * max(float(v.max()), 1e-12)))
+
+
+def current_levels(tests) -> list[float]:
+    """Distinct current levels (on a 0.01 A grid) held for at least 5 % of some test."""
+    levels = set()
+    for t in tests:
+        i = np.round(np.asarray(t.current_a, dtype=float), 2)
+        vals, counts = np.unique(i, return_counts=True)
+        levels |= {float(v) for v, c in zip(vals, counts) if c >= 0.05 * i.size}
+    return sorted(levels)
+
+
+def needs_switching(tests) -> str | None:
+    if any(switches_while_moving(t) for t in tests):
+        return None
+    return ("no test changes the current while the piston moves; at constant current the field's lag "
+            "leaves no mark on the force")
+
+
+def peak_speeds(tests) -> list[float]:
+    """Each test's peak speed (99th percentile of |v|), m/s."""
+    return [float(np.percentile(np.abs(np.asarray(t.velocity, dtype=float)), 99)) for t in tests]
+
+
+def needs_speed_range(tests) -> str | None:
+    speeds = peak_speeds(tests)
+    if speeds and max(speeds) >= 1.3 * min(speeds):
+        return None
+    return ("every test reaches about the same peak speed; a viscous force that is not linear in velocity "
+            "needs peak speeds at least 1.3 times apart")
+
+
+def needs_three_currents(tests) -> str | None:
+    levels = current_levels(tests)
+    if len(levels) >= 3:
+        return None
+    return (f"only {len(levels)} current level(s) {levels} A; a dependence that is not affine needs at least "
+            "three (with two, any curve through them is a line)")
+
+
+def always(tests) -> str | None:
+    return None

@@ -1,0 +1,103 @@
+"""The mechanism registry: every cause the diagnoses can name, one module each, listed once in :data:`REGISTRY`.
+
+Adding a mechanism is one module here (its :class:`~models.identification.mechanism.Mechanism`, entering the
+rig model, the bench model or both) plus its hidden-effect test at each level it enters (a test checks that
+every one has one). :func:`check_registry` runs at import and refuses, naming the culprit: a name used twice;
+a rig parameter the rig model cannot set, or one owned by two declarations (or by the base model); a bench
+parameter declared twice or shared with a structure; an ``absorbed_by`` or ``overlaps`` naming nothing.
+The two diagnoses take their libraries from here: :data:`RIG_MECHANISMS` and :data:`BENCH_MECHANISMS`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from models.errors import ParameterError
+from models.identification.bench_mechanism import BenchMechanism
+from models.identification.element_structures import STRUCTURES, Structure
+from models.identification.mechanism import Mechanism
+from models.identification.mechanisms import (actuator_delay, coulomb_friction, cubic_stiffness, current_lag,
+                                              current_nonlinearity, force_offset, free_play, inertia,
+                                              measurement_filter, sensor_delay, shear_thinning, stiffness,
+                                              stribeck_friction, torque_offset)
+from models.identification.rig_mechanism import RigMechanism
+
+#: Every mechanism; each level's diagnosis tries its own in this order.
+REGISTRY: tuple[Mechanism, ...] = (
+    coulomb_friction.MECHANISM, stribeck_friction.MECHANISM, torque_offset.MECHANISM, cubic_stiffness.MECHANISM,
+    current_lag.MECHANISM, actuator_delay.MECHANISM, sensor_delay.MECHANISM, measurement_filter.MECHANISM,
+    stiffness.MECHANISM, current_nonlinearity.MECHANISM, shear_thinning.MECHANISM, inertia.MECHANISM,
+    force_offset.MECHANISM, free_play.MECHANISM,
+)
+
+
+def check_rig(mechanisms: Sequence[RigMechanism]) -> dict[str, RigMechanism]:
+    """Rig views: parameters settable on the rig model and owned by one mechanism; returns them by name."""
+    from models.identification.model import DELAYS
+    from models.identification.rig_params import BASE
+    from models.plant import SASPlant
+
+    settable = set(SASPlant.paper_bouc_wen().parameter_names()) | set(DELAYS)
+    by_name: dict[str, RigMechanism] = {}
+    owner: dict[str, str] = {n: "the base model" for n in BASE.names}
+    for m in mechanisms:
+        if m.name in by_name:
+            raise ParameterError(f"rig mechanism {m.name!r} is listed twice")
+        by_name[m.name] = m
+        for p in m.params:
+            if p.name not in settable:
+                raise ParameterError(f"rig mechanism {m.name!r}: parameter {p.name!r} is not a parameter of the "
+                                     f"rig model")
+            if p.name in owner:
+                raise ParameterError(f"rig mechanism {m.name!r}: parameter {p.name!r} is already declared by "
+                                     f"{owner[p.name]}")
+            owner[p.name] = f"mechanism {m.name!r}"
+    return by_name
+
+
+def check_bench(structures: Sequence[Structure], mechanisms: Sequence[BenchMechanism]) -> None:
+    """Bench views against the structures: unique names, no parameter name used by two declarations that can
+    meet in one model, ``absorbed_by`` and ``overlaps`` naming something that exists."""
+    for kind, items in (("structure", structures), ("mechanism", mechanisms)):
+        names = [x.name for x in items]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ParameterError(f"{kind} {dup[0]!r} is declared twice")
+    s_names = {s.name for s in structures}
+    m_names = {m.name for m in mechanisms}
+    owner: dict[str, str] = {}
+    for m in mechanisms:
+        for p in m.params:
+            if p.name in owner:
+                raise ParameterError(f"parameter {p.name!r} is declared by both {owner[p.name]} and mechanism {m.name!r}")
+            owner[p.name] = f"mechanism {m.name!r}"
+        for s in m.absorbed_by:
+            if s not in s_names:
+                raise ParameterError(f"mechanism {m.name!r}: absorbed_by names unknown structure {s!r}")
+        for o in m.overlaps:
+            if o not in m_names:
+                raise ParameterError(f"mechanism {m.name!r}: overlaps names unknown mechanism {o!r}")
+    for s in structures:
+        for name in [p.name for p in s.params] + list(s.fixed):
+            if name in owner:
+                raise ParameterError(f"parameter {name!r} of structure {s.name!r} is also declared by {owner[name]}")
+
+
+def check_registry(registry: Sequence[Mechanism]) -> None:
+    """Raise :class:`ParameterError` naming the first inconsistency of ``registry`` (see the module doc)."""
+    names = [m.name for m in registry]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ParameterError(f"mechanism {dup[0]!r} is declared twice")
+    for m in registry:
+        if not isinstance(m, Mechanism):
+            raise ParameterError(f"the registry holds {m!r}, not a Mechanism declaration")
+    check_rig([m.rig for m in registry if m.rig is not None])
+    check_bench(STRUCTURES, [m.bench for m in registry if m.bench is not None])
+
+
+check_registry(REGISTRY)
+
+BY_NAME: dict[str, Mechanism] = {m.name: m for m in REGISTRY}
+RIG_MECHANISMS: tuple[RigMechanism, ...] = tuple(m.rig for m in REGISTRY if m.rig is not None)
+BENCH_MECHANISMS: tuple[BenchMechanism, ...] = tuple(m.bench for m in REGISTRY if m.bench is not None)

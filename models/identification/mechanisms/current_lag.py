@@ -1,0 +1,27 @@
+"""A first-order lag of the field behind the commanded current (coil inductance, amplifier, fluid).
+
+Both levels: on the rig the kernel integrates the effective current with time constant tau; on the
+bench the field follows u' = -eta (u - i) as in Spencer et al. (1997). Testable only when the current
+changes while the damper moves: at constant current the lag leaves no mark.
+"""
+
+from models.identification import bench_mechanism, rig_mechanism
+from models.identification.element_inputs import BenchInputs
+from models.identification.mechanism import AtBench, AtRig, Mechanism
+from models.identification.params import ParamSpec
+
+
+def _apply_lag(values, inputs: BenchInputs) -> BenchInputs:
+    return inputs.replace(lag_eta=float(values["lag_eta"]))
+
+
+MECHANISM = Mechanism(
+    "current_lag",
+    "a first-order lag of the field behind the commanded current (coil inductance, amplifier, fluid), "
+    "u' = -eta (u - i) as in Spencer et al. (1997)",
+    at_rig=AtRig((ParamSpec("extensions.current_lag_s", "s", 0.0, 0.3, "lin", 0.01, (0.005, 0.02, 0.06),
+                            "time constant"),),
+                 rig_mechanism.needs_switching),
+    at_bench=AtBench((ParamSpec("lag_eta", "1/s", 2.0, 2e4, "log", starts=(30.0, 100.0, 300.0),
+                                description="lag rate eta (time constant 1/eta)"),),
+                     "inputs", _apply_lag, bench_mechanism.needs_switching))

@@ -1,0 +1,31 @@
+"""The damper's coefficients not affine in current (magnetic saturation of the MR fluid and the coil).
+
+Both levels need three current levels: with two (0 and 1 A), any curve through them is a line (i^2 = i,
+absorbed by the affine terms). The rig model adds quadratic terms to c(i) and alpha(i); the bench model
+bends its affine dependences at mid-current.
+"""
+
+from models.identification import bench_mechanism, rig_mechanism
+from models.identification.mechanism import AtBench, AtRig, Mechanism
+from models.identification.params import ParamSpec
+
+
+def _apply_bend(values) -> dict[str, float]:
+    return {"alpha": float(values["alpha_bend"]), "c": float(values["c_bend"])}
+
+
+MECHANISM = Mechanism(
+    "current_nonlinearity",
+    "the friction and viscous coefficients not affine in current (magnetic saturation of the fluid and the "
+    "coil)",
+    at_rig=AtRig((ParamSpec("extensions.alpha_quadratic", "1/A^2", -5.0, 5.0, "lin", 0.1, (0.1, -0.1),
+                            "alpha_q in alpha(i)"),
+                  ParamSpec("extensions.c_quadratic", "N m s/(rad A^2)", -10.0, 10.0, "lin", 0.1, (0.1, -0.1),
+                            "c_q in c(i)")),
+                 rig_mechanism.needs_three_currents),
+    at_bench=AtBench((ParamSpec("alpha_bend", "1", -0.9, 0.9, "lin", 0.1, starts=(0.1, -0.1),
+                                description="friction gain at half current above the line through 0 and full "
+                                            "current, as a fraction of its full-current value (> 0: saturating)"),
+                      ParamSpec("c_bend", "1", -0.9, 0.9, "lin", 0.1, starts=(0.1, -0.1),
+                                description="the same for the viscous coefficient")),
+                     "coefficients", _apply_bend, bench_mechanism.needs_three_currents))

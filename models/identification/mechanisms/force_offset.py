@@ -1,0 +1,19 @@
+"""A constant force on the bench: load-cell zero or the accumulator's preload (the rig's is torque_offset)."""
+
+import numpy as np
+
+from models.identification.bench_mechanism import always
+from models.identification.element_inputs import BenchInputs
+from models.identification.mechanism import AtBench, Mechanism
+from models.identification.params import ParamSpec
+
+
+def _apply_offset(values, inputs: BenchInputs) -> np.ndarray:
+    return np.full(inputs.n, float(values["force_offset"]))
+
+
+MECHANISM = Mechanism(
+    "force_offset", "a constant force: load-cell zero or the accumulator's preload",
+    at_bench=AtBench((ParamSpec("force_offset", "N", -1e4, 1e4, "lin", 10.0, starts=(10.0, -10.0),
+                                description="constant force"),),
+                     "force", _apply_offset, always, absorbed_by=frozenset({"spencer", "bingham"})))

@@ -1,0 +1,47 @@
+"""Free play (backlash) between the actuator and the piston: clearance in the rod ends or the fixture.
+
+The piston stands still while the actuator crosses a gap of width ``play_width`` after each reversal,
+then follows it: the recorded displacement x drives the damper through a play operator,
+x_p = min(max(x_p, x - b/2), x + b/2), and the piston's velocity is that of x_p (0 inside the gap). It matters most at small amplitudes, where the gap is a sizeable part of the stroke.
+"""
+
+import numpy as np
+
+from models.identification.bench_mechanism import always
+from models.identification.element_inputs import BenchInputs
+from models.identification.mechanism import AtBench, Mechanism
+from models.identification.params import ParamSpec
+
+
+def play_operator(x: np.ndarray, width: float) -> np.ndarray:
+    """The piston's position behind a play of ``width`` driven by ``x``, starting centred.
+
+    Exact at the samples for x linear between them: on a monotone stretch the operator's output depends only
+    on where the stretch ends.
+
+    >>> play_operator(np.array([0.0, 1.0, 2.0, 1.5, 1.0, 0.0]), 1.0).tolist()
+    [0.0, 0.5, 1.5, 1.5, 1.5, 0.5]
+    """
+    half = 0.5 * max(float(width), 0.0)
+    y = np.empty_like(x)
+    y[0] = x[0]
+    for k in range(1, x.size):  # a recursion: each step starts where the last one left the piston
+        lo, hi = x[k] - half, x[k] + half
+        prev = y[k - 1]
+        y[k] = lo if prev < lo else hi if prev > hi else prev
+    return y
+
+
+def _apply_play(values, inputs: BenchInputs) -> BenchInputs:
+    y = play_operator(inputs.x, float(values["play_width"]))
+    # the piston's velocity from its own path (central differences): a step at each engagement spread
+    # evenly over the samples around it, so the grid's timing adds no lag
+    return inputs.replace(x=y, v=np.gradient(y, inputs.dt_s))
+
+
+MECHANISM = Mechanism(
+    "free_play", "free play between the actuator and the piston (clearance in the rod ends or the fixture): "
+                 "the piston stands still while the actuator crosses the gap after each reversal",
+    at_bench=AtBench((ParamSpec("play_width", "m", 1e-6, 5e-3, "log", starts=(5e-5, 2e-4),
+                                description="total width of the gap"),),
+                     "inputs", _apply_play, always))

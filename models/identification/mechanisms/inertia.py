@@ -1,0 +1,21 @@
+"""The moving mass between the load cell and the fluid (piston, rod, fixture): m x''.
+
+The rig model has its inertia J in the base structure; this is the bench level's.
+"""
+
+import numpy as np
+
+from models.identification.bench_mechanism import always
+from models.identification.element_inputs import BenchInputs
+from models.identification.mechanism import AtBench, Mechanism
+from models.identification.params import ParamSpec
+
+
+def _apply_inertia(values, inputs: BenchInputs) -> np.ndarray:
+    return values["mass"] * inputs.acceleration()
+
+
+MECHANISM = Mechanism(
+    "inertia", "the moving mass between the load cell and the fluid (piston, rod, fixture): m x''",
+    at_bench=AtBench((ParamSpec("mass", "kg", -1e3, 1e4, "lin", 1.0, starts=(1.0,), description="moving mass"),),
+                     "force", _apply_inertia, always))

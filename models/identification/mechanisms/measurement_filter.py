@@ -1,0 +1,90 @@
+"""The acquisition chain's mark on a bench record: a filtered force, a delayed motion, a late velocity.
+
+Forms, fitted one at a time (forms on one channel exclude each other): a first-order low-pass or a moving
+average on the force (the load cell's amplifier, or the preprocessing), a delay between the motion and the
+force channels, and a velocity channel computed late. The last is measured from the data, not fitted: a
+velocity column that is a backward difference of the displacement lags it by half a sample, to many digits.
+At the rig level the same kind of cause is ``sensor_delay``.
+"""
+
+import numpy as np
+
+from models.identification.bench_mechanism import Form, always
+from models.identification.channel_filters import advance, first_order_lowpass, moving_average
+from models.identification.element_inputs import BenchInputs
+from models.identification.mechanism import AtBench, Mechanism
+from models.identification.params import ParamSpec
+
+
+def _apply_velocity_lag(values, inputs: BenchInputs) -> BenchInputs:
+    return inputs.replace(v=advance(inputs.v, float(values["velocity_lag"]) * inputs.dt_s, inputs.dt_s))
+
+
+#: A velocity channel counts as computed from the displacement channel when, shifted by the best lag, it
+#: matches the central difference of x to within this fraction of its spread.
+VELOCITY_MATCH = 0.02
+
+
+def velocity_channel_lag(test) -> tuple[float, float]:
+    """(lag in sample periods, relative mismatch) of the test's velocity channel against the central
+    difference of its displacement; a backward difference gives (0.5, ~0), a central one (0, ~0)."""
+    from scipy.optimize import minimize_scalar
+
+    x, v = np.asarray(test.x, dtype=float), np.asarray(test.velocity, dtype=float)
+    dt = float(test.dt_s)
+    ref = np.gradient(x, dt)[3:-3]
+    spread = max(float(np.std(ref)), 1e-300)
+
+    def mismatch(lag):
+        return float(np.sqrt(np.mean((advance(v, lag * dt, dt)[3:-3] - ref) ** 2))) / spread
+
+    res = minimize_scalar(mismatch, bounds=(-3.0, 3.0), method="bounded", options={"xatol": 1e-4})
+    return float(res.x), float(res.fun)
+
+
+def _estimate_velocity_lag(tests) -> dict | None:
+    """The lag shared by all tests whose velocity channel is a difference of their displacement, in
+    sample periods; None when some channel is an independent measurement or the lags disagree."""
+    found = [velocity_channel_lag(t) for t in tests]
+    if not found or any(m > VELOCITY_MATCH for _, m in found):
+        return None
+    lags = [lag for lag, _ in found]
+    if max(lags) - min(lags) > 0.05 or abs(float(np.mean(lags))) < 0.05:
+        return None
+    return {"velocity_lag": float(np.mean(lags))}
+
+
+def _apply_motion_delay(values, inputs: BenchInputs) -> BenchInputs:
+    d = float(values["motion_delay"])
+    return inputs.replace(x=advance(inputs.x, d, inputs.dt_s), v=advance(inputs.v, d, inputs.dt_s))
+
+
+def _apply_lowpass(values, force, dt_s):
+    return first_order_lowpass(force, float(values["force_lowpass"]), dt_s)
+
+
+def _apply_average(values, force, dt_s):
+    return moving_average(force, float(values["force_average"]), dt_s)
+
+
+MECHANISM = Mechanism(
+    "measurement_filter",
+    "the acquisition chain's mark on the record: a low-pass or moving average on the force channel, or "
+    "a delay between the motion and force channels, or a velocity channel computed late (a backward "
+    "difference)",
+    at_bench=AtBench(
+        (ParamSpec("force_lowpass", "s", 1e-4, 0.2, "log", starts=(0.002, 0.01),
+                   description="time constant of a first-order low-pass on the force"),
+         ParamSpec("force_average", "s", 1e-4, 0.4, "log", starts=(0.005, 0.02),
+                   description="length of a moving average on the force"),
+         ParamSpec("motion_delay", "s", -0.05, 0.05, "lin", 1e-3, starts=(0.003, -0.003, 0.01),
+                   description="how much the recorded motion lags the force (negative: it leads)"),
+         ParamSpec("velocity_lag", "sample", -3.0, 3.0, "lin", 0.1, starts=(0.5, -0.5),
+                   description="how many sample periods the velocity channel lags the displacement (0.5: a "
+                               "backward difference)")),
+        "output", _apply_lowpass, always,
+        forms=(Form("force_lowpass", ("force_lowpass",), "force"),
+               Form("force_average", ("force_average",), "force", apply=_apply_average),
+               Form("motion_delay", ("motion_delay",), "motion", role="inputs", apply=_apply_motion_delay),
+               Form("velocity_lag", ("velocity_lag",), "velocity", role="inputs", apply=_apply_velocity_lag,
+                    estimate=_estimate_velocity_lag))))

@@ -1,0 +1,18 @@
+"""A viscous force growing less than linearly with velocity (shear thinning of the MR fluid)."""
+
+from models.identification.bench_mechanism import needs_speed_range
+from models.identification.mechanism import AtBench, Mechanism
+from models.identification.params import ParamSpec
+
+
+def _apply_shear(values) -> dict[str, float]:
+    return {"v_shear": float(values["shear_velocity"])}
+
+
+MECHANISM = Mechanism(
+    "shear_thinning",
+    "a viscous force that grows less than linearly with velocity (the fluid's shear thinning, as in a "
+    "Herschel-Bulkley fluid): c v becomes c v / (1 + |v| / v_s)",
+    at_bench=AtBench((ParamSpec("shear_velocity", "m/s", 1e-3, 10.0, "log", starts=(0.1, 0.03),
+                                description="velocity at which the viscous force is half of c v"),),
+                     "coefficients", _apply_shear, needs_speed_range))

@@ -1,0 +1,26 @@
+"""A spring beside the damper (gas accumulator, rubber mounts): k0 (x - x0).
+
+Spencer's structure already has its accumulator spring, so it is no candidate there; once accepted it
+contains a force offset (x0 absorbs it).
+"""
+
+import numpy as np
+
+from models.identification.bench_mechanism import always
+from models.identification.element_inputs import BenchInputs
+from models.identification.mechanism import AtBench, Mechanism
+from models.identification.params import ParamSpec
+
+
+def _apply_spring(values, inputs: BenchInputs) -> np.ndarray:
+    return values["spring_k"] * (inputs.x - values["spring_x0"])
+
+
+MECHANISM = Mechanism(
+    "stiffness", "a spring beside the damper, k0 (x - x0): the gas accumulator or the rubber mounts",
+    at_bench=AtBench((ParamSpec("spring_k", "N/m", -1e6, 1e6, "lin", 1e3, starts=(1e3, -1e3),
+                                description="spring rate k0"),
+                      ParamSpec("spring_x0", "m", -0.2, 0.2, "lin", 1e-3, starts=(0.0,),
+                                description="displacement at which the spring force is zero")),
+                     "force", _apply_spring, always, absorbed_by=frozenset({"spencer"}),
+                     overlaps=frozenset({"force_offset"})))

@@ -1,0 +1,18 @@
+"""Bearing friction that is higher at low speed (breakaway), fading above the Stribeck velocity.
+
+The velocity is bounded below the arm's speeds (0.5 to 1 rad/s): a larger v_s would make it a second
+Coulomb term, which took the Coulomb friction's place when both were free.
+"""
+
+from models.identification.mechanism import AtRig, Mechanism
+from models.identification.params import ParamSpec
+from models.identification.rig_mechanism import always
+
+MECHANISM = Mechanism(
+    "stribeck_friction", "bearing friction that is higher at low speed (breakaway), fading above the Stribeck "
+                         "velocity",
+    at_rig=AtRig((ParamSpec("extensions.stribeck_friction_nm", "N m", 0.0, 5.0, "lin", 0.1, (0.1, 0.1),
+                            "low-speed excess"),
+                  ParamSpec("extensions.stribeck_velocity_rad_s", "rad/s", 1e-3, 0.15, "log", starts=(0.03, 0.1),
+                            description="Stribeck velocity")),
+                 always))
