@@ -71,15 +71,16 @@ class Supervisor:
                                                                   SampleFlag.AMPLIFIER_FAULT |
                                                                   SampleFlag.WATCHDOG_TRIPPED):
             return StopReason.SENSOR_FAULT
-        if now_s - sample.t_s > self.limits.stale_periods * self.period_s or sample.flags & SampleFlag.STALE:
+        # written so that a NaN time stamp (age unknown) counts as stale: the rule must fail closed
+        if not now_s - sample.t_s <= self.limits.stale_periods * self.period_s or sample.flags & SampleFlag.STALE:
             return StopReason.STALE_SAMPLE
         if abs(sample.theta_rad) > self.limits.theta_limit_rad:
             return StopReason.ANGLE_LIMIT
         return None
 
     def clamp(self, current_a: float) -> float:
-        """The current limited to [0, i_max]; counts how often it had to clamp."""
-        c = min(max(current_a, 0.0), self.limits.i_max_a)
+        """The current limited to [0, i_max] (0 A for NaN); counts how often it had to clamp."""
+        c = min(max(current_a, 0.0), self.limits.i_max_a) if current_a == current_a else 0.0
         if c != current_a:
             self.clamped += 1
         return c

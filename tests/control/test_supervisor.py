@@ -77,9 +77,6 @@ def test_a_zero_current_limit_holds_everything_at_zero():
     assert [sup.clamp(i) for i in (0.5, 1e-9, 10.0)] == [0.0, 0.0, 0.0]
 
 
-@pytest.mark.xfail(strict=True, reason="Supervisor.clamp(nan) returns nan: min/max let NaN through, so the "
-                                       "clamp's [0, i_max] promise holds only because run_loop checks "
-                                       "isfinite first")
 def test_a_nan_request_is_clamped_to_zero_not_passed_on(sup):
     assert sup.clamp(math.nan) == 0.0
 
@@ -131,8 +128,6 @@ def test_the_stale_limit_scales_with_the_loop_period():
     assert Supervisor(LIMITS, P).check_sample(_sample(t_s=10.0), now_s=10.0 + 16 * P) is StopReason.STALE_SAMPLE
 
 
-@pytest.mark.xfail(strict=True, reason="check_sample compares now - t_s > limit, which is False for a NaN "
-                                       "time stamp: a sample of unknown age passes as fresh (fails open)")
 def test_a_sample_of_unknown_age_is_not_taken_as_fresh(sup):
     assert sup.check_sample(_sample(t_s=math.nan), now_s=10.0) is not None  # stale or fault: either stops
 
