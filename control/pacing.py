@@ -66,6 +66,8 @@ class Pacer:
     def __init__(self, period_s: float, clock: Clock, capacity: int = 1 << 16):
         if not (1e-4 <= period_s <= 1.0):
             raise ConfigError(f"loop period {period_s!r} s: expected 1e-4 to 1 s")
+        if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 1:
+            raise ConfigError(f"pacer capacity {capacity!r}: expected at least 1 tick (the buffers double when full)")
         self.period_s = period_s
         self.clock = clock
         self._start = None

@@ -46,7 +46,7 @@ class PhaseLock:
     (1, 0.0)
     """
 
-    def __init__(self, period_s: float, lead_frac: float = 0.05, gain: float = 0.1, max_step_frac: float = 0.1):
+    def __init__(self, period_s: float, lead_frac: float = 0.02, gain: float = 0.1, max_step_frac: float = 0.1):
         # max_step: a tenth of a period per tick, so that one late sample does not shake the loop
         if not 0.0 <= lead_frac < 0.5:
             raise ConfigError(f"phase lock lead {lead_frac!r} of a period: expected 0 to less than 0.5")

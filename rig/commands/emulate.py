@@ -11,6 +11,7 @@ from rig.backends.sim import SimOptions
 from rig.options import add_option_arguments, options_from_args, options_from_mapping
 
 NAME = "emulate"
+EMULATOR_PRIORITY = 40  # below the loop's SCHED_FIFO 50: on a shared core the host's loop goes first
 HELP = "serve an emulated rig bridge on a pseudo-terminal (--serial) or a CAN channel (--can CHANNEL)"
 EXAMPLES = """examples:
   rig emulate --serial                           # prints the pty path; in another terminal:
@@ -33,6 +34,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--faults", default=None,
                    help="drop=F, corrupt=F, stall=T:D, disconnect=T, stuck=T, repeat=T, seed=N")
     p.add_argument("--run-for", type=float, default=None, help="stop after this many seconds (default: Ctrl-C)")
+    p.add_argument("--realtime", action="store_true",
+                   help=f"run the bridge's clock under SCHED_FIFO (priority {EMULATOR_PRIORITY}, below rig run's "
+                        f"loop) where the OS permits, so that a busy machine does not hold its samples up")
     p.add_argument("--stop-with-stdin", action="store_true", help=argparse.SUPPRESS)  # the host's lifeline
     p.add_argument("--stats-json", action="store_true", help=argparse.SUPPRESS)  # a last line for the host
     add_option_arguments(p, SimOptions, "emulated rig (sim options)")
@@ -70,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
     faults = FaultInjection.parse(emu.faults)
     watchdog = emu.watchdog_ms * 1e-3
     if args.serial:
-        path, runner = start_serial_emulator(sim, period, lockstep=False, faults=faults, watchdog_s=watchdog)
+        path, runner = start_serial_emulator(sim, period, lockstep=False, faults=faults, watchdog_s=watchdog,
+                                             fifo_priority=EMULATOR_PRIORITY if args.realtime else None)
         print(f"rig emulate: serial rig bridge on {path}", flush=True)
         print(f"  drive it with: rig run --backend serial --port {path}", flush=True)
     else:
@@ -78,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
             print("rig emulate: note: python-can's virtual interface only connects buses in one process; "
                   "use 'rig run --backend can --emulate' for it", file=sys.stderr)
         runner = start_can_emulator(sim, period, interface=args.interface, channel=args.can, lockstep=False,
-                                    faults=faults, watchdog_s=watchdog)
+                                    faults=faults, watchdog_s=watchdog,
+                                    fifo_priority=EMULATOR_PRIORITY if args.realtime else None)
         print(f"rig emulate: CAN rig bridge on {args.interface}:{args.can}", flush=True)
     t0 = time.monotonic()
     try:

@@ -13,26 +13,30 @@ from rig.emulator.serial_link import PtySerialTransport
 
 
 def start_serial_emulator(sim: SimOptions, period_s: float, *, lockstep: bool, faults: FaultInjection,
-                          watchdog_s: float = 0.05) -> tuple[str, EmulatorRunner]:
+                          watchdog_s: float = 0.05, fifo_priority: int | None = None) -> tuple[str, EmulatorRunner]:
     """A running serial emulator on a new pseudo-terminal; returns (path to open, runner)."""
     transport = PtySerialTransport()
     device = BridgeDevice(sim.rig_config(period_s), watchdog_timeout_s=watchdog_s, faults=faults)
-    return transport.path, EmulatorRunner(device, transport, lockstep=lockstep, period_s=period_s).start()
+    return transport.path, EmulatorRunner(device, transport, lockstep=lockstep, period_s=period_s,
+                                          fifo_priority=fifo_priority).start()
 
 
 def start_can_emulator(sim: SimOptions, period_s: float, *, interface: str, channel: str, lockstep: bool,
-                       faults: FaultInjection, watchdog_s: float = 0.05) -> EmulatorRunner:
+                       faults: FaultInjection, watchdog_s: float = 0.05,
+                       fifo_priority: int | None = None) -> EmulatorRunner:
     """A running CAN emulator on ``interface:channel``."""
     try:
         bus = can.Bus(interface=interface, channel=channel)
     except (can.CanError, OSError, ValueError, ImportError) as exc:
         raise PortError(f"CAN {interface}:{channel}: cannot open ({exc})") from None
     device = BridgeDevice(sim.rig_config(period_s), watchdog_timeout_s=watchdog_s, faults=faults)
-    return EmulatorRunner(device, CanBusTransport(bus), lockstep=lockstep, period_s=period_s).start()
+    return EmulatorRunner(device, CanBusTransport(bus), lockstep=lockstep, period_s=period_s,
+                          fifo_priority=fifo_priority).start()
 
 
 class EmulatorProcess:
-    """``rig emulate --serial`` in a child process: a real-time bridge that does not share the loop's GIL.
+    """``rig emulate --serial --realtime`` in a child process: a real-time bridge that does not share the
+    loop's GIL (and, where permitted, with SCHED_FIFO below the loop's priority).
 
     It runs in its own session, so a Ctrl-C at the terminal (SIGINT to the whole foreground process group)
     never reaches it: like a real bridge it obeys only the host (whose 0 A must get through) and its own
@@ -46,7 +50,7 @@ class EmulatorProcess:
         import sys
 
         cmd = [sys.executable, "-m", "rig.cli", "emulate", "--serial", "--rate", repr(1.0 / period_s),
-               "--watchdog-ms", repr(watchdog_s * 1e3), "--stop-with-stdin", "--stats-json"]
+               "--watchdog-ms", repr(watchdog_s * 1e3), "--realtime", "--stop-with-stdin", "--stats-json"]
         if faults:
             cmd += ["--faults", faults]
         for f in dataclasses.fields(sim):

@@ -48,11 +48,14 @@ class EmulatorRunner:
     watchdog runs on that time.
     """
 
-    def __init__(self, device: BridgeDevice, transport: EmulatorTransport, *, lockstep: bool, period_s: float):
+    def __init__(self, device: BridgeDevice, transport: EmulatorTransport, *, lockstep: bool, period_s: float,
+                 fifo_priority: int | None = None):
         self.device = device
         self.transport = transport
         self.lockstep = lockstep
         self.period_s = period_s
+        self.fifo_priority = fifo_priority
+        self.realtime_note = ""  # what became of fifo_priority
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.error: BaseException | None = None
@@ -76,8 +79,11 @@ class EmulatorRunner:
     def stats(self) -> dict:
         """What the bridge saw: host messages, watchdog trips, the last commanded current."""
         dev = self.device
-        return {"host_messages": self.received, "watchdog_trips": dev.trips,
-                "last_command_a": round(dev.current_cmd_a, 6), "output_a": round(dev.applied_current_a, 6)}
+        out = {"host_messages": self.received, "watchdog_trips": dev.trips,
+               "last_command_a": round(dev.current_cmd_a, 6), "output_a": round(dev.applied_current_a, 6)}
+        if self.realtime_note:
+            out["realtime"] = self.realtime_note
+        return out
 
     def run_forever(self) -> None:
         """Run in the calling thread until :meth:`stop` (or Ctrl-C in the caller)."""
@@ -91,6 +97,8 @@ class EmulatorRunner:
 
     def _run_safely(self) -> None:
         try:
+            if self.fifo_priority is not None and not self.lockstep:
+                self._ask_fifo(self.fifo_priority)
             if self.lockstep:
                 self._run_lockstep()
             else:
@@ -102,6 +110,18 @@ class EmulatorRunner:
         finally:
             if self.device.disconnected():
                 self.transport.close()
+
+    def _ask_fifo(self, priority: int) -> None:
+        """SCHED_FIFO for this thread where permitted: a bridge is a device with its own timing, and a busy
+        machine must not hold its samples up behind ordinary processes. It sleeps between ticks, so it
+        never starves anything."""
+        import os
+
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            self.realtime_note = f"SCHED_FIFO {priority}"
+        except (OSError, AttributeError) as exc:
+            self.realtime_note = f"no SCHED_FIFO ({exc})"
 
     def _drain(self, within_s: float = 0.1) -> None:
         """Take what the host sent before it told us to stop: its last command (0 A) must be the bridge's

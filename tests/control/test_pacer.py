@@ -168,8 +168,6 @@ def test_the_record_buffers_grow_past_their_capacity():
     assert pacer.summary().ticks == 11
 
 
-@pytest.mark.xfail(strict=True, reason="Pacer(capacity=0) is accepted, then record() fails with numpy's "
-                                       "IndexError (doubling an empty buffer leaves it empty)")
 def test_a_zero_capacity_is_refused_or_still_records():
     try:
         pacer = Pacer(P, VirtualClock(), capacity=0)
