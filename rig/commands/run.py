@@ -381,6 +381,9 @@ def _print_summary(s: dict) -> None:
     print(f"  lateness p50 {t['lateness_p50_us']:.1f} us, p99 {t['lateness_p99_us']:.1f} us, "
           f"max {t['lateness_max_us']:.1f} us; compute p99 {t['compute_p99_us']:.1f} us")
     print(f"  overruns {t['overruns']}, missed deadlines {t['missed_deadlines']}, clamped ticks {s['clamped_ticks']}")
+    if t.get("phase_locked"):
+        print(f"  phase-locked to the bridge's samples: sample age p50 {t['sample_age_p50_us']:.0f} us, p99 "
+              f"{t['sample_age_p99_us']:.0f} us when the loop had them; deadlines moved {t['phase_offset_us']:.0f} us")
     rt = s["realtime"]
     if rt["requested"]:
         got = [k for k in ("sched_fifo", "memory_locked", "gc_frozen") if rt[k]]
