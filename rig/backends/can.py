@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import can
 
@@ -12,31 +11,11 @@ from control.backend import Sample, SampleFlag
 from control.clock import Clock
 from control.errors import BackendError, PortError
 from rig.backends.bridge import BridgeBackend, DeviceClock
-from rig.options import finite_in, option, require
+from rig.backends.options import CanOptions
 from rig.protocol import can_frames as cf
 from rig.protocol.rolling_counter import CounterTracker
 
 HANDSHAKE_TIMEOUT_S = 1.0
-
-
-@dataclass(frozen=True)
-class CanOptions:
-    """Options of the CAN backend."""
-
-    interface: str = option("virtual", "python-can interface (socketcan, pcan, kvaser, virtual, ...)")
-    channel: str = option("sas0", "CAN channel (can0, PCAN_USBBUS1, or a name on the virtual interface)")
-    bitrate: int = option(1_000_000, "bit rate [bit/s]")
-    timeout_ms: float = option(20.0, "how long a read waits for a sample before a sensor timeout [ms]")
-
-    def __post_init__(self):
-        from can.interfaces import VALID_INTERFACES
-
-        require(self.interface in VALID_INTERFACES, "interface", self.interface,
-                f"a python-can interface ({', '.join(sorted(VALID_INTERFACES))})")
-        require(isinstance(self.channel, str) and self.channel != "", "channel", self.channel, "a channel name")
-        require(isinstance(self.bitrate, int) and 10_000 <= self.bitrate <= 8_000_000, "bitrate", self.bitrate,
-                "10000 to 8000000 bit/s")
-        require(finite_in(self.timeout_ms, 0.1, 10_000.0), "timeout_ms", self.timeout_ms, "0.1 to 10000 ms")
 
 
 class CanBackend(BridgeBackend):

@@ -1,4 +1,5 @@
-"""Backend names -> classes, imported only when chosen, so a missing driver costs nothing until used."""
+"""The one backend registry: name -> options class (light, imported here) and backend class (imported only
+when that backend is built, so a missing driver costs nothing until used and ``--help`` loads none)."""
 
 from __future__ import annotations
 
@@ -8,37 +9,25 @@ from typing import Any
 from control.backend import Backend
 from control.clock import Clock
 from control.errors import ConfigError
+from rig.backends.options import CanOptions, SerialOptions, SimOptions
 
-#: name -> (module, backend class, options class)
-BACKENDS: dict[str, tuple[str, str, str]] = {
-    "sim": ("rig.backends.sim", "SimBackend", "SimOptions"),
-    "serial": ("rig.backends.serial", "SerialBackend", "SerialOptions"),
-    "can": ("rig.backends.can", "CanBackend", "CanOptions"),
+#: name -> (options class, module, backend class); the order is the order ``--help`` lists them in.
+BACKENDS: dict[str, tuple[type, str, str]] = {
+    "sim": (SimOptions, "rig.backends.sim", "SimBackend"),
+    "serial": (SerialOptions, "rig.backends.serial", "SerialBackend"),
+    "can": (CanOptions, "rig.backends.can", "CanBackend"),
 }
-
-
-def _load(name: str) -> tuple[type, type]:
-    if name not in BACKENDS:
-        raise ConfigError(f"unknown backend {name!r}; expected one of {', '.join(sorted(BACKENDS))}")
-    module_name, cls_name, opt_name = BACKENDS[name]
-    module = importlib.import_module(module_name)
-    return getattr(module, cls_name), getattr(module, opt_name)
-
-
-def backend_class(name: str) -> type:
-    """The class of backend ``name``."""
-    return _load(name)[0]
-
-
-def options_class(name: str) -> type:
-    """The options dataclass of backend ``name``."""
-    return _load(name)[1]
+#: name -> options class.
+OPTIONS: dict[str, type] = {name: entry[0] for name, entry in BACKENDS.items()}
 
 
 def create_backend(name: str, options: Any, period_s: float, clock: Clock | None = None) -> Backend:
     """Build (not open) backend ``name`` with its options for a loop of period ``period_s``; samples are
     stamped on ``clock`` (the loop's)."""
-    cls, opt_cls = _load(name)
+    if name not in BACKENDS:
+        raise ConfigError(f"unknown backend {name!r}; expected one of {', '.join(BACKENDS)}")
+    opt_cls, module_name, cls_name = BACKENDS[name]
     if not isinstance(options, opt_cls):
         raise ConfigError(f"backend {name!r} needs {opt_cls.__name__}, got {type(options).__name__}")
+    cls = getattr(importlib.import_module(module_name), cls_name)
     return cls(options, period_s, clock)

@@ -6,7 +6,6 @@ import io
 import math
 import select
 import time
-from dataclasses import dataclass
 
 import serial
 
@@ -14,24 +13,10 @@ from control.backend import Sample, SampleFlag
 from control.clock import Clock
 from control.errors import BackendError, PortError
 from rig.backends.bridge import BridgeBackend, DeviceClock
-from rig.options import finite_in, option, require
+from rig.backends.options import SerialOptions
 from rig.protocol import serial_frames as sf
 
 HANDSHAKE_TIMEOUT_S = 1.0
-
-
-@dataclass(frozen=True)
-class SerialOptions:
-    """Options of the serial backend."""
-
-    port: str = option("", "serial port: a device path (/dev/ttyACM0) or a pyserial URL (socket://host:port)")
-    baud: int = option(921600, "baud rate (a UART needs at least 460800 for 1 kHz samples)")
-    timeout_ms: float = option(20.0, "how long a read waits for a sample before a sensor timeout [ms]")
-
-    def __post_init__(self):
-        require(isinstance(self.baud, int) and 50 <= self.baud <= 20_000_000, "baud", self.baud,
-                "50 to 20000000 baud")
-        require(finite_in(self.timeout_ms, 0.1, 10_000.0), "timeout_ms", self.timeout_ms, "0.1 to 10000 ms")
 
 
 class SerialBackend(BridgeBackend):

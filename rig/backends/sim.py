@@ -3,55 +3,11 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 from control.backend import BackendBase, Sample, SampleFlag
 from control.clock import Clock
-from models.excitation import parse_profile
 from models.rig_model import RigModel, RigModelConfig
-from rig.options import OptionRangeError, finite_in, option, require
-from rig.plants import load_plant
-
-
-@dataclass(frozen=True)
-class SimOptions:
-    """Options of the simulated rig (edge units: degrees, milliseconds)."""
-
-    plant: str = option("bouc-wen", "plant preset (bouc-wen, dahl, lugre) or a parameter file (.json)")
-    theta0_deg: float = option(5.0, "initial arm angle: the arm is released from rest there")
-    torque: str = option("none", "drum torque: none, sine:A,f, chirp:A,f0,f1,T[,log] or drum:A,f[,bumps]")
-    encoder_counts: int = option(4096, "arm encoder counts per revolution")
-    noise_deg: float = option(0.0, "encoder noise standard deviation before quantisation [deg]")
-    amp_lag_ms: float = option(0.0, "first-order lag of the current amplifier [ms]")
-    amp_limit_a: float = option(1.0, "the amplifier's current range is 0 to this [A]")
-    seed: int = option(0, "seed of the sensor noise")
-
-    def __post_init__(self):
-        require(isinstance(self.plant, str) and self.plant != "", "plant", self.plant,
-                "a preset name or a .json parameter file")
-        require(finite_in(self.theta0_deg, -90.0, 90.0), "theta0_deg", self.theta0_deg, "-90 to 90 deg")
-        require(isinstance(self.torque, str) and self.torque != "", "torque", self.torque, "a torque profile")
-        from models.errors import ParameterError
-
-        try:
-            parse_profile(self.torque)
-        except ParameterError as exc:
-            raise OptionRangeError("torque", self.torque, str(exc).split(": expected ", 1)[-1]) from None
-        require(isinstance(self.encoder_counts, int) and 4 <= self.encoder_counts <= 1 << 24, "encoder_counts",
-                self.encoder_counts, "4 to 16777216 counts per revolution")
-        require(finite_in(self.noise_deg, 0.0, 10.0), "noise_deg", self.noise_deg, "0 to 10 deg")
-        require(finite_in(self.amp_lag_ms, 0.0, 1000.0), "amp_lag_ms", self.amp_lag_ms, "0 to 1000 ms")
-        require(finite_in(self.amp_limit_a, 0.0, 10.0) and self.amp_limit_a > 0, "amp_limit_a", self.amp_limit_a,
-                "more than 0 and at most 10 A")
-        require(isinstance(self.seed, int) and 0 <= self.seed < 1 << 32, "seed", self.seed, "0 to 4294967295")
-
-    def rig_config(self, period_s: float) -> RigModelConfig:
-        """The simulated rig these options describe, ticking at ``period_s``."""
-        return RigModelConfig(
-            plant=load_plant(self.plant), dt_s=period_s, theta0_rad=math.radians(self.theta0_deg),
-            torque=parse_profile(self.torque), encoder_counts_per_rev=self.encoder_counts,
-            noise_rad=math.radians(self.noise_deg), amplifier_lag_s=self.amp_lag_ms * 1e-3,
-            current_limit_a=self.amp_limit_a, seed=self.seed)
+from rig.backends.options import SimOptions
 
 
 class SimBackend(BackendBase):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import sys
@@ -11,9 +10,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from rig.backends.can import CanOptions
-from rig.backends.serial import SerialOptions
-from rig.backends.sim import SimOptions
+from rig.backends.options import SimOptions
+from rig.backends.registry import OPTIONS
 from rig.options import add_option_arguments, options_from_args
 
 NAME = "run"
@@ -30,11 +28,10 @@ EXAMPLES = """examples:
 """
 
 DEFAULT_SCHEDULE = "step:0@0,1@1"
-OPTION_CLASSES = {"sim": SimOptions, "serial": SerialOptions, "can": CanOptions}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--backend", choices=sorted(OPTION_CLASSES), default="sim", help="what to drive (default sim)")
+    p.add_argument("--backend", choices=list(OPTIONS), default="sim", help="what to drive (default sim)")
     p.add_argument("--duration", type=float, default=None, help="run length [s] (default 4)")
     p.add_argument("--rate", type=float, default=None, help="loop rate [Hz], 100 to 2000 (default 1000)")
     p.add_argument("--schedule", default=None,
@@ -70,7 +67,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log-dir", type=Path, default=Path("logs"), help="folder of the run logs (default logs)")
     p.add_argument("--realtime", choices=("auto", "on", "off"), default="auto",
                    help="SCHED_FIFO, locked memory and a frozen gc for the loop; auto: on with the wall clock")
-    for name, cls in OPTION_CLASSES.items():
+    for name, cls in OPTIONS.items():
         add_option_arguments(p, cls, f"{name} backend options" if name != "sim" else
                              "sim backend options (also the emulated rig's)")
 
@@ -105,7 +102,7 @@ def _check_flags_apply(args) -> None:
     from control.errors import ConfigError
     from rig.options import flags_given
 
-    given = set(flags_given(SimOptions, args) + flags_given(SerialOptions, args) + flags_given(CanOptions, args))
+    given = {flag for cls in OPTIONS.values() for flag in flags_given(cls, args)}
     backend = args.backend
     for flag in sorted(given):
         if flag in SERIAL_ONLY and backend != "serial" or flag in CAN_ONLY and backend != "can":
@@ -137,8 +134,7 @@ def _check_tables(cfg: dict) -> None:
     from rig.emulator.bridge import EmulatorOptions
     from rig.options import options_from_mapping
 
-    for name, cls in (("sim", SimOptions), ("serial", SerialOptions), ("can", CanOptions),
-                      ("safety", SafetyLimits), ("emulator", EmulatorOptions)):
+    for name, cls in (*OPTIONS.items(), ("safety", SafetyLimits), ("emulator", EmulatorOptions)):
         if name in cfg:
             options_from_mapping(cls, cfg[name], f"config [{name}]")
 
@@ -159,7 +155,7 @@ def resolve(args: argparse.Namespace):
     settings = _settings(args, cfg)
     backend_name = args.backend
     sim = options_from_args(SimOptions, args, cfg.get("sim"), "config [sim]")
-    options = sim if backend_name == "sim" else options_from_args(OPTION_CLASSES[backend_name], args,
+    options = sim if backend_name == "sim" else options_from_args(OPTIONS[backend_name], args,
                                                                   cfg.get(backend_name), f"config [{backend_name}]")
     emu_table = typed_values(EmulatorOptions, cfg.get("emulator", {}), "config [emulator]")
     if args.faults is not None:
