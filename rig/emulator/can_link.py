@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+import time
+
 import can
 
 from rig.emulator.bridge import BridgeDevice, DeviceSample
@@ -9,12 +12,19 @@ from rig.emulator.runner import HostMessage
 from rig.protocol import can_frames as cf
 
 
+#: A heartbeat after this long without any host frame opens a new host session (CAN has no hello).
+SESSION_GAP_S = 0.5
+
+
 class CanBusTransport:
-    """Device side of the CAN protocol. CAN has no hello: the first heartbeat is answered like one."""
+    """Device side of the CAN protocol. CAN has no hello: the first heartbeat is answered like one, and so
+    is a heartbeat after ``SESSION_GAP_S`` of silence from the host (a new host opening the bus: a running
+    host sends a command every period, and never a heartbeat mid-run)."""
 
     def __init__(self, bus: can.BusABC):
         self.bus = bus
         self._greeted = False
+        self._last_host_s = -math.inf
         self._counter = 0
         self.rejected = 0
         self.closed = False
@@ -30,11 +40,15 @@ class CanBusTransport:
             except cf.FrameError:
                 self.rejected += 1
                 frame = None
+            now = time.monotonic()
             if isinstance(frame, cf.CommandFrame):
                 out.append(HostMessage("command", frame.current_a if frame.enable else 0.0))
             elif isinstance(frame, cf.HeartbeatFrame):
-                out.append(HostMessage("heartbeat" if self._greeted else "hello"))
+                new_session = not self._greeted or now - self._last_host_s > SESSION_GAP_S
+                out.append(HostMessage("hello" if new_session else "heartbeat"))
                 self._greeted = True
+            if frame is not None:
+                self._last_host_s = now
             msg = self.bus.recv(0.0)
         return out
 

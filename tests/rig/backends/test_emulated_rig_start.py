@@ -43,16 +43,22 @@ def test_the_arm_does_not_move_before_the_first_command_then_drops(emulator, mak
         assert min(dropped) < RELEASE - math.radians(2)  # released: the arm falls towards rest
 
 
-def test_each_new_host_session_finds_the_arm_back_at_its_release_angle():
-    with serial_emulator(lockstep=False) as (path, runner):
+@pytest.mark.parametrize("emulator, make", BACKENDS, ids=["serial", "can"])
+def test_each_new_host_session_finds_the_arm_back_at_its_release_angle(emulator, make):
+    import time
+
+    from rig.emulator.can_link import SESSION_GAP_S
+
+    with emulator(lockstep=False) as (where, runner):
         for session in range(2):
-            with SerialBackend(SerialOptions(port=path, timeout_ms=100), PERIOD) as backend:
+            with make(where) as backend:  # a serial HELLO; on CAN, a heartbeat after a silence
                 first = backend.read()
                 assert abs(first.theta_rad - RELEASE) <= Q / 2, session
                 for _ in range(300):
                     backend.command(0.0)
                     last = backend.read()
                 assert last.theta_rad < RELEASE - math.radians(2)
+            time.sleep(SESSION_GAP_S + 0.2)  # the operator puts the arm back between runs
 
 
 @pytest.mark.parametrize("backend", ["serial", "can"])
