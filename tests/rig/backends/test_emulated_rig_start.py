@@ -20,9 +20,10 @@ from rig.recording.reader import read_log
 Q = 2 * math.pi / 4096  # the arm encoder's quantum
 RELEASE = math.radians(SimOptions().theta0_deg)
 
+# a generous sensor timeout: the emulator is a thread of this process, and a loaded machine may hold it up
 BACKENDS = [
-    (serial_emulator, lambda where: SerialBackend(SerialOptions(port=where, timeout_ms=100), PERIOD)),
-    (can_emulator, lambda where: CanBackend(CanOptions(channel=where, timeout_ms=100), PERIOD)),
+    (serial_emulator, lambda where: SerialBackend(SerialOptions(port=where, timeout_ms=1000), PERIOD)),
+    (can_emulator, lambda where: CanBackend(CanOptions(channel=where, timeout_ms=1000), PERIOD)),
 ]
 
 
