@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from models.elements import BoucWenDamper, DahlDamper
+from models.names import COMPENSATORS
 from models.elements.bouc_wen import z_after_travel
 from models.elements.dahl import w_after_travel
 
@@ -237,4 +238,4 @@ def make_compensator(kind: str, damper, *, c_quadratic: float = 0.0, alpha_quadr
         if not isinstance(damper, (BoucWenDamper, DahlDamper)):
             raise ConfigError(f"compensator static needs a Bouc-Wen or Dahl damper, got {type(damper).__name__}")
         return StaticCompensator(damper, **extra)
-    raise ConfigError(f"compensator {kind!r}: expected bouc-wen, dahl or static")
+    raise ConfigError(f"compensator {kind!r}: expected one of {', '.join(COMPENSATORS)}")

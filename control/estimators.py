@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from control.errors import ConfigError
+from models.sensors import ARM_ENCODER_COUNTS, ARM_NOISE_RAD
 
 #: Default jerk spectral density [rad^2 / s^5] of the kinematic model. benchmarks/velocity_estimator.py
 #: sweeps it: 300 is the best for resonant swings of several degrees and within 0.005 rad/s of the best for
@@ -81,7 +82,7 @@ class KalmanVelocityEstimator:
     True
     """
 
-    def __init__(self, period_s: float, *, counts_per_rev: int = 4096, noise_rad: float = math.radians(0.02),
+    def __init__(self, period_s: float, *, counts_per_rev: int = ARM_ENCODER_COUNTS, noise_rad: float = ARM_NOISE_RAD,
                  jerk_psd: float = JERK_PSD):
         if not (math.isfinite(period_s) and period_s > 0):
             raise ConfigError(f"velocity estimator: period {period_s!r} s: expected a positive number")
@@ -172,7 +173,7 @@ class SwingTracker:
     """
 
     def __init__(self, period_s: float, *, envelope_s: float = 1.0, centre_s: float = 2.0, periods: int = 4,
-                 rel_hysteresis: float = 0.25, spread: float = 1.25, min_step_rad: float = math.pi / 4096):
+                 rel_hysteresis: float = 0.25, spread: float = 1.25, min_step_rad: float = math.pi / ARM_ENCODER_COUNTS):
         if periods < 1:
             raise ConfigError(f"swing tracker: periods = {periods}: expected at least 1")
         self._decay = math.exp(-period_s / envelope_s)

@@ -13,6 +13,7 @@ import math
 from control.compensation import Compensator
 from control.controller import ControlOutput
 from control.errors import ConfigError
+from models.sensors import ARM_ENCODER_COUNTS
 
 
 class OnOffSkyhook:
@@ -90,7 +91,7 @@ class Restoring:
     """
 
     def __init__(self, compensator: Compensator, natural_frequency_hz: float, gate_rad: float, *,
-                 i_high_a: float = 1.0, i_low_a: float = 0.0, deadband_rad: float = 2 * math.pi / 4096,
+                 i_high_a: float = 1.0, i_low_a: float = 0.0, deadband_rad: float = 2 * math.pi / ARM_ENCODER_COUNTS,
                  period_s: float = 1e-3, name: str = "restoring"):
         from control.estimators import KalmanVelocityEstimator, SwingTracker
 

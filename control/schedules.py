@@ -6,7 +6,6 @@ t = 2 s) or ``prbs:0,1,0.05,7`` (levels 0 and 1 A, 50 ms dwell, seed 7).
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
@@ -14,6 +13,7 @@ import numpy as np
 
 from control.controller import ControlOutput
 from control.errors import ConfigError
+from models.prbs import prbs
 
 
 @dataclass(frozen=True)
@@ -121,7 +121,8 @@ class Chirp:
 class PRBS:
     """Pseudo-random binary sequence between two levels, switching only at multiples of ``dwell_s``.
 
-    The bits come from a 15-bit maximal-length LFSR seeded by ``seed``, so a schedule repeats exactly.
+    The bits come from the project's one PRBS (:func:`models.prbs.prbs`, a 15-bit maximal-length LFSR seeded
+    by ``seed``), so a schedule repeats exactly and matches the identification experiment's.
     """
 
     low_a: float
@@ -135,27 +136,7 @@ class PRBS:
             raise ConfigError(f"prbs schedule: seed {self.seed} must be in [1, 32767]")
 
     def __call__(self, t: float) -> float:
-        if t < 0:
-            return self.low_a
-        # The epsilon keeps t = k * dwell (computed in floating point) in slot k, not k - 1.
-        slot = int(math.floor(t / self.dwell_s + 1e-9))
-        return self.high_a if self._bits()[slot % (2**15 - 1)] else self.low_a
-
-    def _bits(self) -> np.ndarray:
-        return _lfsr15_bits(self.seed)
-
-
-@functools.lru_cache(maxsize=16)
-def _lfsr15_bits(seed: int) -> np.ndarray:
-    """One period of the 15-bit maximal-length LFSR x^15 + x^14 + 1 from ``seed``."""
-    bits = np.empty(2**15 - 1, dtype=np.uint8)
-    state = seed
-    for j in range(bits.size):
-        b = ((state >> 14) ^ (state >> 13)) & 1
-        state = ((state << 1) | b) & 0x7FFF
-        bits[j] = state & 1
-    bits.flags.writeable = False
-    return bits
+        return prbs(t, self.low_a, self.high_a, self.dwell_s, self.seed)
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ from models.excitation import NoTorque, TorqueProfile
 from models.plant import SASPlant
 from models.simulation import default_substeps
 from models.validation import require_range
+from models.sensors import ARM_ENCODER_COUNTS, DRUM_ENCODER_COUNTS
 
 
 @dataclass(frozen=True)
@@ -54,8 +55,8 @@ class RigModelConfig:
     dt_s: float = 1e-3
     theta0_rad: float = math.radians(5.0)
     torque: TorqueProfile = field(default_factory=NoTorque)
-    encoder_counts_per_rev: int = 4096
-    drum_counts_per_rev: int = 4096
+    encoder_counts_per_rev: int = ARM_ENCODER_COUNTS
+    drum_counts_per_rev: int = DRUM_ENCODER_COUNTS
     noise_rad: float = 0.0
     amplifier_lag_s: float = 0.0
     current_limit_a: float = 1.0

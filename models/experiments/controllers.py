@@ -26,6 +26,7 @@ from models.errors import ParameterError
 from models.experiments.road import RoadTorque
 from models.plant import SASPlant
 from models.simulation import default_substeps
+from models.sensors import ARM_ENCODER_COUNTS, ARM_NOISE_RAD
 
 DEFAULT_RATIOS = tuple(float(r) for r in np.round(np.linspace(0.5, 3.0, 16), 4))
 DEFAULT_AMPLITUDES_NM = (1.0, 2.0)
@@ -43,8 +44,8 @@ class Policy(Protocol):
 class Sensor:
     """The arm encoder as the law sees it."""
 
-    counts_per_rev: int = 4096
-    noise_rad: float = math.radians(0.02)
+    counts_per_rev: int = ARM_ENCODER_COUNTS
+    noise_rad: float = ARM_NOISE_RAD
     seed: int = 0
 
 

@@ -16,6 +16,13 @@ import numpy as np
 from models.identification.data import SystemTest
 from models.identification.model import SystemModel
 from models.simulation import simulate
+from models.prbs import prbs
+from models.sensors import ARM_ENCODER_COUNTS, ARM_NOISE_DEG
+
+
+#: Seed of the PRBS test's current (the same sequence as ``rig run --schedule prbs:0,1,0.05,12345``; a seed whose
+#: register starts well mixed: small seeds begin with a run of zeros).
+PRBS_SEED = 12345
 
 
 @dataclass(frozen=True)
@@ -26,14 +33,12 @@ class TestSpec:
     theta0_deg: float
     duration_s: float
     steps: tuple[tuple[float, float], ...]  # (time, current) from that time on
-    prbs_dwell_s: float = 0.0  # > 0: binary 0/1 A from a fixed seed instead of steps
+    prbs_dwell_s: float = 0.0  # > 0: binary 0/1 A (the project's PRBS, seed PRBS_SEED) instead of steps
     held_out: bool = False
 
     def current(self, t: np.ndarray) -> np.ndarray:
         if self.prbs_dwell_s > 0:
-            rng = np.random.default_rng(12345)
-            bits = rng.integers(0, 2, size=int(t[-1] / self.prbs_dwell_s) + 2).astype(float)
-            return bits[np.floor(t / self.prbs_dwell_s + 1e-9).astype(int)]
+            return prbs(np.asarray(t, dtype=float), 0.0, 1.0, self.prbs_dwell_s, PRBS_SEED)
         out = np.zeros_like(t)
         for t0, i in self.steps:
             out[t >= t0 - 1e-12] = i
@@ -60,8 +65,8 @@ def constant_current_experiment(duration_s: float = 4.0) -> tuple[TestSpec, ...]
     return tuple(s for s in standard_experiment(duration_s) if len(s.steps) == 1 and s.prbs_dwell_s == 0)
 
 
-def generate(truth: SystemModel, specs, *, dt_s: float = 1e-3, noise_deg: float = 0.02,
-             counts_per_rev: int = 4096, substeps: int = 8, seed: int = 0) -> list[SystemTest]:
+def generate(truth: SystemModel, specs, *, dt_s: float = 1e-3, noise_deg: float = ARM_NOISE_DEG,
+             counts_per_rev: int = ARM_ENCODER_COUNTS, substeps: int = 8, seed: int = 0) -> list[SystemTest]:
     """Measured-looking tests from ``truth``: finer integration than a fit uses, the delays applied
     exactly, then Gaussian noise and encoder quantisation."""
     rng = np.random.default_rng(seed)

@@ -9,6 +9,7 @@ import pytest
 
 from control.errors import ConfigError
 from control.schedules import PRBS, Chirp, PiecewiseLinear, parse_schedule
+from models.prbs import lfsr15_bits
 
 
 def test_step_schedule_holds_each_level_from_its_time():
@@ -77,8 +78,21 @@ def test_bad_schedules_name_the_problem(spec, match):
         parse_schedule(spec)
 
 
-def test_prbs_bits_form_a_maximal_length_sequence():
-    bits = PRBS(0, 1, 1.0, seed=1)._bits()
+def test_prbs_bits_form_a_maximal_length_sequence_and_the_schedule_follows_them():
+    bits = lfsr15_bits(1)
     # a maximal-length 15-bit LFSR has 2^14 ones and 2^14 - 1 zeros per period
     assert int(bits.sum()) == 2**14
     assert math.isclose(bits.size, 2**15 - 1)
+    # and every state of the register occurs once per period: no shorter cycle
+    assert len({tuple(bits[k:k + 15]) for k in range(bits.size - 15)}) == bits.size - 15
+    schedule = PRBS(0.2, 0.8, 0.05, seed=1)
+    assert [schedule(0.05 * k + 0.01) for k in range(200)] == [0.8 if b else 0.2 for b in bits[:200]]
+
+
+def test_the_identification_experiments_prbs_is_the_schedules():
+    from models.experiments.ident import PRBS_SEED, standard_experiment
+
+    spec = next(s for s in standard_experiment() if s.prbs_dwell_s > 0)
+    t = np.arange(0.0, 3.0, 1e-3)
+    schedule = PRBS(0.0, 1.0, spec.prbs_dwell_s, seed=PRBS_SEED)
+    assert spec.current(t).tolist() == [schedule(x) for x in t]

@@ -1,0 +1,34 @@
+"""The model names the command line offers match what they name (the lists are written once, light, for
+``--help``; these tests keep them equal to the registries they stand for)."""
+
+from __future__ import annotations
+
+import pytest
+
+from control.compensation import make_compensator
+from control.errors import ConfigError
+from models import BoucWenDamper, DahlDamper
+from models.identification.element_structures import STRUCTURES
+from models.names import BENCH_ONLY_MODELS, COMPENSATORS, ELEMENT_MODELS, PLANT_PRESETS
+from models.plant import SASPlant
+from rig.plants import PRESETS
+
+
+def test_element_models_are_the_structures():
+    assert set(ELEMENT_MODELS) == {s.name for s in STRUCTURES}
+    rig_dampers = {"bouc-wen", "dahl", "lugre"}  # the plant's damper types
+    assert set(BENCH_ONLY_MODELS) == set(ELEMENT_MODELS) - rig_dampers
+
+
+def test_plant_presets_are_the_presets():
+    assert set(PLANT_PRESETS) == set(PRESETS)
+
+
+def test_every_named_compensator_builds_and_no_other():
+    dampers = {"bouc-wen": SASPlant.paper_bouc_wen().damper, "dahl": SASPlant.paper_dahl().damper}
+    for kind in COMPENSATORS:
+        damper = dampers.get(kind, dampers["bouc-wen"])
+        assert isinstance(damper, (BoucWenDamper, DahlDamper))
+        assert make_compensator(kind, damper).name == kind
+    with pytest.raises(ConfigError, match="expected one of bouc-wen, dahl, static"):
+        make_compensator("lugre", dampers["bouc-wen"])
