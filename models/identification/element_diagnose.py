@@ -201,7 +201,7 @@ class _Search:
         return Screened(c, -sc, entry, state=(start, base_model, replaced), must_refit=bool(replaced))
 
     def refit(self, s: Screened) -> Trial:
-        c, (start, base_model, replaced) = s.candidate, s.state
+        c, (start, base_model, _) = s.candidate, s.state
         self.say(f"{self.model}, round {s.entry['round']}: fitting {c.key}")
         own = fit_own(self.current, c, base_model, start, self.train, self.progress)
         f, h = self._nested(own.model_)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from models.errors import ParameterError
 from models.identification.bench_mechanism import BenchMechanism, Form
-from models.identification.element_structures import STRUCTURES
+from models.identification.element_structures import STRUCTURES, Structure
 from models.identification.mechanisms import BENCH_MECHANISMS
 from models.identification.params import ParamSpec
 

@@ -13,7 +13,6 @@ is handled by leaving delta (and gamma, the weakest) fixed; the identifiable com
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
