@@ -19,16 +19,17 @@ P = 1e-3
 
 
 def locked_run(bridge_period_s: float, seconds: float = 1.5):
-    emulator = EmulatorProcess(SimOptions(), bridge_period_s, faults="")
+    emulator = EmulatorProcess(SimOptions(), bridge_period_s, faults="", watchdog_s=1.0)
     try:
         clock = WallClock()
-        backend = SerialBackend(SerialOptions(port=emulator.path, timeout_ms=100), P, clock)
+        # limits a loaded machine cannot trip (staleness and timeouts have their own tests)
+        backend = SerialBackend(SerialOptions(port=emulator.path, timeout_ms=1000), P, clock)
         pacer = Pacer(P, clock)
         with backend:
             s = backend.read()  # waits for a fresh sample: now is about its arrival
             clock.wait_until(s.t_s + 0.5 * P)  # start the loop's grid half a period after the samples'
             result = run_loop(backend, ScheduleController(parse_schedule("const:0")),
-                              Supervisor(SafetyLimits(), P), pacer, seconds)
+                              Supervisor(SafetyLimits(stale_periods=500), P), pacer, seconds)
     finally:
         emulator.stop()
     assert result.reason is StopReason.COMPLETED, result.detail
