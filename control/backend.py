@@ -95,11 +95,6 @@ class Sample:
     fault: int = 0
     damper_torque_nm: float = math.nan
 
-    @property
-    def faulty(self) -> bool:
-        """True when the sample must not be used for control."""
-        return bool(self.flags & FAULT_FLAGS) or not math.isfinite(self.theta_rad)
-
 
 @runtime_checkable
 class Backend(Protocol):
@@ -130,6 +125,9 @@ class BackendBase:
     run summary use (``fault_name``, ``link_stats``)."""
 
     name = "base"
+    #: True when the device samples on its own clock at the loop's rate (a streaming rig bridge): the loop
+    #: then locks its ticks to the samples (``Pacer.follow``). A simulation and a bridge in lockstep do not.
+    free_running = False
 
     def fault_name(self, code: int) -> str:
         """The name of a device fault code (backends that speak a protocol know their codes)."""
