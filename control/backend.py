@@ -95,11 +95,6 @@ class Sample:
     fault: int = 0
     damper_torque_nm: float = math.nan
 
-    @property
-    def faulty(self) -> bool:
-        """True when the sample must not be used for control."""
-        return bool(self.flags & FAULT_FLAGS) or not math.isfinite(self.theta_rad)
-
 
 @runtime_checkable
 class Backend(Protocol):

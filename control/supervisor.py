@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
-from control.backend import Sample, SampleFlag
+from control.backend import FAULT_FLAGS, Sample, SampleFlag
 from control.errors import ConfigError
 
 
@@ -67,9 +67,7 @@ class Supervisor:
 
     def check_sample(self, sample: Sample, now_s: float) -> StopReason | None:
         """A reason to stop, or None when the sample is fit for control."""
-        if not math.isfinite(sample.theta_rad) or sample.flags & (SampleFlag.SENSOR_FAULT |
-                                                                  SampleFlag.AMPLIFIER_FAULT |
-                                                                  SampleFlag.WATCHDOG_TRIPPED):
+        if not math.isfinite(sample.theta_rad) or sample.flags & FAULT_FLAGS & ~SampleFlag.STALE:
             return StopReason.SENSOR_FAULT
         # written so that a NaN time stamp (age unknown) counts as stale: the rule must fail closed
         if not now_s - sample.t_s <= self.limits.stale_periods * self.period_s or sample.flags & SampleFlag.STALE:

@@ -23,7 +23,6 @@ from models.elements import BoucWenDamper, DahlDamper, DamperModel, LuGreDamper
 from models.errors import ParameterError
 from models.validation import require_all_finite, require_finite, require_range
 
-STATE_NAMES = ("theta_rad", "omega_rad_s", "h", "i_eff_a")
 N_STATES = 4
 
 

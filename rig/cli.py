@@ -1,7 +1,8 @@
 """The ``rig`` command: one entry point with subcommands, each in its own module under ``rig.commands``.
 
-Subcommand modules define ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``; heavy
-imports live inside ``run`` so that ``rig --help`` stays quick.
+Subcommand modules define ``HELP``, ``EXAMPLES``, ``add_arguments(parser)`` and ``run(args) -> int``; their
+names are the keys of :data:`COMMANDS`. Heavy imports live inside ``run`` so that ``rig --help`` stays quick
+(a test checks that no help loads numba, scipy, the drivers, rerun or matplotlib).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ EPILOG = """examples:
   rig run --backend sim                    # drop test with a current step, in virtual time
   rig run --backend serial --emulate       # the same over the serial protocol to an emulated rig
   rig emulate --serial                     # an emulated rig on a pseudo-terminal, for another terminal
-  rig experiment drop -o logs/figures      # the paper's drop test at 0 A and 1 A, with a PNG
+  rig experiment drop --out-dir logs/figures     # the paper's drop test at 0 A and 1 A, with a PNG
   rig experiment resonance --json          # resonance sweep numbers as one JSON object
 """
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from models.names import PLANT_PRESETS
 from models.sensors import ARM_ENCODER_COUNTS
 from rig.options import OptionRangeError, finite_in, option, require
 
@@ -19,7 +20,7 @@ from rig.options import OptionRangeError, finite_in, option, require
 class SimOptions:
     """Options of the simulated rig (edge units: degrees, milliseconds)."""
 
-    plant: str = option("bouc-wen", "plant preset (bouc-wen, dahl, lugre) or a parameter file (.json)")
+    plant: str = option("bouc-wen", f"plant preset ({', '.join(PLANT_PRESETS)}) or a parameter file (.json)")
     theta0_deg: float = option(5.0, "initial arm angle: the arm is released from rest there")
     torque: str = option("none", "drum torque: none, sine:A,f, chirp:A,f0,f1,T[,log] or drum:A,f[,bumps]")
     encoder_counts: int = option(ARM_ENCODER_COUNTS, "arm encoder counts per revolution")

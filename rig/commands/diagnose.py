@@ -8,7 +8,6 @@ import math
 import sys
 from pathlib import Path
 
-NAME = "diagnose"
 HELP = "find what the plant model misses in measured rig tests, name the mechanism and measure the gain"
 EXAMPLES = """examples:
   rig run --schedule ident --name ident                    # the standard identification experiment (sim)
@@ -20,9 +19,11 @@ EXAMPLES = """examples:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from rig.commands.measured_args import add_data_arguments
+    from rig.commands.renamed import add_renamed
 
     add_data_arguments(p)
-    p.add_argument("--params", default=None,
+    add_renamed(p, "--params", "--plant")
+    p.add_argument("--plant", default=None,
                    help="system level: the nominal plant, a preset or a parameter file (default: the bouc-wen "
                         "preset, or --model's)")
     from rig.commands.fit import MODELS
@@ -41,7 +42,7 @@ def _require_held(split) -> None:
         raise ConfigError(f"diagnose judges candidates on held-out tests and has none: {split.policy}")
 
 
-def run_element(args, split) -> int:
+def run_element(args, data, split) -> int:
     from models.identification.element_diagnose import diagnose_element
     from rig.commands.measured_args import force_floor
     from rig.bench_params import bench_payload
@@ -52,7 +53,7 @@ def run_element(args, split) -> int:
     train, held = split.train, split.held
     with ProgressLine(not args.json) as line:
         d = diagnose_element(args.model, train, held, progress=line.say)
-    out = {"level": "element", **d.to_dict(), "force_floor": force_floor(args, train + held),
+    out = {"level": "element", **d.to_dict(), "force_floor": force_floor(data, train + held),
            "split": split.to_dict(), "train": [t.name for t in train], "held_out": [t.name for t in held]}
     if args.report:
         from rig.reports.element_diagnosis import write_element_report
@@ -85,21 +86,22 @@ def run_element(args, split) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rig.commands.measured_args import check_outputs, load_split
+    from rig.commands.measured_args import MeasuredRequest, check_outputs, load_split
     from rig.reports.diagnosis import REPORT_FILES
     from rig.reports.element_diagnosis import REPORT_FILES as ELEMENT_REPORT_FILES
 
-    check_outputs(args)  # the report's files are checked once the level is known
-    level, split = load_split(args)
-    check_outputs(args, ELEMENT_REPORT_FILES if level == "element" else REPORT_FILES)
+    data = MeasuredRequest.from_args(args)
+    check_outputs(data)  # the report's files are checked once the level is known
+    level, split = load_split(data)
+    check_outputs(data, ELEMENT_REPORT_FILES if level == "element" else REPORT_FILES)
     if not args.json:
         print(split.describe(), file=sys.stderr)
     if level == "element":
-        return run_element(args, split)
-    return run_system(args, split)
+        return run_element(args, data, split)
+    return run_system(args, data, split)
 
 
-def run_system(args: argparse.Namespace, split) -> int:
+def run_system(args: argparse.Namespace, data, split) -> int:
     from control.errors import ConfigError
     from models.identification.diagnose import diagnose
     from models.identification.model import SystemModel
@@ -114,8 +116,8 @@ def run_system(args: argparse.Namespace, split) -> int:
         raise ConfigError(f"the {args.model} model has no plant form here; it diagnoses bench data (element level)")
     _require_held(split)
     train, held = split.train, split.held
-    floor = system_floor(args, train + held)
-    nominal = SystemModel(load_plant(args.params or args.model))
+    floor = system_floor(data, train + held)
+    nominal = SystemModel(load_plant(args.plant or args.model))
     with ProgressLine(not args.json) as line:
         d = diagnose(train, held, nominal, floor.floor, progress=line.say)
     out = d.to_dict()

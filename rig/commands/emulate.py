@@ -7,10 +7,9 @@ import sys
 import time
 from pathlib import Path
 
-from rig.backends.sim import SimOptions
+from rig.backends.options import SimOptions
 from rig.options import add_option_arguments, options_from_args, options_from_mapping
 
-NAME = "emulate"
 EMULATOR_PRIORITY = 40  # below the loop's SCHED_FIFO 50: on a shared core the host's loop goes first
 HELP = "serve an emulated rig bridge on a pseudo-terminal (--serial) or a CAN channel (--can CHANNEL)"
 EXAMPLES = """examples:
@@ -57,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     if args.serial and args.interface != "socketcan":
         raise ConfigError("--interface goes with --can CHANNEL, not --serial")
     if args.can is not None:
-        from rig.backends.can import CanOptions
+        from rig.backends.options import CanOptions
 
         options_from_mapping(CanOptions, {"interface": args.interface, "channel": args.can}, "--can")
     from rig.config_file import load_config

@@ -7,13 +7,15 @@ import json
 import math
 from pathlib import Path
 
-NAME = "experiment"
+from models.names import COMPENSATORS
+from models.sensors import ARM_NOISE_DEG
+
 HELP = ("run one of the paper's experiments (static, resonance, drop, loops) or the controller comparison "
         "(controllers) on the simulated plant")
 EXAMPLES = """examples:
   rig experiment drop                      # drop test, figure in logs/figures/drop.png
   rig experiment resonance --torque-nm 2 --json
-  rig experiment loops -o /tmp/figs --no-plot
+  rig experiment loops --out-dir /tmp/figs --no-plot
   rig experiment controllers               # every law across frequency and on a road (20 s on 2 cores)
   rig experiment controllers --ratios 0.5:3:6 --amplitudes-nm 2 --law skyhook:1,0.2 --law scheduled --json
 """
@@ -26,9 +28,12 @@ DEFAULT_LAWS = ("skyhook", "damping:8", "restoring", "scheduled")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from rig.commands.renamed import add_renamed
+
     p.add_argument("name", choices=CHOICES, help="which experiment")
-    p.add_argument("-o", "--out-dir", type=Path, default=Path("logs/figures"),
+    p.add_argument("--out-dir", type=Path, default=Path("logs/figures"),
                    help="folder for the PNG (default: logs/figures)")
+    add_renamed(p, "-o", "--out-dir", " (-o names an output file; the figures go to a folder)")
     p.add_argument("--json", action="store_true", help="print the numbers as one JSON object")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.add_argument("--force", action="store_true", help="replace the figure if it exists")
@@ -49,10 +54,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--road-revolution-s", type=float, default=60.0,
                    help="drum revolution: the road repeats after it and is measured over one (default 60 s)")
     g.add_argument("--plant", default="bouc-wen", help="simulated plant: a preset or a parameter file")
-    g.add_argument("--compensator", choices=("bouc-wen", "dahl", "static"), default=None,
+    g.add_argument("--compensator", choices=COMPENSATORS, default=None,
                    help="observer of the model-based laws (default: the plant's damper type)")
     g.add_argument("--compensator-plant", default=None, help="the laws' model (default: the simulated plant)")
-    g.add_argument("--noise-deg", type=float, default=0.02, help="encoder noise before quantisation (0.02)")
+    g.add_argument("--noise-deg", type=float, default=ARM_NOISE_DEG,
+                   help=f"encoder noise before quantisation ({ARM_NOISE_DEG})")
     g.add_argument("--workers", type=int, default=2, help="processes to share the runs (default 2)")
 
 

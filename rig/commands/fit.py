@@ -8,7 +8,8 @@ import math
 import sys
 from pathlib import Path
 
-NAME = "fit"
+from models.names import BENCH_ONLY_MODELS, ELEMENT_MODELS
+
 HELP = "fit a damper model to measured tests (MCAP run logs, CSV, .mat, UTFSM bench files)"
 EXAMPLES = """examples:
   rig fit logs/*_ident-*.mcap --model bouc-wen -o fitted.json       # rig drops; the split is printed
@@ -18,18 +19,19 @@ EXAMPLES = """examples:
   rig fit train.csv --current-a 0 --interp bandlimited -o p.json          # Noel-Schoukens benchmark
 """
 
-#: Damper models: the first four at both levels (Bingham only on a bench), Spencer's on a bench.
-MODELS = ("bouc-wen", "dahl", "lugre", "bingham", "spencer")
-ELEMENT_ONLY = ("bingham", "spencer")
+#: Damper models: the first three at both levels, Bingham and Spencer only on a bench.
+MODELS, ELEMENT_ONLY = ELEMENT_MODELS, BENCH_ONLY_MODELS
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from rig.commands.measured_args import add_data_arguments
+    from rig.commands.renamed import add_renamed
 
     add_data_arguments(p)
     p.add_argument("--model", choices=MODELS, default="bouc-wen", help="damper model (default bouc-wen)")
-    p.add_argument("--start", default=None, help="system level: starting plant, a preset or a parameter file "
+    p.add_argument("--plant", default=None, help="system level: the starting plant, a preset or a parameter file "
                                                  "(default: a start found from the data)")
+    add_renamed(p, "--start", "--plant")
     p.add_argument("--free", default=None, help="system level: comma-separated parameters to fit (default: the "
                                                 "model's usual set; delta and gamma stay fixed)")
     p.add_argument("--interp", choices=("linear", "bandlimited", "hold"), default="linear",
@@ -40,20 +42,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rig.commands.measured_args import check_outputs, load_split
+    from rig.commands.measured_args import MeasuredRequest, check_outputs, load_split
 
-    check_outputs(args)
-    level, split = load_split(args)
+    data = MeasuredRequest.from_args(args)
+    check_outputs(data)
+    level, split = load_split(data)
     if not args.json:
         print(split.describe(), file=sys.stderr)
     if level == "element":
         from rig.commands.fit_element import run_element
 
-        return run_element(args, split)
-    return _run_system(args, split)
+        return run_element(args, data, split)
+    return _run_system(args, data, split)
 
 
-def _run_system(args: argparse.Namespace, split) -> int:
+def _run_system(args: argparse.Namespace, data, split) -> int:
     from control.errors import ConfigError
     from models.identification.fit import SystemFit, default_free
     from models.identification.model import SystemModel
@@ -69,8 +72,8 @@ def _run_system(args: argparse.Namespace, split) -> int:
         raise ConfigError(f"--substeps {args.substeps}: expected an integer in [1, 1000]")
     train, held = split.train, split.held
     with ProgressLine(not args.json) as line:
-        if args.start:
-            start, how = SystemModel(load_plant(args.start)), f"the start given ({args.start})"
+        if args.plant:
+            start, how = SystemModel(load_plant(args.plant)), f"the start given ({args.plant})"
         else:
             start, how = find_start(args.model, train, torque_interp=args.interp, progress=line.say)
         substeps = args.substeps or choose_substeps(start, train, torque_interp=args.interp)
@@ -78,7 +81,7 @@ def _run_system(args: argparse.Namespace, split) -> int:
         fit = SystemFit(start, free, progress=line.say, substeps=substeps, torque_interp=args.interp)
         fit.fit(train)
     rep = fit.report()
-    floor = system_floor(args, train)
+    floor = system_floor(data, train)
     held_rmse = fit.held_out_rmse(held) if held else {}
     result = {
         "level": "system", "model": args.model, "params": rep.params, "stderr": rep.stderr,

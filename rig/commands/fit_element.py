@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-def run_element(args, split) -> int:
+def run_element(args, data, split) -> int:
     from models.identification.element_fit import ElementFit
     from rig.bench_params import bench_payload
     from rig.params_file import write_params
@@ -16,7 +16,7 @@ def run_element(args, split) -> int:
     with ProgressLine(not args.json) as line:
         fit = ElementFit(args.model, progress=line.say).fit(train)
     held_scores = {t.name: fit.score(t) for t in held}
-    floor = force_floor(args, train + held)
+    floor = force_floor(data, train + held)
     result = {"level": "element", "model": args.model, "params": fit.params(), "nrmse_train": fit.nrmse_train_,
               "nrmse_held_out": held_scores, "split": split.to_dict(), "force_floor": floor,
               "note": "NRMSE = RMSE of the force over its standard deviation, after a 15 % burn-in per test"}

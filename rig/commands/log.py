@@ -6,7 +6,6 @@ import argparse
 import json
 from pathlib import Path
 
-NAME = "log"
 HELP = "inspect run logs (rig log info FILE)"
 EXAMPLES = """examples:
   rig log info logs/20261213T101500Z_sim_run.mcap

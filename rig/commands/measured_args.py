@@ -1,8 +1,11 @@
-"""What ``rig fit`` and ``rig diagnose`` share: the data flags, loading the files, and the split."""
+"""What ``rig fit`` and ``rig diagnose`` share: the data flags, the typed request they make, loading the
+files, and the split."""
 
 from __future__ import annotations
 
 import argparse
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
 #: Held-out tests of the UTFSM bench split (every current in training; other amplitudes and frequencies held).
@@ -35,23 +38,64 @@ def add_data_arguments(p: argparse.ArgumentParser) -> None:
                    help="load the files on this Dask scheduler, one task per file (the workers must see them)")
 
 
-def check_outputs(args, report_files=()) -> None:
+@dataclass(frozen=True)
+class MeasuredRequest:
+    """The data side of a ``rig fit`` or ``rig diagnose`` call, typed and checked once (one line per bad
+    value, naming its flag), so that the helpers below take this and not an argparse namespace."""
+
+    files: tuple[Path, ...]
+    held_out: tuple[Path, ...] | None = None
+    level: str = "auto"
+    columns: str | None = None
+    rate_hz: float | None = None
+    current_a: float | None = None
+    noise_deg: float | None = None
+    encoder_counts: int | None = None
+    force_noise_n: float | None = None
+    scheduler: str | None = None
+    output: Path | None = None
+    report: Path | None = None
+    force: bool = False
+
+    def __post_init__(self) -> None:
+        from control.errors import ConfigError
+
+        def check(flag, value, ok, expected):
+            if value is not None and not ok(value):
+                raise ConfigError(f"{flag} {value!r}: expected {expected}")
+
+        check("--rate", self.rate_hz, lambda v: math.isfinite(v) and 0 < v <= 1e7, "a sample rate above 0 Hz")
+        check("--current-a", self.current_a, lambda v: math.isfinite(v) and 0 <= v <= 10, "0 to 10 A")
+        check("--noise-deg", self.noise_deg, lambda v: math.isfinite(v) and 0 <= v <= 10, "0 to 10 deg")
+        check("--encoder-counts", self.encoder_counts, lambda v: 4 <= v <= 1 << 24, "4 to 16777216 counts")
+        check("--force-noise-n", self.force_noise_n, lambda v: math.isfinite(v) and 0 <= v <= 1e6, "0 to 1e6 N")
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> MeasuredRequest:
+        return cls(files=tuple(args.files), held_out=None if args.held_out is None else tuple(args.held_out),
+                   level=args.level, columns=args.columns, rate_hz=args.rate, current_a=args.current_a,
+                   noise_deg=args.noise_deg, encoder_counts=args.encoder_counts, force_noise_n=args.force_noise_n,
+                   scheduler=args.scheduler, output=getattr(args, "output", None),
+                   report=getattr(args, "report", None), force=args.force)
+
+
+def check_outputs(req: MeasuredRequest, report_files=()) -> None:
     """Refuse existing outputs before any work starts (a long fit is not wasted on a name clash)."""
     from rig.outputs import check_new_file, check_new_files
 
-    inputs = list(args.files) + list(args.held_out or [])
-    if getattr(args, "output", None):
-        check_new_file(args.output, force=args.force, inputs=inputs, what="parameter file", create_folder=True)
-    if getattr(args, "report", None):
-        check_new_files(args.report, report_files, force=args.force, inputs=inputs, what="report file")
+    inputs = list(req.files) + list(req.held_out or [])
+    if req.output:
+        check_new_file(req.output, force=req.force, inputs=inputs, what="parameter file", create_folder=True)
+    if req.report:
+        check_new_files(req.report, report_files, force=req.force, inputs=inputs, what="report file")
 
 
-def import_options(args):
+def import_options(req: MeasuredRequest):
     from rig.importing.columns import parse_column_map
     from rig.importing.measured import ImportOptions
 
-    return ImportOptions(columns=parse_column_map(args.columns), level=args.level, rate_hz=args.rate,
-                         current_a=args.current_a)
+    return ImportOptions(columns=parse_column_map(req.columns), level=req.level, rate_hz=req.rate_hz,
+                         current_a=req.current_a)
 
 
 def known_layouts():
@@ -63,46 +107,44 @@ def known_layouts():
             ("UTFSM bench split", lambda t: any(k in t.name for k in UTFSM_SPLIT_HELD)))
 
 
-def load_split(args):
-    """(level, Split) of the command's files: all loaded, one level, split by the shared policy."""
+def load_split(req: MeasuredRequest):
+    """(level, Split) of the request's files: all loaded, one level, split by the shared policy."""
     from models.errors import InputDataError
     from models.identification.split import choose_split
     from rig.importing.measured import level_of, load_tests
 
-    opts = import_options(args)
-    held_files = list(args.held_out) if args.held_out is not None else []
-    overlap = {str(f) for f in args.files} & {str(f) for f in held_files}
+    opts = import_options(req)
+    held_files = list(req.held_out) if req.held_out is not None else []
+    overlap = {str(f) for f in req.files} & {str(f) for f in held_files}
     if overlap:
         raise InputDataError(f"{sorted(overlap)[0]}: given both as a training and as a held-out test")
-    if args.scheduler:
+    if req.scheduler:
         from rig.remote_files import load_tests_on
 
-        tests = load_tests_on(args.scheduler, list(args.files) + held_files, opts)
+        tests = load_tests_on(req.scheduler, list(req.files) + held_files, opts)
     else:
-        tests = load_tests(list(args.files) + held_files, opts)
-    train, held = tests[: len(args.files)], tests[len(args.files):]
-    split = choose_split(train, held if args.held_out is not None else None, known_layouts())
+        tests = load_tests(list(req.files) + held_files, opts)
+    train, held = tests[: len(req.files)], tests[len(req.files):]
+    split = choose_split(train, held if req.held_out is not None else None, known_layouts())
     return level_of(tests[0]), split
 
 
-def system_floor(args, tests):
+def system_floor(req: MeasuredRequest, tests):
     """The angle sensor's floor: measured from the recorded angles, unless --noise-deg/--encoder-counts say."""
-    import math
-
     from models.identification.noise_floor import measure_floor
 
-    quantum = 2 * math.pi / args.encoder_counts if args.encoder_counts else None
-    noise = math.radians(args.noise_deg) if args.noise_deg is not None else None
+    quantum = 2 * math.pi / req.encoder_counts if req.encoder_counts else None
+    noise = math.radians(req.noise_deg) if req.noise_deg is not None else None
     return measure_floor([t.theta_rad for t in tests], quantum=quantum, noise_sd=noise)
 
 
-def force_floor(args, tests) -> dict:
+def force_floor(req: MeasuredRequest, tests) -> dict:
     """The force sensor's floor, measured from the recorded forces unless --force-noise-n says, and what it
     means as an NRMSE (the best a perfect model could score on these tests)."""
     import numpy as np
 
     from models.identification.noise_floor import measure_floor
 
-    f = measure_floor([t.force for t in tests], noise_sd=args.force_noise_n)
+    f = measure_floor([t.force for t in tests], noise_sd=req.force_noise_n)
     nrmse = float(np.sqrt(np.mean([(f.floor / np.std(t.force)) ** 2 for t in tests])))
     return {**f.to_dict(), "nrmse_floor": nrmse}

@@ -1,4 +1,4 @@
-"""``rig plot LOG -o DIR``: PNG figures of a run log."""
+"""``rig plot LOG --out-dir DIR``: PNG figures of a run log."""
 
 from __future__ import annotations
 
@@ -6,19 +6,23 @@ import argparse
 import json
 from pathlib import Path
 
-NAME = "plot"
 HELP = "write PNG figures of a run log: traces, hysteresis loops per current, lateness, residuals"
 EXAMPLES = """examples:
-  rig plot logs/20261213T101500Z_sim_run.mcap -o figures/
-  rig plot logs/a.mcap -o figures/ --resimulate --params dahl    # adds the residual plots
+  rig plot logs/20261213T101500Z_sim_run.mcap --out-dir figures/
+  rig plot logs/a.mcap --out-dir figures/ --resimulate --plant dahl    # adds the residual plots
 """
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from rig.commands.renamed import add_renamed
+
     p.add_argument("log", type=Path, help="a run log (.mcap)")
-    p.add_argument("-o", "--out-dir", type=Path, default=Path("logs/figures"), help="folder (default logs/figures)")
+    p.add_argument("--out-dir", type=Path, default=Path("logs/figures"), help="folder (default logs/figures)")
     p.add_argument("--resimulate", action="store_true", help="also re-simulate and plot the residuals")
-    p.add_argument("--params", default=None, help="plant for --resimulate (default: the log's own model)")
+    p.add_argument("--plant", default=None, help="plant for --resimulate, a preset or a parameter file (default: the "
+                                                "log's own model)")
+    add_renamed(p, "--params", "--plant")
+    add_renamed(p, "-o", "--out-dir", " (-o names an output file; the figures go to a folder)")
     p.add_argument("--json", action="store_true", help="print the written paths as one JSON object")
     p.add_argument("--force", action="store_true", help="replace figures that exist already")
 
@@ -35,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     # every figure checked before any is drawn: an existing file is never replaced without --force
     paths = dict(zip(kinds, check_new_files(args.out_dir, [f"{stem}_{k}.png" for k in kinds], force=args.force,
                                             inputs=[args.log], what="figure")))
-    sim = resimulate(log, args.params) if args.resimulate else None
+    sim = resimulate(log, args.plant) if args.resimulate else None
     out = {"traces": run_plots.traces(log, paths["traces"]),
            "hysteresis": run_plots.hysteresis(log, paths["hysteresis"]),
            "lateness": run_plots.lateness(log, paths["lateness"])}

@@ -6,7 +6,6 @@ import argparse
 import json
 from pathlib import Path
 
-NAME = "recover"
 HELP = "rebuild a readable, indexed MCAP log from a truncated one (a killed run)"
 EXAMPLES = """examples:
   rig recover logs/20261213T101500Z_sim_run.mcap          # writes ..._run.recovered.mcap beside it

@@ -6,16 +6,18 @@ import argparse
 import time
 from pathlib import Path
 
-NAME = "replay"
 HELP = "replay MCAP run logs into Rerun (live viewer or .rrd), optionally re-simulated through the model"
 EXAMPLES = """examples:
   rig replay logs/20261213T101500Z_sim_run.mcap                    # opens a viewer, recorded speed
   rig replay logs/a.mcap logs/b.mcap --speed max --save both.rrd   # side by side, no window
-  rig replay logs/a.mcap --resimulate --params dahl --speed 10     # measured against simulated
+  rig replay logs/a.mcap --resimulate --plant dahl --speed 10     # measured against simulated
 """
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from rig.commands.renamed import add_renamed
+
+    add_renamed(p, "--params", "--plant")
     p.add_argument("logs", nargs="+", type=Path, help="run logs (.mcap)")
     p.add_argument("--speed", default="1", help="playback speed factor, or max (all at once); default 1")
     out = p.add_mutually_exclusive_group()
@@ -23,7 +25,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     out.add_argument("--connect", default=None, metavar="URL", help="stream to a running viewer")
     p.add_argument("--resimulate", action="store_true",
                    help="re-run the logged current through the plant model and show the residual")
-    p.add_argument("--params", default=None, help="plant for --resimulate: a preset or a parameter file "
+    p.add_argument("--plant", default=None, help="plant for --resimulate: a preset or a parameter file "
                                                    "(default: the log's own model)")
     p.add_argument("--force", action="store_true", help="replace an existing --save file (never one of the logs)")
 
@@ -71,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     sims = {}
     if args.resimulate:
         for log, prefix in zip(logs, prefixes):
-            sims[prefix] = resimulate(log, args.params)
+            sims[prefix] = resimulate(log, args.plant)
             print(f"rig replay: {log.path.name}: measured against simulated angle, RMS residual "
                   f"{sims[prefix].rmse_deg:.4f} deg")
 

@@ -10,11 +10,11 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from models.names import COMPENSATORS
 from rig.backends.options import SimOptions
 from rig.backends.registry import OPTIONS
 from rig.options import add_option_arguments, options_from_args
 
-NAME = "run"
 HELP = "run the control loop on a backend (sim, serial, can) with a current schedule"
 EXAMPLES = """examples:
   rig run --backend sim                          # drop from 5 deg, 0 A then 1 A from t = 1 s, virtual time
@@ -41,7 +41,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="schedule (open loop, --schedule), skyhook[:I_HIGH[,I_LOW]] (on-off), damping:C "
                         "(continuous damping c omega through --compensator), restoring[:I_HIGH[,I_LOW]] or "
                         "scheduled[:I_HIGH[,I_LOW]] (model-based: see rig experiment controllers)")
-    p.add_argument("--compensator", choices=("bouc-wen", "dahl", "static"), default="bouc-wen",
+    p.add_argument("--compensator", choices=COMPENSATORS, default="bouc-wen",
                    help="inverse of the damper for torque-requesting laws (default bouc-wen)")
     p.add_argument("--compensator-plant", default=None,
                    help="damper parameters of the compensator: a plant preset (default: the sim plant)")

@@ -1,4 +1,4 @@
-"""``rig simulate --params FILE --input IN.csv -o OUT.csv``: a fitted model's prediction for new inputs."""
+"""``rig simulate --plant FILE --input IN.csv -o OUT.csv``: a fitted model's prediction for new inputs."""
 
 from __future__ import annotations
 
@@ -7,18 +7,20 @@ import csv
 import sys
 from pathlib import Path
 
-NAME = "simulate"
 HELP = ("simulate a parameter file (or preset) for an input file: rig (t, torque_in[, current]) -> theta, "
         "or bench (t, x and/or v, current) -> force")
 EXAMPLES = """examples:
-  rig simulate --params fitted.json --input drive.csv -o predicted.csv         # columns t, torque_in -> theta
-  rig simulate --params dahl_element.json --input motion.csv -o force.csv      # columns t, x, current -> force
-  rig simulate --params p.json --input uval_multisine.csv -o y.csv --interp bandlimited
+  rig simulate --plant fitted.json --input drive.csv -o predicted.csv         # columns t, torque_in -> theta
+  rig simulate --plant dahl_element.json --input motion.csv -o force.csv      # columns t, x, current -> force
+  rig simulate --plant p.json --input uval_multisine.csv -o y.csv --interp bandlimited
 """
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--params", required=True, help="a parameter file from rig fit or rig diagnose, or a plant preset")
+    from rig.commands.renamed import add_renamed
+
+    p.add_argument("--plant", required=True, help="a parameter file from rig fit or rig diagnose, or a plant preset")
+    add_renamed(p, "--params", "--plant")
     p.add_argument("--input", required=True, type=Path, help="input file (CSV, text table or .mat)")
     p.add_argument("-o", "--output", required=True, type=Path, help="output CSV (never overwritten)")
     p.add_argument("--columns", default=None, help="column names and units, e.g. torque_in=u or x=pos:mm")
@@ -48,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     check_new_file(args.output, force=args.force, inputs=[args.input], what="output file")
     if args.substeps is not None and not 1 <= args.substeps <= 1000:
         raise ConfigError(f"--substeps {args.substeps}: expected an integer in [1, 1000]")
-    data = None if args.params in PRESETS else read_params(Path(args.params))
+    data = None if args.plant in PRESETS else read_params(Path(args.plant))
     level = "system" if data is None else data.get("level", "system")
     cols = _Columns(read_table(args.input), ImportOptions(columns=parse_column_map(args.columns), rate_hz=args.rate,
                                                          current_a=args.current_a))
@@ -79,7 +81,7 @@ def _system(args, data, cols, t):
     from models.simulation import default_substeps
     from rig.plants import load_plant
 
-    plant = load_plant(args.params)
+    plant = load_plant(args.plant)
     d = plant.damper
     e = plant.extensions
     depends = any(abs(getattr(d, k, 0.0)) > 0 for k in ("c2", "alpha2", "k_wb")) or e.alpha_quadratic or e.c_quadratic
@@ -102,7 +104,7 @@ def _element(args, data, cols, t):
     from models.time_grid import TimeGrid
     from rig.bench_params import bench_model_from_params
 
-    model = bench_model_from_params(data, args.params)
+    model = bench_model_from_params(data, args.plant)
     x, v = cols.get("x"), cols.get("v")
     if x is None and v is None:
         cols.require("x", "a bench prediction (or give v)")

@@ -7,7 +7,6 @@ import json
 import sys
 from pathlib import Path
 
-NAME = "sweep"
 HELP = ("run a study of many simulations described in a TOML file (laws x gains x drum torques x durations, "
         "optionally over plants drawn from a fit's uncertainty) on a local or existing Dask cluster")
 EXAMPLES = """examples:

@@ -85,10 +85,6 @@ class EmulatorRunner:
             out["realtime"] = self.realtime_note
         return out
 
-    def run_forever(self) -> None:
-        """Run in the calling thread until :meth:`stop` (or Ctrl-C in the caller)."""
-        self._run_safely()
-
     def __enter__(self):
         return self.start()
 

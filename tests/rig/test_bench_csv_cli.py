@@ -80,7 +80,7 @@ def test_bench_csv_fit_diagnose_and_predict(bench_files, tmp_path, capsys):
     t, x, v, f = _bench(0.012, 0.8, 0.75, 99)
     inp = _write(tmp_path / "new_motion.csv", {"t": t, "x": x, "current": np.full(t.size, 0.75)})
     out = tmp_path / "force.csv"
-    assert main(["simulate", "--params", str(ext), "--input", str(inp), "-o", str(out)]) == 0
+    assert main(["simulate", "--plant", str(ext), "--input", str(inp), "-o", str(out)]) == 0
     pred = np.array([float(row["force"]) for row in csv.DictReader(open(out))])
     keep = slice(t.size // 5, None)
     assert np.sqrt(np.mean((pred[keep] - f[keep]) ** 2)) < 0.1 * np.std(f)

@@ -66,7 +66,7 @@ def test_the_benchmark_fits_from_the_default_start(shared_data, tmp_path, capsys
         inp = _csv(tmp_path / f"{name}.csv", {"t": np.arange(uv.size) / 750.0, "torque_in": uv})
         pred = tmp_path / f"{name}_pred.csv"
         # the fitted model has no current dependence, so the test input needs no current column
-        assert main(["simulate", "--params", str(out), "--input", str(inp), "-o", str(pred), "--interp",
+        assert main(["simulate", "--plant", str(out), "--input", str(inp), "-o", str(pred), "--interp",
                      "bandlimited"]) == 0
         theta = np.array([float(row["theta"]) for row in csv.DictReader(open(pred))])
         ref = simulate(true, n_samples=uv.size, dt_s=1 / 750, torque_in_nm=uv, torque_interp="bandlimited",
@@ -86,7 +86,7 @@ def test_fit_the_benchmark_and_predict_its_test_inputs(shared_data, tmp_path, ca
     start_file = tmp_path / "start.json"
     start_file.write_text(json.dumps({"plant": dataclasses.asdict(start)}))
     out = tmp_path / "fitted.json"
-    assert main(["fit", str(train), "--current-a", "0", "--held-out", "--start", str(start_file), "--free", ",".join(names),
+    assert main(["fit", str(train), "--current-a", "0", "--held-out", "--plant", str(start_file), "--free", ",".join(names),
                  "--interp", "bandlimited", "--substeps", "20", "--json", "-o", str(out)]) == 0
     r = json.loads(capsys.readouterr().out)
     p = r["params"]
@@ -106,7 +106,7 @@ def test_fit_the_benchmark_and_predict_its_test_inputs(shared_data, tmp_path, ca
         uv = scipy.io.loadmat(folder / f"{name}.mat")[var].ravel()
         inp = _csv(tmp_path / f"{name}.csv", {"t": np.arange(uv.size) / 750.0, "torque_in": uv})
         pred = tmp_path / f"{name}_pred.csv"
-        assert main(["simulate", "--params", str(out), "--input", str(inp), "-o", str(pred), "--interp",
+        assert main(["simulate", "--plant", str(out), "--input", str(inp), "-o", str(pred), "--interp",
                      "bandlimited", "--substeps", "20", "--current-a", "0"]) == 0
         theta = np.array([float(row["theta"]) for row in csv.DictReader(open(pred))])
         ref = simulate(true, n_samples=uv.size, dt_s=1 / 750, torque_in_nm=uv, torque_interp="bandlimited",

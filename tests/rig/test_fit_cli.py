@@ -103,14 +103,14 @@ def test_simulate_writes_the_predicted_angle(tmp_path, capsys):
     inp = write_csv(tmp_path / "in.csv", {"t": t, "torque_in": 2 * np.sin(2 * np.pi * 1.66 * t)})
     out = tmp_path / "out.csv"
     # the paper's plant depends on the current: an input without it is refused, not taken as 0 A
-    assert main(["simulate", "--params", "bouc-wen", "--input", str(inp), "-o", str(out)]) == 4
+    assert main(["simulate", "--plant", "bouc-wen", "--input", str(inp), "-o", str(out)]) == 4
     assert not out.exists()
-    assert main(["simulate", "--params", "bouc-wen", "--input", str(inp), "-o", str(out), "--current-a", "0"]) == 0
+    assert main(["simulate", "--plant", "bouc-wen", "--input", str(inp), "-o", str(out), "--current-a", "0"]) == 0
     rows = list(csv.DictReader(open(out)))
     assert len(rows) == 2001 and set(rows[0]) == {"t", "theta"}
     theta = np.array([float(r["theta"]) for r in rows])
     assert 0.5 < np.degrees(np.abs(theta).max()) < 20
-    assert main(["simulate", "--params", "bouc-wen", "--input", str(inp), "-o", str(out), "--current-a", "0"]) == 6  # never overwrites
+    assert main(["simulate", "--plant", "bouc-wen", "--input", str(inp), "-o", str(out), "--current-a", "0"]) == 6  # never overwrites
 
 
 def test_element_fit_on_the_utfsm_bench_data(shared_data, tmp_path, capsys):
@@ -128,7 +128,7 @@ def test_element_fit_on_the_utfsm_bench_data(shared_data, tmp_path, capsys):
     # the element parameter file simulates new motion
     t = np.arange(1000) * 5e-3
     inp = write_csv(tmp_path / "motion.csv", {"t": t, "x": 0.01 * np.sin(2 * np.pi * t), "current": np.full(t.size, 0.5)})
-    assert main(["simulate", "--params", str(tmp_path / "lugre.json"), "--input", str(inp), "-o",
+    assert main(["simulate", "--plant", str(tmp_path / "lugre.json"), "--input", str(inp), "-o",
                  str(tmp_path / "force.csv")]) == 0
     force = np.array([float(r["force"]) for r in csv.DictReader(open(tmp_path / "force.csv"))])
     assert 100 < np.abs(force).max() < 3000
@@ -154,6 +154,6 @@ def test_element_diagnosis_on_the_utfsm_data_writes_its_report(shared_data, tmp_
     # the extended model is a parameter file that predicts the force of new motion
     t = np.arange(1000) * 5e-3
     inp = write_csv(tmp_path / "motion.csv", {"t": t, "x": 0.01 * np.sin(2 * np.pi * t), "current": np.full(t.size, 0.5)})
-    assert main(["simulate", "--params", str(ext), "--input", str(inp), "-o", str(tmp_path / "f.csv")]) == 0
+    assert main(["simulate", "--plant", str(ext), "--input", str(inp), "-o", str(tmp_path / "f.csv")]) == 0
     force = np.array([float(r["force"]) for r in csv.DictReader(open(tmp_path / "f.csv"))])
     assert 100 < np.abs(force).max() < 3000

@@ -20,7 +20,7 @@ def printed(tmp_path_factory):
     with contextlib.redirect_stdout(buf):
         code = main(["experiment", "controllers", "--ratios", "0.8,1.0,2.6", "--amplitudes-nm", "2",
                      "--law", "skyhook:1,0.2", "--law", "scheduled", "--road-revolution-s", "20",
-                     "--workers", "1", "--json", "-o", str(out_dir)])
+                     "--workers", "1", "--json", "--out-dir", str(out_dir)])
     return code, json.loads(buf.getvalue()), out_dir
 
 

@@ -124,7 +124,7 @@ def test_replay_side_by_side_and_resimulated(run_log, tmp_path, capsys):
     # ... and through the Dahl model: the replay shows what that simulation gets wrong
     other = tmp_path / "dahl.rrd"
     assert main(["replay", str(log_path), "--speed", "max", "--save", str(other), "--resimulate",
-                 "--params", "dahl"]) == 0
+                 "--plant", "dahl"]) == 0
     _, resid_dahl = scalars(other, "/residual/theta_deg")
     assert np.sqrt(np.mean(resid_dahl**2)) > 10 * np.sqrt(np.mean(resid**2))
     assert "RMS residual" in capsys.readouterr().out
@@ -161,7 +161,7 @@ def test_plot_writes_the_figures(run_log, tmp_path, capsys):
     import matplotlib.image as mpimg
 
     log_path, _ = run_log
-    assert main(["plot", str(log_path), "-o", str(tmp_path), "--resimulate", "--json"]) == 0
+    assert main(["plot", str(log_path), "--out-dir", str(tmp_path), "--resimulate", "--json"]) == 0
     written = json.loads(capsys.readouterr().out)
     for key in ("traces", "hysteresis", "residuals"):
         img = mpimg.imread(written[key])
