@@ -56,9 +56,7 @@ class ChildFeed:
     # ---------------------------------------------------------------- what the loop calls
     def row(self, row) -> None:
         """One tick (a :class:`control.loop.TickRow`)."""
-        self._rows += lf.ROW.pack(row.tick, row.t_s, row.theta_rad, row.omega_est_rad_s, row.current_cmd_a,
-                                  row.current_meas_a, row.torque_request_nm, row.damper_torque_nm,
-                                  row.lateness_s, row.compute_s, row.flags, row.seq & 0xFFFFFFFF)
+        self._rows += lf.pack_row(row)
         self._n_rows += 1
         if self._n_rows >= BATCH_ROWS:
             self._flush_rows()

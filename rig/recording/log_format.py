@@ -17,30 +17,89 @@ STATE_TOPIC = "/sas/state"
 EVENT_TOPIC = "/sas/events"
 PROFILE = ""  # plain JSON messages, no ROS or Protobuf profile
 
-#: Field order of a state row; the JSON message uses the same names.
-STATE_FIELDS = (
-    ("tick", "integer", "tick index since the start of the run"),
-    ("t_s", "number", "nominal time of the tick since the start [s]"),
-    ("theta_rad", "number", "arm angle from the encoder [rad]"),
-    ("omega_est_rad_s", "number", "estimated arm angular velocity [rad/s]"),
-    ("current_cmd_a", "number", "coil current commanded this tick, after the clamp [A]"),
-    ("current_meas_a", "number", "measured coil current [A] (null when the rig has no current sensor)"),
-    ("torque_request_nm", "number", "damper torque the control law asked for [N m] (null for open loop)"),
-    ("damper_torque_nm", "number", "damper torque at the sample instant [N m], known in simulation (null on a rig)"),
-    ("lateness_us", "number", "wake-up time minus deadline [us] (null on the closing row)"),
-    ("compute_us", "number", "time from wake-up to command sent [us] (null on the closing row)"),
-    ("flags", "integer", "sample status bits (protocol status byte; 256 stale, 512 missed samples, 1024 the "
-                         "closing row)"),
-    ("seq", "integer", "sample sequence number from the device"),
+#: How each field of the loop's :class:`control.loop.TickRow` is logged, in its order: the JSON name, the
+#: factor from the row's unit to the JSON one, the JSON unit, whether it can be null, and its meaning.
+#: Everything else about a row (the JSON schema, the packed record on the pipe, the reader's dtype, the
+#: table in docs/log-format.md) is derived from this table and ``TickRow`` (checked at import and in tests).
+ROW_FIELDS: tuple[tuple[str, str, float | None, str, bool, str], ...] = (
+    ("tick", "tick", None, "", False, "tick index since the start"),
+    ("t_s", "t_s", None, "s", False, "nominal time of the tick (tick x period)"),
+    ("theta_rad", "theta_rad", None, "rad", True, "arm angle from the encoder (null on the closing row)"),
+    ("omega_est_rad_s", "omega_est_rad_s", None, "rad/s", True,
+     "velocity estimate of the loop's estimator (null on the closing row)"),
+    ("current_cmd_a", "current_cmd_a", None, "A", False,
+     "coil current commanded this tick, after the supervisor's clamp"),
+    ("current_meas_a", "current_meas_a", None, "A", True, "measured coil current (null without a current sensor)"),
+    ("torque_request_nm", "torque_request_nm", None, "N m", True,
+     "damper torque a closed-loop law asked for (null for schedules)"),
+    ("damper_torque_nm", "damper_torque_nm", None, "N m", True,
+     "the damper's torque at the sample instant (with the current held until then); known in simulation, "
+     "null on a rig"),
+    ("lateness_s", "lateness_us", 1e6, "us", True, "wake-up time minus deadline (null on the closing row)"),
+    ("compute_s", "compute_us", 1e6, "us", True, "wake-up to command sent (null on the closing row)"),
+    ("flags", "flags", None, "", False,
+     "status bits: 1 watchdog tripped, 2 current limited, 4 sensor fault, 8 amplifier fault, 16 output enabled "
+     "(as on the wire), 256 stale, 512 samples missed before this one, 1024 the closing row"),
+    ("seq", "seq", None, "", False, "the device's sample sequence number"),
 )
+#: The row's field names, in order (those of ``TickRow``).
+ROW_NAMES = tuple(f[0] for f in ROW_FIELDS)
+_KINDS = {"int": ("I", "<u4", "integer"), "float": ("d", "<f8", "number")}
+
+
+def _check_row_fields() -> dict[str, str]:
+    """ROW_FIELDS against TickRow: the same names in the same order, each an int or a float."""
+    import dataclasses
+
+    from control.loop import TickRow
+
+    fields = dataclasses.fields(TickRow)
+    if tuple(f.name for f in fields) != ROW_NAMES:
+        raise RuntimeError(f"log format: ROW_FIELDS {ROW_NAMES} differ from control.loop.TickRow "
+                           f"{tuple(f.name for f in fields)}")
+    types = {f.name: f.type if isinstance(f.type, str) else f.type.__name__ for f in fields}
+    odd = [n for n, t in types.items() if t not in _KINDS]
+    if odd:
+        raise RuntimeError(f"log format: TickRow.{odd[0]} is a {types[odd[0]]}, expected int or float")
+    return types
+
+
+_TYPES = _check_row_fields()
+#: One packed row on the pipe and in the attachments, and its numpy view (reader, viewer).
+ROW = struct.Struct("<" + "".join(_KINDS[_TYPES[n]][0] for n in ROW_NAMES))
+ROW_DTYPE = [(n, _KINDS[_TYPES[n]][1]) for n in ROW_NAMES]
+_T, _LATE, _SEQ = ROW_NAMES.index("t_s"), ROW_NAMES.index("lateness_s"), ROW_NAMES.index("seq")
+
+#: Field order of a state message: (JSON name, JSON type, description with unit).
+STATE_FIELDS = tuple((json_name, _KINDS[_TYPES[name]][2], f"{desc}{f' [{unit}]' if unit else ''}")
+                     for name, json_name, _, unit, _, desc in ROW_FIELDS)
+
+
+def pack_row(row) -> bytes:
+    """A :class:`control.loop.TickRow` as one packed record (the sequence number wrapped to 32 bits)."""
+    values = [getattr(row, n) for n in ROW_NAMES]
+    values[_SEQ] &= 0xFFFFFFFF
+    return ROW.pack(*values)
+
+
+def fields_table() -> str:
+    """The markdown table of the ``/sas/state`` fields, as docs/log-format.md shows it."""
+    lines = ["| field | type | unit | meaning |", "|---|---|---|---|"]
+    for name, json_name, _, unit, nullable, desc in ROW_FIELDS:
+        kind = _KINDS[_TYPES[name]][2] + (" or null" if nullable else "")
+        lines.append(f"| `{json_name}` | {kind} | {unit} | {desc} |".replace("|  |", "| |"))
+    lines.append("| `stop_reason` | string | | on the closing row only: why the run stopped (`completed`, "
+                 "`angle_limit`, ...; as the stop event) |")
+    return "\n".join(lines)
+
 
 STATE_SCHEMA = {
     "$id": f"sas_rig.State/v{LOG_FORMAT_VERSION}",
     "title": "sas_rig.State",
     "description": "One control tick of the SAS rig loop",
     "type": "object",
-    "properties": {name: {"type": [kind, "null"] if kind == "number" else kind, "description": desc}
-                   for name, kind, desc in STATE_FIELDS},
+    "properties": {json_name: {"type": [kind, "null"] if nullable else kind, "description": desc}
+                   for (json_name, kind, desc), (*_, nullable, _d) in zip(STATE_FIELDS, ROW_FIELDS)},
     "required": [name for name, _, _ in STATE_FIELDS],
 }
 STATE_SCHEMA["properties"]["stop_reason"] = {
@@ -74,25 +133,18 @@ ROWS_PER_ATTACHMENT = 5000
 # Pipe records: a type byte and a length, then the payload.
 REC_ROWS, REC_EVENT, REC_METADATA, REC_FINISH = 1, 2, 3, 4
 RECORD_HEADER = struct.Struct("<BI")
-# tick, t, theta, omega, i_cmd, i_meas, torque_req, damper_torque, lateness, compute, flags, seq
-ROW = struct.Struct("<I9dII")
-ROW_DTYPE = [("tick", "<u4"), ("t_s", "<f8"), ("theta_rad", "<f8"), ("omega_est_rad_s", "<f8"),
-             ("current_cmd_a", "<f8"), ("current_meas_a", "<f8"), ("torque_request_nm", "<f8"),
-             ("damper_torque_nm", "<f8"), ("lateness_s", "<f8"), ("compute_s", "<f8"), ("flags", "<u4"),
-             ("seq", "<u4")]
-
 
 def row_to_json(values: tuple, stop_reason: str | None = None) -> bytes:
     """JSON bytes of one unpacked row (NaN becomes null, times in microseconds); the closing row also
     carries ``stop_reason``."""
-    tick, t, th, om, ic, im, tq, td, late, comp, flags, seq = values
-    msg = {
-        "tick": tick, "t_s": round(t, 9), "theta_rad": _num(th), "omega_est_rad_s": _num(om),
-        "current_cmd_a": _num(ic), "current_meas_a": _num(im), "torque_request_nm": _num(tq),
-        "damper_torque_nm": _num(td),
-        "lateness_us": _num(round(late * 1e6, 3)), "compute_us": _num(round(comp * 1e6, 3)), "flags": flags,
-        "seq": seq,
-    }
+    msg = {}
+    for (name, json_name, factor, *_), v in zip(ROW_FIELDS, values):
+        if _TYPES[name] == "int":
+            msg[json_name] = v
+        elif name == "t_s":
+            msg[json_name] = round(v, 9)
+        else:
+            msg[json_name] = _num(round(v * factor, 3) if factor else v)
     if stop_reason is not None:
         msg["stop_reason"] = stop_reason
     return json.dumps(msg, separators=(",", ":")).encode()
@@ -101,7 +153,7 @@ def row_to_json(values: tuple, stop_reason: str | None = None) -> bytes:
 def row_log_time_ns(values: tuple, base_ns: int) -> int:
     """A row's MCAP log time: ``base_ns`` (the first tick's UTC, or 0 in virtual time) plus the tick's
     nominal time plus its lateness, i.e. when the tick really ran (the closing row: its nominal time)."""
-    t, late = values[1], values[8]
+    t, late = values[_T], values[_LATE]
     return base_ns + round((t + (late if math.isfinite(late) else 0.0)) * 1e9)
 
 

@@ -146,8 +146,8 @@ def record(path: Path, stream_fd: int, *, virtual_time: bool, start_ns: int, out
 
         def attach_rows():
             if packed:
-                first_tick = lf.ROW.unpack_from(packed)[0]
-                t_ns = base_ns + round(lf.ROW.unpack_from(packed)[1] * 1e9)
+                first = dict(zip(lf.ROW_NAMES, lf.ROW.unpack_from(packed)))
+                first_tick, t_ns = first["tick"], base_ns + round(first["t_s"] * 1e9)
                 writer.add_attachment(t_ns, t_ns, f"{lf.ROWS_ATTACHMENT_PREFIX}{first_tick:010d}", lf.ROWS_MEDIA_TYPE,
                                       bytes(packed))
                 packed.clear()
