@@ -42,6 +42,8 @@ from rig.emulator.bridge import FaultInjection
 
 PERIOD = 1e-3
 SKIP_S = 0.4
+KEYS = ("compute_p50_us", "compute_p90_us", "compute_p99_us", "long_wait_ticks", "age_p50_us", "age_p99_us",
+        "lateness_p99_us", "overrun_ticks", "ticks")
 
 
 class UnlockedSerial(SerialBackend):
@@ -74,9 +76,11 @@ def one_run(transport: str, locked: bool, seconds: float) -> dict:
     bridge_rt = bridge.stats.get("realtime", "off")
     keep = slice(int(SKIP_S / PERIOD), None)
     comp, age, late = pacer.compute_s[keep], pacer.sample_age_s[keep], pacer.lateness_s[keep]
+    stop = result.reason.name.lower() + ("" if result.reason.name == "COMPLETED" else f" ({result.detail})")
+    if comp.size < 100:  # stopped during the lock-in: nothing to measure
+        return {"stop": stop, "realtime": f"loop {rt.describe()}; bridge {bridge_rt}", "locked": False}
     us = 1e6
-    return {"stop": result.reason.name.lower(), "realtime": f"loop {rt.describe()}; bridge {bridge_rt}",
-            "locked": result.timing.phase_locked,
+    return {"stop": stop, "realtime": f"loop {rt.describe()}; bridge {bridge_rt}", "locked": result.timing.phase_locked,
             "compute_p50_us": float(np.percentile(comp, 50) * us), "compute_p90_us": float(np.percentile(comp, 90) * us),
             "compute_p99_us": float(np.percentile(comp, 99) * us),
             "long_wait_ticks": int(np.sum(comp > 0.5 * PERIOD)),
@@ -98,12 +102,13 @@ def main() -> None:
             for locked in (False, True):
                 runs[locked].append(one_run(transport, locked, args.seconds))
         for locked in (False, True):
-            rs = runs[locked]
+            every = runs[locked]
+            rs = [r for r in every if "ticks" in r] or [{k: float("nan") for k in KEYS}]
             tag = f"{transport}_{'locked' if locked else 'unlocked'}"
-            med = {k: float(np.median([r[k] for r in rs])) for k in rs[0] if k.endswith(("_us", "_ticks", "ticks"))}
+            med = {k: float(np.median([r[k] for r in rs])) for k in KEYS}
             print(f"{transport}, {'phase-locked' if locked else 'not locked (as before)'}: {args.repeats} runs of "
-                  f"{args.seconds:g} s ({rs[0]['realtime']}; stops: {', '.join(r['stop'] for r in rs)}; locked: "
-                  f"{', '.join(str(r['locked']) for r in rs)})")
+                  f"{args.seconds:g} s ({every[0]['realtime']}; stops: {', '.join(r['stop'] for r in every)}; locked: "
+                  f"{', '.join(str(r['locked']) for r in every)})")
             print(f"  compute p50 {med['compute_p50_us']:.0f} us, p90 {med['compute_p90_us']:.0f} us, p99 "
                   f"{med['compute_p99_us']:.0f} us; ticks over half a period {med['long_wait_ticks']:.0f}; sample age "
                   f"p50 {med['age_p50_us']:.0f} us, p99 {med['age_p99_us']:.0f} us; lateness p99 "
@@ -111,14 +116,14 @@ def main() -> None:
                   f"(medians over the runs)")
             for k, v in med.items():
                 if k != "ticks":
-                    figures[f"{tag}_{k}"] = round(v, 1)
+                    figures[f"{tag}_{k}"] = round(v, 1) if np.isfinite(v) else None
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    s = figures
-    print(f"serial, without -> with the lock: compute p50 {s['serial_unlocked_compute_p50_us']:.0f} -> "
-          f"{s['serial_locked_compute_p50_us']:.0f} us, p90 {s['serial_unlocked_compute_p90_us']:.0f} -> "
-          f"{s['serial_locked_compute_p90_us']:.0f} us, p99 {s['serial_unlocked_compute_p99_us']:.0f} -> "
-          f"{s['serial_locked_compute_p99_us']:.0f} us; overrun ticks {s['serial_unlocked_overrun_ticks']:.0f} -> "
-          f"{s['serial_locked_overrun_ticks']:.0f}")
+    s = {k: ("n/a" if v is None else f"{v:.0f}") for k, v in figures.items()}
+    print(f"serial, without -> with the lock: compute p50 {s['serial_unlocked_compute_p50_us']} -> "
+          f"{s['serial_locked_compute_p50_us']} us, p90 {s['serial_unlocked_compute_p90_us']} -> "
+          f"{s['serial_locked_compute_p90_us']} us, p99 {s['serial_unlocked_compute_p99_us']} -> "
+          f"{s['serial_locked_compute_p99_us']} us; overrun ticks {s['serial_unlocked_overrun_ticks']} -> "
+          f"{s['serial_locked_overrun_ticks']}")
     figures["load_average_1min"] = round(os.getloadavg()[0], 2)
     print(json.dumps(figures))
 
