@@ -7,7 +7,8 @@ simulator integrates on a uniform grid, so every test gets one:
 
 * ``uniform``: the samples are the grid (after the printed rounding, if any);
 * ``gaps``: the samples sit on a uniform grid with points missing; the simulation runs on the full grid
-  with each input held from its last sample (as the loop held its command through a missed tick);
+  with each input held from its last sample (as the loop held its command through a missed tick) or, for
+  a file that does not say when a command changed inside a gap, changed halfway across it;
 * ``irregular``: no grid fits the stamps; the simulation runs on a grid four times finer than the median
   step and is read back at the exact stamps by linear interpolation.
 
@@ -141,12 +142,20 @@ class TimeGrid:
             object.__setattr__(self, "_hold_index", np.clip(idx, 0, self.position.size - 1))
         return self._hold_index
 
-    def hold(self, values) -> np.ndarray:
-        """Per-sample values on the grid, each held until the next sample (a loop's command)."""
+    def hold(self, values, *, midway: bool = False) -> np.ndarray:
+        """Per-sample values on the grid, each held until the next sample (a loop's command: a missed tick
+        sent none) or, with ``midway``, until halfway to the next sample (a recorder that dropped samples:
+        a change inside a gap happened at an unknown point of it, and halfway errs by at most half the gap;
+        a single dropped sample's change is placed exactly)."""
         values = np.asarray(values, dtype=float)
         if self.kind == "uniform":
             return values
-        return values[self._held()]
+        idx = self._held()
+        if midway:
+            nxt = np.minimum(idx + 1, self.position.size - 1)
+            half = 0.5 * (self.position[idx] + self.position[nxt])
+            idx = np.where((nxt > idx) & (np.arange(self.n) + 1e-9 >= half), nxt, idx)
+        return values[idx]
 
     def interp(self, values) -> np.ndarray:
         """Per-sample values on the grid, linear between samples (a measured motion or torque)."""

@@ -46,8 +46,13 @@ class SystemTest:
     torque_in_nm: np.ndarray | None = None
     omega0_rad_s: float = 0.0
     meta: dict = field(default_factory=dict)
+    #: How the current is read inside gaps of the time axis: "held" (a run log: a missed tick sent no
+    #: command) or "midway" (a file of unknown origin: a change is put halfway across the gap).
+    command_in_gaps: str = "held"
 
     def __post_init__(self):
+        if self.command_in_gaps not in ("held", "midway"):
+            raise InputDataError(f"{self.name}: command_in_gaps {self.command_in_gaps!r}, expected held or midway")
         n = np.asarray(self.t_s).size
         grid = _grid(self.name, self.t_s)
         object.__setattr__(self, "t_s", np.asarray(self.t_s, dtype=float))

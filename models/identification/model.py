@@ -62,7 +62,7 @@ def _current_input(test: SystemTest, delay_s: float, substeps: int):
     smoothly with the delay (a plain floor() would make it piecewise constant in the delay, with a zero
     finite-difference gradient almost everywhere).
     """
-    cur = test.grid.hold(test.current_a)
+    cur = test.grid.hold(test.current_a, midway=test.command_in_gaps == "midway")
     if delay_s <= 0:
         return cur
     dt = test.grid.dt_s

@@ -186,7 +186,7 @@ def _system(c: _Columns) -> SystemTest:
     c.same_length({"t": t, "theta": theta, "current": current, "omega": omega, "torque_in": torque})
     return SystemTest(c.path.name, t, theta, current, torque_in_nm=torque,
                       omega0_rad_s=float(omega[0]) if omega is not None else 0.0,
-                      meta={"source": str(c.path), "notes": []})
+                      meta={"source": str(c.path), "notes": []}, command_in_gaps="midway")
 
 
 def _element(c: _Columns) -> ElementTest:

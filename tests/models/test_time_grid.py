@@ -29,6 +29,12 @@ def test_missed_ticks_are_gaps_with_inputs_held():
     held = g.hold(cmd)
     assert held[4:8].tolist() == [0.5, 0.5, 0.5, 0.5]
     assert held[8] == 1.0
+    # a file that does not say when the command changed in a gap: halfway across it
+    assert g.hold(cmd, midway=True)[4:9].tolist() == [0.5, 0.5, 1.0, 1.0, 1.0]
+    one = TimeGrid.from_times(full[np.r_[0:5, 6:20]])  # one sample dropped: its change is placed exactly
+    step = np.where(np.r_[0:5, 6:20] >= 5, 1.0, 0.0)
+    assert one.hold(step, midway=True)[3:7].tolist() == [0.0, 0.0, 1.0, 1.0]
+    assert one.hold(step)[3:7].tolist() == [0.0, 0.0, 0.0, 1.0]
     # sampling a grid signal gives back the values at the logged ticks
     grid_signal = np.arange(20.0) ** 2
     assert np.array_equal(g.sample(grid_signal), keep.astype(float) ** 2)

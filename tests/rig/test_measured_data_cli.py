@@ -79,13 +79,25 @@ def test_csv_with_missed_samples_and_rounded_time_fits_like_the_full_record(drif
     train = [f for f, t in zip(files, tests) if not t.meta["held_out"]]
     assert main(["fit", *map(str, train), "--held-out", *map(str, held), "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
+    # the same tests with every tick, fitted the same way: what the gaps are measured against
+    whole = tmp_path / "whole"
+    whole.mkdir()
+    whole_files = {t.name: _write_csv(whole / f"{t.name}.csv", {"t": t.t_s, "theta": t.theta_rad,
+                                                                "current": t.current_a}) for t in tests}
+    assert main(["fit", *(str(whole_files[t.name]) for t in tests if not t.meta["held_out"]), "--held-out",
+                 *(str(whole_files[t.name]) for t in tests if t.meta["held_out"]), "--json"]) == 0
+    full = json.loads(capsys.readouterr().out)
     d = truth.plant.damper
     assert r["params"]["k1_nm_per_rad"] == pytest.approx(truth.plant.k1_nm_per_rad, rel=0.01)
     assert r["params"]["damper.c2"] == pytest.approx(d.c2, rel=0.05)
     assert r["identifiable"]["friction_1A_nm"] == pytest.approx(d.friction_level_nm(1.0), rel=0.02)
     # printed to 1e-4 s the angle's quantisation survives, so the floor is measured from the data
     assert r["sensor_floor"]["quantum"] == pytest.approx(2 * math.pi / 4096, rel=1e-3)
-    assert max(r["rmse_held_out_over_floor"].values()) < 1.3
+    # 7 % of the ticks missing costs each held-out test at most a fifth of its RMSE over the floor (the
+    # command's changes inside gaps are placed halfway; a run of dropped samples still blurs them)
+    for name, ratio in r["rmse_held_out_over_floor"].items():
+        assert ratio < 1.2 * full["rmse_held_out_over_floor"][name], (name, ratio, full["rmse_held_out_over_floor"])
+    assert max(full["rmse_held_out_over_floor"].values()) < 1.3
 
 
 def test_another_sensor_is_measured_not_assumed(tmp_path, capsys):
