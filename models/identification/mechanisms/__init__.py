@@ -17,9 +17,9 @@ from models.identification.bench_mechanism import BenchMechanism
 from models.identification.element_structures import STRUCTURES, Structure
 from models.identification.mechanism import Mechanism
 from models.identification.mechanisms import (actuator_delay, coulomb_friction, cubic_stiffness, current_lag,
-                                              current_nonlinearity, force_offset, free_play, inertia,
-                                              measurement_filter, sensor_delay, shear_thinning, stiffness,
-                                              stribeck_friction, torque_offset)
+                                              current_nonlinearity, cycle_average, force_offset, free_play,
+                                              inertia, measurement_filter, sensor_delay, shear_thinning,
+                                              stiffness, stribeck_friction, torque_offset)
 from models.identification.rig_mechanism import RigMechanism
 
 #: Every mechanism; each level's diagnosis tries its own in this order.
@@ -27,7 +27,7 @@ REGISTRY: tuple[Mechanism, ...] = (
     coulomb_friction.MECHANISM, stribeck_friction.MECHANISM, torque_offset.MECHANISM, cubic_stiffness.MECHANISM,
     current_lag.MECHANISM, actuator_delay.MECHANISM, sensor_delay.MECHANISM, measurement_filter.MECHANISM,
     stiffness.MECHANISM, current_nonlinearity.MECHANISM, shear_thinning.MECHANISM, inertia.MECHANISM,
-    force_offset.MECHANISM, free_play.MECHANISM,
+    force_offset.MECHANISM, free_play.MECHANISM, cycle_average.MECHANISM,
 )
 
 

@@ -43,6 +43,8 @@ HIDDEN = {
     "inertia": ("inertia", {"mass": 8.0}, None, {"mass": (8.0, 1.2)}),
     "force_offset": ("force_offset", {"force_offset": 30.0}, None, {"force_offset": (30.0, 2.0)}),
     "free_play": ("free_play", {"play_width": 2e-4}, None, {"play_width": (2e-4, 3e-5)}),
+    # a tenth of each test's period, as the UTFSM files were preprocessed: 0.1 s at 1 Hz, 0.02 s at 5 Hz
+    "cycle_average": ("cycle_average", {"cycle_fraction": 0.1}, None, {"cycle_fraction": (0.1, 0.015)}),
 }
 EXPECTED_KEY = {"force_lowpass": "measurement_filter/force_lowpass",
                 "force_average": "measurement_filter/force_average",
