@@ -21,7 +21,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", type=Path, help="the study file (TOML; see README, Sweeps)")
     p.add_argument("-o", "--output", type=Path, default=None,
                    help="the table, .parquet or .csv (default logs/sweeps/SPEC-NAME.parquet)")
-    p.add_argument("--figures", type=Path, default=None,
+    p.add_argument("--out-dir", type=Path, default=None,
                    help="folder for one PNG per metric (default: the table's folder)")
     p.add_argument("--no-plot", action="store_true", help="skip the figures")
     where = p.add_mutually_exclusive_group()
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     output = check_new_file(output, force=args.force, inputs=[args.spec], what="table", create_folder=True)
     figures = []
     if not args.no_plot:  # every output is checked before the work starts
-        folder = args.figures or output.parent
+        folder = args.out_dir or output.parent
         figures = check_new_files(folder, [f"{output.stem}_{m}.png" for m in spec.study.metrics], force=args.force,
                                   inputs=[args.spec, output], what="figure")
     with ProgressLine(not args.json, every_s=0.2) as line:  # cleared on every way out, errors included

@@ -57,3 +57,13 @@ def test_json_shows_no_line_and_prints_one_object(tmp_path, monkeypatch, capsys)
     assert run_on_a_terminal(tmp_path, monkeypatch, "--json") == ""
     out = capsys.readouterr().out
     assert json.loads(out)["simulations"] == 4 and out.count("\n") == 1
+
+
+def test_figures_go_to_out_dir_one_per_metric(tmp_path, capsys):
+    spec = tmp_path / "p.toml"
+    spec.write_text(SPEC.replace("[plant]", 'metrics = ["rms_angle_deg", "mean_current_a"]\n[plant]'))
+    assert main(["sweep", str(spec), "--serial", "-o", str(tmp_path / "t.parquet"), "--out-dir",
+                 str(tmp_path / "figs"), "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out)["figures"]
+    assert sorted(os.path.basename(f) for f in figures) == ["t_mean_current_a.png", "t_rms_angle_deg.png"]
+    assert all(os.path.getsize(f) > 5000 for f in figures) and os.path.dirname(figures[0]).endswith("figs")
