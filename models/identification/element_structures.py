@@ -343,7 +343,10 @@ SPENCER = Structure(
      ParamSpec("x0", "m", -50.0, 50.0, "lin", 1e-2, description="accumulator spring's free position"),
      ParamSpec("shape_loading", "1/m^2", 1.0, 1e13, "log",
                description="gamma + beta: 1 / (travel over which the Bouc-Wen element yields)^2"),
-     ParamSpec("shape_unloading", "1/m^2", 1.0, 1e14, "log",
+     # at most 1e9: after a reversal z' ~ (x' - y') (gamma - beta) z^2, whose rate 2 |x' - y'| (gamma - beta) z_max
+     # leaves the fixed RK4 substep's stable range near 7e10 (z_max ~ 0.5 mm, 80 mm/s); a fit on UTFSM with
+     # cycle_average walked there and the 5 Hz held-out tests diverged. At 1e9 z still turns within ~50 um.
+     ParamSpec("shape_unloading", "1/m^2", 1.0, 1e9, "log",
                description="gamma - beta: how fast the element turns after a reversal")),
     {"A": 1.0, "n": 2.0}, _spencer_starts, _spencer_force, spencer_damper)
 

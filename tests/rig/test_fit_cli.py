@@ -142,14 +142,14 @@ def test_element_diagnosis_on_the_utfsm_data_writes_its_report(shared_data, tmp_
                  "-o", str(ext)]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["level"] == "element" and len(d["held_out"]) == 7
-    # this damper's velocity column is a backward difference of x (half a sample late) and its viscous
-    # force thins with speed: both are named, and the held-out error falls
+    # this damper's velocity column is a backward difference of x (half a sample late) and the files were
+    # smoothed over a tenth of each test's period: both are named, and the held-out error falls
     found = {f["effect"] for f in d["findings"]}
-    assert found >= {"measurement_filter", "shear_thinning"}, d["findings"]
+    assert found >= {"measurement_filter", "cycle_average"}, d["findings"]
     assert d["extended"]["nrmse_held_out_rms"] < 0.85 * d["baseline"]["nrmse_held_out_rms"]
     assert any(u["effect"] == "current_lag" for u in d["untestable"])  # constant current in every file
     md = (report / "diagnosis.md").read_text()
-    assert "shear_thinning" in md and "current_lag" in md
+    assert "cycle_average" in md and "current_lag" in md
     assert (report / "element_residuals.png").stat().st_size > 20_000
     # the extended model is a parameter file that predicts the force of new motion
     t = np.arange(1000) * 5e-3
