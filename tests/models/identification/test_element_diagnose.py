@@ -14,7 +14,8 @@ from models.errors import InputDataError
 from models.identification.element_diagnose import diagnose_element
 from models.identification.element_library import CANDIDATES
 from models.identification.element_model import BenchModel
-from models.identification.element_synthetic import bench_programme, synthesize, synthesize_all, utfsm_like_bouc_wen
+from models.identification.element_synthetic import (bench_programme, sine, synthesize, synthesize_all,
+                                                     utfsm_like_bouc_wen)
 
 TRUTH = utfsm_like_bouc_wen()
 
@@ -115,6 +116,20 @@ def test_a_current_lag_is_untestable_at_constant_current():
     assert "changes the current while the piston moves" in untestable["current_lag"]
     assert "current_lag" not in _keys(d)
     assert d.findings == []  # the lag leaves no mark at constant current, so nothing else is blamed
+
+
+def test_a_cycle_average_needs_periods_apart_and_does_not_delay_the_force():
+    from models.identification.mechanisms.cycle_average import cycle_average, needs_period_range
+
+    same = [synthesize(TRUTH, sine(a, 2.0, 0.5, 4)) for a in (0.002, 0.010)]
+    assert "same period" in needs_period_range(same)  # one period: it would be a fixed window
+    assert needs_period_range(same + [synthesize(TRUTH, sine(0.002, 5.0, 0.5, 8))]) is None
+    # a centred average of a sine keeps its phase and scales it by sin(pi q) / (pi q), q the fraction
+    t = np.arange(0.0, 4.0, 1e-3)
+    y = cycle_average(np.sin(2 * np.pi * 2.0 * t), 0.2, 1e-3)
+    inner = slice(500, -500)
+    gain = np.sin(np.pi * 0.2) / (np.pi * 0.2)
+    assert np.max(np.abs(y[inner] - gain * np.sin(2 * np.pi * 2.0 * t[inner]))) < 2e-3
 
 
 def test_diagnosis_needs_held_out_tests():
