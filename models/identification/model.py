@@ -49,6 +49,7 @@ class Drive:
     current_a: np.ndarray
     torque_in_nm: np.ndarray | None = None
     omega0_rad_s: float = 0.0
+    command_in_gaps: str = "held"  # as SystemTest's
     grid: TimeGrid = field(init=False, repr=False)
 
     def __post_init__(self):

@@ -90,7 +90,7 @@ def _system(args, data, cols, t):
     cols.same_length({"t": t, "current": current, "torque_in": torque})
     model = SystemModel(plant, actuator_delay_s=float((data or {}).get("actuator_delay_s", 0.0)),
                         sensor_delay_s=float((data or {}).get("sensor_delay_s", 0.0)))
-    drive = Drive(args.input.stem, t, current, torque_in_nm=torque)
+    drive = Drive(args.input.stem, t, current, torque_in_nm=torque, command_in_gaps="midway")  # a file
     fitted = (data or {}).get("fit", {}).get("substeps")
     substeps = args.substeps or (int(fitted) if fitted else default_substeps(drive.grid.dt_s))
     theta0 = float((data or {}).get("theta0_rad", 0.0))

@@ -25,6 +25,8 @@ from models.experiments.crossover import passive_crossover
 from models.experiments.road import RoadTorque
 from models.plant import SASPlant
 
+pytestmark = pytest.mark.slow  # the module's shared study takes most of the time
+
 DT = 1e-3
 PLANT = SASPlant.paper_bouc_wen()
 FN = PLANT.natural_frequency_hz

@@ -48,6 +48,7 @@ def test_log_chirp_ends_at_f1():
     assert 1 / np.diff(up)[-1] == pytest.approx(8.0, rel=0.01)
 
 
+@pytest.mark.slow
 def test_prbs_switches_only_on_the_dwell_grid_and_repeats():
     p = PRBS(0.0, 1.0, 0.05, seed=7)
     t = np.arange(0, 20, 1e-3)

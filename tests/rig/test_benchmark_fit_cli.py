@@ -35,6 +35,7 @@ def _load(folder):
     return u, y
 
 
+@pytest.mark.slow
 def test_the_benchmark_fits_from_the_default_start(shared_data, tmp_path, capsys):
     folder = shared_data / "boucwen-benchmark"
     u, y = _load(folder)
@@ -74,6 +75,7 @@ def test_the_benchmark_fits_from_the_default_start(shared_data, tmp_path, capsys
         assert np.sqrt(np.mean((theta - ref) ** 2)) < BEST_PUBLISHED_M / 3
 
 
+@pytest.mark.slow
 def test_fit_the_benchmark_and_predict_its_test_inputs(shared_data, tmp_path, capsys):
     folder = shared_data / "boucwen-benchmark"
     u = scipy.io.loadmat(folder / "uest_multisine.mat")["u"].ravel()

@@ -108,6 +108,7 @@ def test_emulate_serial_serves_a_rig_another_process_can_drive():
             assert s.seq != first.seq and abs(s.theta_rad) < abs(first.theta_rad)  # the arm fell
 
 
+@pytest.mark.slow
 def test_runs_against_rig_emulate_started_long_before_each_log_the_drop_from_the_release_angle(tmp_path, capsys):
     q, release = 2 * np.pi / 4096, np.radians(5.0)
     with rig_emulate_serial(120) as path:

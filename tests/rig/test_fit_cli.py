@@ -60,6 +60,7 @@ def test_fit_from_csv_recovers_the_drifted_plant_and_loads_back(rig_csvs, tmp_pa
                  "--duration", "0.3", "--json"]) == 0
 
 
+@pytest.mark.slow
 def test_diagnose_names_a_hidden_friction_in_logs_of_the_standard_experiment(tmp_path, capsys):
     # a plant file with dry friction drives the simulated rig; the nominal model does not know it
     plant = dataclasses.replace(SASPlant.paper_bouc_wen(), extensions=PlantExtensions(coulomb_friction_nm=0.12))
@@ -134,6 +135,7 @@ def test_element_fit_on_the_utfsm_bench_data(shared_data, tmp_path, capsys):
     assert 100 < np.abs(force).max() < 3000
 
 
+@pytest.mark.slow
 def test_element_diagnosis_on_the_utfsm_data_writes_its_report(shared_data, tmp_path, capsys):
     files = sorted((shared_data / "mr-damper-utfsm").glob("*.txt"))
     report = tmp_path / "report"

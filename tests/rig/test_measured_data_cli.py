@@ -62,6 +62,7 @@ def drifted_experiment():
     return truth, generate(truth, standard_experiment(), seed=11)
 
 
+@pytest.mark.slow
 def test_csv_with_missed_samples_and_rounded_time_fits_like_the_full_record(drifted_experiment, tmp_path, capsys):
     truth, tests = drifted_experiment
     rng = np.random.default_rng(4)

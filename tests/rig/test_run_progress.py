@@ -9,6 +9,7 @@ import re
 import select
 import subprocess
 import sys
+import pytest
 
 LINE = re.compile(r"\rrig run +(\d+\.\d) s  angle +([+-]\d+\.\d{3}) deg  current (\d\.\d{3}) A  late max +(\d+\.\d\d) ms")
 
@@ -39,6 +40,7 @@ def on_a_terminal(argv: list[str], timeout_s: float = 120.0) -> tuple[int, str]:
     return code, out.decode()
 
 
+@pytest.mark.slow
 def test_on_a_terminal_a_wall_clock_run_shows_time_angle_current_and_lateness_once_a_second(tmp_path):
     code, text = on_a_terminal(["run", "--clock", "wall", "--duration", "3.5", "--schedule", "step:0@0,0.7@1.5",
                                 "--log-dir", str(tmp_path)])
@@ -63,6 +65,7 @@ def test_a_virtual_time_run_on_a_terminal_shows_its_first_line_and_clears_it(tmp
     assert LINE.search(text) and "ended: completed" in text and text.index("\r" + " " * 72 + "\r") < text.index("ended")
 
 
+@pytest.mark.slow
 def test_piped_output_has_no_progress_and_no_carriage_return(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "rig.cli", "run", "--clock", "wall", "--duration", "1.5",
                            "--log-dir", str(tmp_path)], capture_output=True, text=True, timeout=120)
@@ -71,6 +74,7 @@ def test_piped_output_has_no_progress_and_no_carriage_return(tmp_path):
     assert "angle" not in proc.stderr and proc.stdout.startswith("rig run: sim backend")
 
 
+@pytest.mark.slow
 def test_json_on_a_terminal_is_one_json_object_and_nothing_else(tmp_path):
     code, text = on_a_terminal(["run", "--clock", "wall", "--duration", "1.5", "--json", "--log-dir", str(tmp_path)])
     assert code == 0, text

@@ -17,6 +17,8 @@ from models.experiments.road import RoadTorque
 from models.plant import SASPlant
 from models.simulation import simulate_batch
 
+pytestmark = pytest.mark.slow  # the module's shared study takes most of the time
+
 Q = 2 * math.pi / 4096
 
 

@@ -9,6 +9,8 @@ import pytest
 
 from rig.cli import main
 
+pytestmark = pytest.mark.slow  # the module's shared study takes most of the time
+
 
 @pytest.fixture(scope="module")
 def printed(tmp_path_factory):

@@ -9,6 +9,8 @@ from models import BoucWenDamper, SASPlant
 from models.elements import DahlDamper, LuGreDamper
 from models.experiments import drop_test, hysteresis_loops, resonance_sweep, static_characteristic
 
+pytestmark = pytest.mark.slow  # the module's shared study takes most of the time
+
 
 @pytest.fixture(scope="module")
 def resonance():

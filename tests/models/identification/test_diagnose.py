@@ -61,6 +61,7 @@ def test_every_rig_mechanism_of_the_registry_has_a_hidden_effect_case():
 
 
 @pytest.mark.parametrize("name, kwargs, param, value, tol, seed", CASES, ids=[c[0] for c in CASES])
+@pytest.mark.slow
 def test_a_hidden_effect_is_named_recovered_and_brings_held_out_rmse_to_the_floor(name, kwargs, param, value,
                                                                                    tol, seed):
     d = _run(name, _truth(seed, **kwargs), seed)
@@ -73,6 +74,7 @@ def test_a_hidden_effect_is_named_recovered_and_brings_held_out_rmse_to_the_floo
 
 
 @pytest.mark.parametrize("seed", [21, 22])
+@pytest.mark.slow
 def test_drift_only_names_nothing(seed):
     d = _run(("drift", seed), _truth(seed), seed)
     assert d.findings == []
@@ -82,6 +84,7 @@ def test_drift_only_names_nothing(seed):
     assert not d.warnings
 
 
+@pytest.mark.slow
 def test_two_effects_are_found_together():
     truth = _truth(31, extensions={"coulomb_friction_nm": 0.10, "current_lag_s": 0.03})
     d = _run("two", truth, 31)
@@ -92,6 +95,7 @@ def test_two_effects_are_found_together():
     assert d.extended["rmse_held_out"] < 1.3 * FLOOR
 
 
+@pytest.mark.slow
 def test_constant_current_data_says_the_current_path_is_untestable():
     # a real lag is there, but with constant-current drops only it cannot be seen: say so, do not guess
     truth = _truth(41, extensions={"current_lag_s": 0.03})

@@ -153,6 +153,7 @@ def test_bouc_wen_fit_starts_itself_and_recovers_the_truth(synthetic):
 
 
 @pytest.mark.parametrize("model", ["bingham", "dahl", "lugre"])
+@pytest.mark.slow
 def test_other_structures_fit_bouc_wen_data_worse_but_sensibly(synthetic, model):
     _, train, held = synthetic
     bw = rms(ElementFit("bouc-wen").fit(train).score(t) for t in held)

@@ -63,6 +63,7 @@ def test_each_new_host_session_finds_the_arm_back_at_its_release_angle(emulator,
 
 
 @pytest.mark.parametrize("backend", ["serial", "can"])
+@pytest.mark.slow
 def test_a_wall_clock_emulated_run_logs_the_drop_from_its_release_angle(backend, tmp_path, capsys):
     assert main(["run", "--json", "--log-dir", str(tmp_path), "--backend", backend, "--emulate", "--clock", "wall",
                  "--duration", "0.4"]) == 0

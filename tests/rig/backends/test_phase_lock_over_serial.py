@@ -37,6 +37,7 @@ def locked_run(bridge_period_s: float, seconds: float = 1.5):
     return backend, pacer, result
 
 
+@pytest.mark.slow
 def test_ticks_lock_to_the_bridges_samples_wait_little_and_use_fresh_samples():
     backend, pacer, result = locked_run(P)
     assert backend.free_running and result.timing.phase_locked
@@ -50,6 +51,7 @@ def test_ticks_lock_to_the_bridges_samples_wait_little_and_use_fresh_samples():
     assert np.mean(age < 0.5 * P) > 0.8
 
 
+@pytest.mark.slow
 def test_a_bridge_at_another_rate_does_not_set_the_loops_pace():
     # a bridge sampling at 2 kHz (rig emulate --rate 2000) under a 1 kHz loop: no lock, and the loop keeps
     # its own period (locking to it would shorten the ticks)

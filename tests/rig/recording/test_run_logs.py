@@ -137,6 +137,7 @@ def _wait_for_rows(log: Path, seconds: float = 30.0) -> None:
         time.sleep(0.05)  # until the loop runs and chunks reach the file
 
 
+@pytest.mark.slow
 def test_sigkill_of_the_loop_leaves_a_finished_log(tmp_path):
     proc = _start_wall_run(tmp_path)
     log = _wait_for_log(tmp_path)
@@ -159,6 +160,7 @@ def test_sigkill_of_the_loop_leaves_a_finished_log(tmp_path):
     rerun_check(log)
 
 
+@pytest.mark.slow
 def test_sigkill_of_loop_and_recorder_then_rig_recover(tmp_path, capsys):
     proc = _start_wall_run(tmp_path)
     log = _wait_for_log(tmp_path)

@@ -66,6 +66,7 @@ def spec_path(tmp_path):
     return path
 
 
+@pytest.mark.slow
 def test_cluster_and_serial_tables_are_identical(client, spec_path):
     spec = load_spec(spec_path)
     serial = run_study(spec).table
@@ -193,6 +194,7 @@ def test_a_sweep_draws_plants_from_a_real_fit(serial_fit, tmp_path):
     assert np.all(np.abs(x.std(axis=0) / se - 1) < 4.5 / np.sqrt(2 * len(x)))
 
 
+@pytest.mark.slow
 def test_diagnose_on_a_scheduler_gives_the_serial_result(client, tmp_path, capsys):
     import json
 

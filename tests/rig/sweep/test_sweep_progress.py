@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import pty
+import select
 import sys
 
 from rig.cli import main
@@ -26,6 +27,18 @@ spec = "skyhook"
 """
 
 
+def _drain(master: int) -> bytes:
+    """Everything the terminal got: a pty hands written bytes to its master side a moment later, so read
+    until it has been quiet for a while (a single non-blocking read can miss the last write)."""
+    out = b""
+    while select.select([master], [], [], 0.3)[0]:
+        chunk = os.read(master, 1 << 16)
+        if not chunk:
+            break
+        out += chunk
+    return out.decode()
+
+
 def run_on_a_terminal(tmp_path, monkeypatch, *flags) -> str:
     spec = tmp_path / "p.toml"
     spec.write_text(SPEC)
@@ -36,11 +49,7 @@ def run_on_a_terminal(tmp_path, monkeypatch, *flags) -> str:
         assert main(["sweep", str(spec), "--serial", "--no-plot", "--force", "-o", str(tmp_path / "p.csv"),
                      *flags]) == 0
         tty.flush()
-        os.set_blocking(master, False)
-        try:
-            return os.read(master, 1 << 16).decode()
-        except BlockingIOError:
-            return ""
+        return _drain(master)
     finally:
         tty.close()
         os.close(master)
