@@ -47,7 +47,7 @@ def main() -> None:
           f"training RMSE {fit.rmse_train_ / floor:.2f}x the sensor floor")
     print(f"  full diagnosis (8 candidates, greedy): {t_diag:.1f} s; found "
           f"{[f.effect for f in d.findings]}, held-out RMSE {d.extended['rmse_held_out'] / floor:.2f}x the floor")
-    print(f"targets: fit < 2 s ({t_fit:.2f}), diagnosis < 60 s ({t_diag:.1f})")
+    print(f"targets: fit < 2 s ({t_fit:.2f}), diagnosis < 20 s (issue #10; 27 s before the shared score test) ({t_diag:.1f})")
     print(json.dumps({"simulate_8_tests_ms": round(1e3 * one, 2), "baseline_fit_s": round(t_fit, 3),
                       "diagnosis_s": round(t_diag, 2), "fit_over_one_simulation": round(t_fit / one, 1)}))
 

@@ -3,17 +3,18 @@
 1. Simulate with the nominal parameters, then refit them (drift is not a structural cause).
 2. Collect residual evidence: correlation with velocity, angle, current, current times velocity and the
    current's rate of change; the per-test split; the residual's autocorrelation; the decay envelope.
-3. Screen every testable candidate cheaply (only its own parameters free, the baseline frozen,
-   multi-start for the multimodal ones), then fit the most promising ones nested on the baseline (all
-   baseline parameters free again) and compare held-out RMSE, each held-out initial angle estimated from
-   its first 200 ms.
+3. Screen every testable candidate by the score test both levels use (one simulation per starting value:
+   what the candidate could remove from the training residual beyond what the baseline's own parameters
+   can), then fit the most promising ones, their own parameters first and then nested on the baseline
+   (all baseline parameters free again), and compare held-out RMSE, each held-out initial angle estimated
+   from its first 200 ms.
 4. Accept the best candidate only if it lowers held-out RMSE clearly: by at least 10 %, and
    significantly in a paired test over blocks of the held-out tests (so the decision needs no sensor
    floor, and holds for sensors the project was not told about); repeat greedily, so two effects can be
    found together. Steps 3 and 4 are the loop both levels share
    (:func:`~models.identification.search.greedy_search`); the library is the rig side of the one
-   registry (:mod:`models.identification.mechanisms`). The floor is a report: warn when the result still sits well above it (the cause may
-   lie outside the library).
+   registry (:mod:`models.identification.mechanisms`). The floor is a report: warn when the result still
+   sits well above it (the cause may lie outside the library).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from models.identification.model import SystemModel
 from models.identification.rig_mechanism import RigMechanism
 from models.identification.mechanisms import RIG_MECHANISMS
 from models.identification.residual_leads import describe_lead, residual_leads
+from models.identification.score_test import basis, score
 from models.identification.search import Screened, Trial, greedy_search, lowest_held
 
 #: Acceptance (the rule both levels use, :func:`models.identification.acceptance.judge`): a candidate must
@@ -136,24 +138,10 @@ def decay_envelope(test: SystemTest) -> str:
 SHORTLIST = 4
 
 
-def _screen(base: SystemFit, effect: RigMechanism, train, progress) -> SystemFit | None:
-    """The effect's own parameters fitted with the baseline frozen, from each start; the best."""
-    best = None
-    for start in effect.start_points():
-        model = base.model_.with_values(effect.param_names, start)
-        try:
-            f = SystemFit(model, effect.param_names, max_nfev=15, progress=progress).fit(train)
-        except np.linalg.LinAlgError:  # a degenerate Jacobian at this start: try the next one
-            continue
-        if best is None or f.rmse_train_ < best.rmse_train_:
-            best = f
-    return best
-
-
 class _RigLevel:
-    """The rig level of :func:`~models.identification.search.greedy_search`: screening by the training
-    RMSE of the candidate's own parameters (baseline frozen, multi-start), refits nested on the baseline
-    with every baseline parameter free, held-out RMSE in rad."""
+    """The rig level of :func:`~models.identification.search.greedy_search`: screening by the score test
+    both levels use (:mod:`models.identification.score_test`), refits of the shortlist (own parameters,
+    then nested on the current model with every baseline parameter free), held-out RMSE in rad."""
 
     def __init__(self, base: SystemFit, train, held, free: tuple[str, ...], evidence: dict, progress):
         self.train, self.held, self.free, self.evidence, self.progress = train, held, free, evidence, progress
@@ -163,6 +151,7 @@ class _RigLevel:
         self.findings: list[Finding] = []
         self.chosen_params: tuple[str, ...] = ()
         self.current = base
+        self._basis = (None, None)
         self.current_held = _rms(base.held_out_rmse(held))
         self.residuals = self._by_name(base.held_out_residuals(held))
 
@@ -170,26 +159,36 @@ class _RigLevel:
         return {t.name: r for t, r in zip(self.held, residuals)}
 
     def screen(self, e: RigMechanism, round_no: int) -> Screened | None:
+        """The score test of the mechanism at each of its starts against the current model (one batched
+        simulation each); None when it was found already."""
         if any(f.effect == e.name for f in self.findings):
             return None
+        if self._basis[0] is not self.current:  # the current model's own directions, once per round
+            self._basis = (self.current, basis(self.current))
         self.say(f"round {round_no}: screening {e.name}")
-        s = _screen(self.current, e, self.train, self.progress)
-        if s is None:
-            return None
-        entry = {"round": round_no, "effect": e.name, "rmse_train_screened": s.rmse_train_,
-                 "params_screened": {p: s.model_.get(p) for p in e.param_names}}
-        return Screened(e, s.rmse_train_, entry, state=s)
+        scored = [(score(self.current, self._basis[1], self.current.model_.with_values(e.param_names, start)),
+                   start) for start in e.start_points()]
+        sc, start = max(scored, key=lambda x: x[0])
+        entry = {"round": round_no, "effect": e.name, "score": sc, "start": dict(zip(e.param_names, start))}
+        return Screened(e, -sc, entry, state=start)
 
     def refit(self, s: Screened) -> Trial:
+        """The mechanism's own parameters from its best start (the current model frozen), then every
+        parameter nested on the current model; scored on the held-out tests."""
         e = s.candidate
         self.say(f"round {s.entry['round']}: fitting {e.name} nested on the baseline")
-        f = SystemFit(s.state.model_, self.free + self.chosen_params + e.param_names, max_nfev=30,
+        start = self.current.model_.with_values(e.param_names, s.state)
+        try:
+            own = SystemFit(start, e.param_names, max_nfev=15, progress=self.progress).fit(self.train).model_
+        except np.linalg.LinAlgError:  # a degenerate Jacobian at this start: nest from the start itself
+            own = start
+        f = SystemFit(own, self.free + self.chosen_params + e.param_names, max_nfev=30,
                       progress=self.progress).fit(self.train)
         res = f.held_out_residuals(self.held)
         per_test = {t.name: float(np.sqrt(np.mean(r**2))) for t, r in zip(self.held, res)}
         held = _rms(per_test)
-        s.entry.update({"rmse_train": f.rmse_train_, "rmse_held_out": held,
-                        "params": {p: f.model_.get(p) for p in e.param_names}})
+        s.entry.update({"params_own": {p: own.get(p) for p in e.param_names}, "rmse_train": f.rmse_train_,
+                        "rmse_held_out": held, "params": {p: f.model_.get(p) for p in e.param_names}})
         return Trial(s, held, f, self._by_name(res), per_test=per_test)
 
     pick = staticmethod(lowest_held)

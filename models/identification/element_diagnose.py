@@ -34,7 +34,8 @@ from models.identification.element_evidence import residual_correlations
 from models.identification.element_fit import BURN_IN, ElementFit, simulate_on_test, kept, rms
 from models.identification.element_library import CANDIDATES, MECHANISMS, Candidate, structure
 from models.identification.element_model import BenchModel
-from models.identification.element_screen import basis, fit_own, place, screen, simplest_good
+from models.identification.element_screen import fit_own, place, screen, simplest_good
+from models.identification.score_test import basis
 from models.identification.search import Screened, Trial, greedy_search
 
 #: Optimiser budget (cost evaluations, Jacobians not counted) of the nested fits.

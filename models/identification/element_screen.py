@@ -10,11 +10,10 @@ move with it is not ranked low.
 
 from __future__ import annotations
 
-import numpy as np
-
 from models.identification.element_fit import ElementFit
 from models.identification.element_library import Candidate
 from models.identification.element_model import BenchModel
+from models.identification.score_test import score
 
 #: Optimiser budget of a candidate's own-parameter fit (the rest frozen).
 SCREEN_NFEV = 8
@@ -48,32 +47,6 @@ def place(c: Candidate, model: BenchModel) -> tuple[BenchModel, tuple[str, ...]]
     for key in replaced:
         model = model.without(key)
     return model, tuple(replaced)
-
-
-def basis(fit: ElementFit) -> np.ndarray | None:
-    """Orthonormal basis of what the fit's free parameters can change in its residual."""
-    if fit.jac_ is None or fit.jac_.size == 0:
-        return None
-    q, r = np.linalg.qr(fit.jac_)
-    diag = np.abs(np.diag(r))
-    return q[:, diag > 1e-10 * max(float(diag.max()), 1e-300)]
-
-
-def score(current: ElementFit, q: np.ndarray | None, model: BenchModel) -> float:
-    """Fraction of the current cost that ``model`` (the current model with a candidate at some values)
-    can remove beyond what the current parameters can."""
-    r = current.residuals_
-    d = current.residuals_for(model) - r
-    if not np.all(np.isfinite(d)):
-        return 0.0
-    if q is not None:
-        d = d - q @ (q.T @ d)
-        r = r - q @ (q.T @ r)
-    den = float(d @ d)
-    total = float(current.residuals_ @ current.residuals_)
-    if den <= 0 or total <= 0:
-        return 0.0
-    return float((d @ r) ** 2 / den / total)
 
 
 def screen(current: ElementFit, q, c: Candidate, base: BenchModel) -> tuple[float, dict]:

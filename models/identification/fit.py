@@ -139,11 +139,18 @@ class SystemFit:
         self.theta0_ = self._theta0(res.x)
         r = res.fun
         self.residuals_ = r
+        self.jac_ = np.asarray(res.jac, dtype=float)
         self.rmse_train_ = float(np.sqrt(np.mean(r**2)))
         self.nfev_ = int(res.nfev)
         self.success_ = bool(res.success) and np.all(np.isfinite(r))
         self._covariance(res)
         return self
+
+    def residuals_for(self, model: SystemModel) -> np.ndarray:
+        """The training residual (as :attr:`residuals_`) of another model, the initial angles held at the
+        fit's: what the score test screens candidates with."""
+        rows = [(model, t, th) for t, th in zip(self.tests_, self.theta0_)]
+        return self._stack(simulate_rows(rows, self.substeps, self.torque_interp))
 
     def _model(self, z: np.ndarray) -> SystemModel:
         vals = [sp.from_z(zi) for sp, zi in zip(self.specs, z[: len(self.free)])]

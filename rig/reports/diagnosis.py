@@ -59,11 +59,11 @@ def write_report(folder: Path, d, train, held, *, force: bool = False) -> Path:
     md += ["", "## Findings", ""]
     md += [f"- **{f.effect}** {f.params}: {math.degrees(f.rmse_before):.4f} -> {math.degrees(f.rmse_after):.4f} deg. "
            f"{f.evidence}" for f in d.findings] or ["- none: no candidate lowers the held-out error significantly"]
-    md += ["", "## Candidates tried", "", "| round | effect | screened train RMSE [deg] | held-out RMSE [deg] |",
-           "|---|---|---|---|"]
+    md += ["", "## Candidates tried", "", "| round | effect | score (share of the cost it could remove) | "
+                                           "held-out RMSE [deg] | decision |", "|---|---|---|---|---|"]
     for c in d.candidates:
         held_rmse = f"{math.degrees(c['rmse_held_out']):.4f}" if "rmse_held_out" in c else "(not shortlisted)"
-        md.append(f"| {c['round']} | {c['effect']} | {math.degrees(c['rmse_train_screened']):.4f} | {held_rmse} |")
+        md.append(f"| {c['round']} | {c['effect']} | {c['score']:.3g} | {held_rmse} | {c.get('decision', '')} |")
     md += ["", "## Findings as parameters", "", "| effect | parameter | value | unit |", "|---|---|---|---|"]
     md += [f"| {f.effect} | {k} | {v:.5g} | {_unit(k)} |" for f in d.findings for k, v in f.params.items()] or [
         "| none | | | |"]
