@@ -26,7 +26,7 @@ import numpy as np
 from control.clock import WallClock
 from rig.backends.can import CanBackend, CanOptions
 from rig.backends.serial import SerialBackend, SerialOptions
-from rig.backends.sim import SimOptions
+from rig.backends.options import SimOptions
 from rig.emulator.bridge import BridgeDevice
 from rig.emulator.can_link import CanBusTransport
 from rig.emulator.runner import EmulatorRunner

@@ -36,7 +36,7 @@ from control.schedules import ScheduleController, parse_schedule
 from control.supervisor import SafetyLimits, Supervisor
 from rig.backends.can import CanBackend, CanOptions
 from rig.backends.serial import SerialBackend, SerialOptions
-from rig.backends.sim import SimOptions
+from rig.backends.options import SimOptions
 from rig.emulator.launch import EmulatorProcess, start_can_emulator
 from rig.emulator.bridge import FaultInjection
 

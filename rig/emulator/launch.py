@@ -5,7 +5,7 @@ from __future__ import annotations
 import can
 
 from control.errors import PortError
-from rig.backends.sim import SimOptions
+from rig.backends.options import SimOptions
 from rig.emulator.bridge import BridgeDevice, FaultInjection
 from rig.emulator.can_link import CanBusTransport
 from rig.emulator.runner import EmulatorRunner

@@ -154,7 +154,8 @@ def test_spencer_model_is_diagnosed_like_the_others():
 def test_the_score_test_ranks_the_hidden_mechanism_first():
     from models.identification.element_fit import ElementFit
     from models.identification.element_library import candidate
-    from models.identification.element_screen import basis, screen
+    from models.identification.element_screen import screen
+    from models.identification.score_test import basis
 
     train, _ = _data(TRUTH.with_candidate("force_offset", {"force_offset": 30.0}), switching=False)
     fit = ElementFit("bouc-wen").fit(train)
