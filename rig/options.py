@@ -150,6 +150,13 @@ def require(ok: bool, name: str, value, expected: str) -> None:
         raise OptionRangeError(name, value, expected)
 
 
+def require_flag(flag: str, value, ok, expected: str) -> None:
+    """Raise ConfigError ``--flag value: expected ...`` when a given (not None) flag value fails ``ok``
+    (for the commands' typed requests)."""
+    if value is not None and not ok(value):
+        raise ConfigError(f"{flag} {value!r}: expected {expected}")
+
+
 def finite_in(value, low: float, high: float) -> bool:
     """``low <= value <= high`` for a finite number."""
     import math

@@ -58,11 +58,7 @@ class MeasuredRequest:
     force: bool = False
 
     def __post_init__(self) -> None:
-        from control.errors import ConfigError
-
-        def check(flag, value, ok, expected):
-            if value is not None and not ok(value):
-                raise ConfigError(f"{flag} {value!r}: expected {expected}")
+        from rig.options import require_flag as check
 
         check("--rate", self.rate_hz, lambda v: math.isfinite(v) and 0 < v <= 1e7, "a sample rate above 0 Hz")
         check("--current-a", self.current_a, lambda v: math.isfinite(v) and 0 <= v <= 10, "0 to 10 A")

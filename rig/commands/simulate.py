@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 HELP = ("simulate a parameter file (or preset) for an input file: rig (t, torque_in[, current]) -> theta, "
@@ -34,10 +36,41 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing output file")
 
 
+@dataclass(frozen=True)
+class SimulateRequest:
+    """What ``rig simulate`` is asked, typed and checked once (one line per bad value, naming its flag)."""
+
+    plant: str
+    input: Path
+    output: Path
+    columns: str | None = None
+    rate_hz: float | None = None
+    current_a: float | None = None
+    substeps: int | None = None
+    interp: str = "linear"
+    force: bool = False
+
+    def __post_init__(self) -> None:
+        from rig.options import require_flag as check
+
+        check("--substeps", self.substeps, lambda v: 1 <= v <= 1000, "an integer in [1, 1000]")
+        check("--rate", self.rate_hz, lambda v: math.isfinite(v) and 0 < v <= 1e7, "a sample rate above 0 Hz")
+        check("--current-a", self.current_a, lambda v: math.isfinite(v) and 0 <= v <= 10, "0 to 10 A")
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> SimulateRequest:
+        return cls(plant=args.plant, input=args.input, output=args.output, columns=args.columns,
+                   rate_hz=args.rate, current_a=args.current_a, substeps=args.substeps, interp=args.interp,
+                   force=args.force)
+
+
 def run(args: argparse.Namespace) -> int:
+    return simulate(SimulateRequest.from_args(args))
+
+
+def simulate(req: SimulateRequest) -> int:
     import numpy as np
 
-    from control.errors import ConfigError
     from models.errors import SimulationError
     from rig.importing.columns import parse_column_map
     from rig.importing.measured import ImportOptions, _Columns
@@ -47,24 +80,22 @@ def run(args: argparse.Namespace) -> int:
 
     from rig.outputs import check_new_file
 
-    check_new_file(args.output, force=args.force, inputs=[args.input], what="output file")
-    if args.substeps is not None and not 1 <= args.substeps <= 1000:
-        raise ConfigError(f"--substeps {args.substeps}: expected an integer in [1, 1000]")
-    data = None if args.plant in PRESETS else read_params(Path(args.plant))
+    check_new_file(req.output, force=req.force, inputs=[req.input], what="output file")
+    data = None if req.plant in PRESETS else read_params(Path(req.plant))
     level = "system" if data is None else data.get("level", "system")
-    cols = _Columns(read_table(args.input), ImportOptions(columns=parse_column_map(args.columns), rate_hz=args.rate,
-                                                         current_a=args.current_a))
+    cols = _Columns(read_table(req.input), ImportOptions(columns=parse_column_map(req.columns), rate_hz=req.rate_hz,
+                                                         current_a=req.current_a))
     t = cols.time()
     if level == "element":
-        out = {"t": t, "force": _element(args, data, cols, t)}
+        out = {"t": t, "force": _element(req, data, cols, t)}
     else:
-        out = {"t": t, "theta": _system(args, data, cols, t)}
+        out = {"t": t, "theta": _system(req, data, cols, t)}
     bad = np.flatnonzero(~np.isfinite(out[list(out)[1]]))
     if bad.size:
         raise SimulationError(f"the simulation diverged at t = {t[bad[0]]:.6g} s (row {bad[0] + 1}); try more "
                               f"--substeps; nothing written")
-    _write_csv_atomically(args.output, out)
-    print(f"rig simulate: {t.size} samples -> {args.output} ({', '.join(list(out)[1:])})", file=sys.stderr)
+    _write_csv_atomically(req.output, out)
+    print(f"rig simulate: {t.size} samples -> {req.output} ({', '.join(list(out)[1:])})", file=sys.stderr)
     return 0
 
 
@@ -76,12 +107,12 @@ def _current(cols, n: int, depends: bool):
     return np.zeros(n)  # the model has no current dependence: any value gives the same output
 
 
-def _system(args, data, cols, t):
+def _system(req: SimulateRequest, data, cols, t):
     from models.identification.model import Drive, SystemModel, simulate_rows
     from models.simulation import default_substeps
     from rig.plants import load_plant
 
-    plant = load_plant(args.plant)
+    plant = load_plant(req.plant)
     d = plant.damper
     e = plant.extensions
     depends = any(abs(getattr(d, k, 0.0)) > 0 for k in ("c2", "alpha2", "k_wb")) or e.alpha_quadratic or e.c_quadratic
@@ -90,21 +121,21 @@ def _system(args, data, cols, t):
     cols.same_length({"t": t, "current": current, "torque_in": torque})
     model = SystemModel(plant, actuator_delay_s=float((data or {}).get("actuator_delay_s", 0.0)),
                         sensor_delay_s=float((data or {}).get("sensor_delay_s", 0.0)))
-    drive = Drive(args.input.stem, t, current, torque_in_nm=torque, command_in_gaps="midway")  # a file
+    drive = Drive(req.input.stem, t, current, torque_in_nm=torque, command_in_gaps="midway")  # a file
     fitted = (data or {}).get("fit", {}).get("substeps")
-    substeps = args.substeps or (int(fitted) if fitted else default_substeps(drive.grid.dt_s))
+    substeps = req.substeps or (int(fitted) if fitted else default_substeps(drive.grid.dt_s))
     theta0 = float((data or {}).get("theta0_rad", 0.0))
-    return simulate_rows([(model, drive, theta0)], substeps, args.interp)[0]
+    return simulate_rows([(model, drive, theta0)], substeps, req.interp)[0]
 
 
-def _element(args, data, cols, t):
+def _element(req: SimulateRequest, data, cols, t):
     import numpy as np
 
     from models.identification.element_fit import force_on_grid
     from models.time_grid import TimeGrid
     from rig.bench_params import bench_model_from_params
 
-    model = bench_model_from_params(data, args.plant)
+    model = bench_model_from_params(data, req.plant)
     x, v = cols.get("x"), cols.get("v")
     if x is None and v is None:
         cols.require("x", "a bench prediction (or give v)")
@@ -115,7 +146,7 @@ def _element(args, data, cols, t):
     current = cols.current(t.size)
     cols.same_length({"t": t, "x": x, "v": v, "current": current})
     # the motion on its own grid, as a fit simulates it
-    return force_on_grid(model, TimeGrid.from_times(t, str(args.input)), x, v, current)
+    return force_on_grid(model, TimeGrid.from_times(t, str(req.input)), x, v, current)
 
 
 def _write_csv_atomically(path: Path, columns: dict) -> None:

@@ -1,5 +1,5 @@
-"""The data side of rig fit / rig diagnose is one typed, checked request: a value out of range is one line
-naming the flag before any file is read."""
+"""The data side of rig fit / rig diagnose, and rig simulate's call, are typed, checked requests: a value
+out of range is one line naming the flag before any file is read."""
 
 from __future__ import annotations
 
@@ -23,3 +23,14 @@ def test_a_bad_data_flag_is_one_line_naming_it_before_files_are_read(capsys, com
     err = capsys.readouterr().err.strip()
     assert code != 0 and err.splitlines() == [err], err
     assert expected in err, err
+
+
+@pytest.mark.parametrize("flag, value, expected", [
+    ("--substeps", "0", "--substeps 0: expected an integer in [1, 1000]"),
+    ("--current-a", "-1", "--current-a -1.0: expected 0 to 10 A"),
+    ("--rate", "-5", "--rate -5.0: expected a sample rate above 0 Hz"),
+])
+def test_simulate_takes_a_checked_request_too(capsys, flag, value, expected):
+    code = main(["simulate", "--plant", "bouc-wen", "--input", "missing.csv", "-o", "out.csv", flag, value])
+    err = capsys.readouterr().err.strip()
+    assert code != 0 and err.splitlines() == [err] and expected in err, err
