@@ -13,19 +13,9 @@ import numpy as np  # noqa: E402
 
 def plot(name: str, result, path: Path) -> Path:
     """Draw the figure of experiment ``name`` and save it to ``path`` (folders are created)."""
-    from rig.errors import storage_error
+    from rig.figures.saving import save_figure
 
-    path = Path(path)
-    fig = _PLOTTERS[name](result)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
-    except OSError as exc:
-        raise storage_error(exc, f"figure {str(path)!r}") from None
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(_PLOTTERS[name](result), path, dpi=120)
 
 
 def _static(res):

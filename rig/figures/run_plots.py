@@ -10,19 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-
-def _save(fig, path: Path) -> Path:
-    from rig.errors import storage_error
-
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-    except OSError as exc:
-        raise storage_error(exc, f"figure {str(path)!r}") from None
-    finally:
-        plt.close(fig)
-    return path
+from rig.figures.saving import save_figure  # noqa: E402
 
 
 def traces(log, path: Path) -> Path:
@@ -46,7 +34,7 @@ def traces(log, path: Path) -> Path:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle(log.path.name, fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def hysteresis(log, path: Path) -> Path | None:
@@ -74,7 +62,7 @@ def hysteresis(log, path: Path) -> Path | None:
         a.grid(alpha=0.3)
     a1.legend(markerscale=6, fontsize=8)
     fig.suptitle(f"hysteresis loops per current, {log.path.name}", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def lateness(log, path: Path) -> Path | None:
@@ -93,7 +81,7 @@ def lateness(log, path: Path) -> Path | None:
     ax.set_ylabel("ticks")
     ax.set_title(f"loop lateness, {log.ticks} ticks", fontsize=9)
     ax.legend()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def residuals(log, sim, path: Path) -> Path:
@@ -118,4 +106,4 @@ def residuals(log, sim, path: Path) -> Path:
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
     fig.suptitle(f"re-simulation: RMS residual {sim.rmse_deg:.4f} deg, {log.path.name}", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)

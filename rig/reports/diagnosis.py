@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from models.identification.model import simulate_rows  # noqa: E402
+from rig.figures.saving import save_figure  # noqa: E402
 
 
 #: The files a report consists of; a folder that holds one of them holds a report already.
@@ -47,9 +48,7 @@ def write_report(folder: Path, d, train, held, *, force: bool = False) -> Path:
         ax.set_title(f"{t.name} ({'held out' if t in held else 'training'})", fontsize=8)
     axes[0, 0].legend(fontsize=7)
     axes[-1, 0].set_xlabel("time [s]")
-    fig.tight_layout()
-    fig.savefig(folder / "residuals.png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, folder / "residuals.png", dpi=100)
     _restoring_plots(folder / "residual_vs_state.png", residual)
     md = ["# Diagnosis", "", f"Sensor floor: {math.degrees(d.floor_rad):.4f} deg RMS.", "",
           "| model | held-out RMSE [deg] | over floor |", "|---|---|---|"]
@@ -98,9 +97,7 @@ def _restoring_plots(path: Path, residual: dict) -> None:
             ax.set_xlabel(label)
             ax.set_ylabel(f"{name} residual [deg]")
             ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save_figure(fig, path, dpi=90)
 
 
 def _lag_ms(lead: dict) -> str:
@@ -119,9 +116,7 @@ def _leads_plot(path: Path, leads: list[dict]) -> None:
     ax.barh(labels[::-1], [x["correlation"] for x in leads][::-1])
     ax.set_xlabel("correlation with the held-out residual")
     ax.axvline(0, color="k", lw=0.6)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save_figure(fig, path, dpi=90)
 
 
 def _plant_dict(base_params: dict, extended) -> dict:

@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from models.identification.element_fit import BURN_IN, simulate_on_test  # noqa: E402
+from rig.figures.saving import save_figure  # noqa: E402
 
 
 def _fmt(v) -> str:
@@ -95,9 +96,7 @@ def _figure_loops(path: Path, d, train, held) -> None:
         a_res.set_xlabel("time [s]", fontsize=7)
     axes[0, 0].legend(fontsize=7)
     axes[0, 1].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save_figure(fig, path, dpi=90)
 
 
 def _figure_leads(path: Path, d) -> None:
@@ -109,9 +108,7 @@ def _figure_leads(path: Path, d) -> None:
     ax.axvline(0.0, color="k", lw=0.5)
     ax.set_xlabel("correlation with the final residual", fontsize=8)
     ax.invert_yaxis()
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save_figure(fig, path, dpi=90)
 
 
 #: The files an element report consists of.

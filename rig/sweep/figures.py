@@ -18,7 +18,7 @@ def plot_metric(cols: dict[str, list], metric: str, path: Path, title: str) -> P
     """Draw ``metric`` of the table ``cols`` and save it as PNG at ``path``."""
     import matplotlib.pyplot as plt
 
-    from rig.figures.run_plots import _save as save_figure  # Agg backend, one-line storage errors
+    from rig.figures.saving import save_figure  # Agg backend, one-line storage errors
 
     torques = list(dict.fromkeys(cols["torque"]))
     labels = list(dict.fromkeys(law_label(a, s) for a, s in zip(cols["law"], cols["schedule"])))
