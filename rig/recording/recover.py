@@ -20,6 +20,15 @@ class Recovery:
     cut: str | None  # what stopped the reading of the source (None: the source was complete)
 
 
+def _copy_declaration(writer: Writer, record, schema_ids: dict[int, int], channel_ids: dict[int, int]) -> None:
+    """Declare a source file's Schema or Channel record again in ``writer``, mapping the ids."""
+    if isinstance(record, Schema):
+        schema_ids[record.id] = writer.register_schema(record.name, record.encoding, record.data)
+    else:
+        channel_ids[record.id] = writer.register_channel(record.topic, record.message_encoding,
+                                                         schema_ids.get(record.schema_id, 0), dict(record.metadata))
+
+
 def recover(source: Path, output: Path, *, replace: bool = False) -> Recovery:
     """Copy every complete record of ``source`` into a new, finished file at ``output`` (an existing one is
     replaced only when ``replace``)."""
@@ -34,11 +43,8 @@ def recover(source: Path, output: Path, *, replace: bool = False) -> Recovery:
             if error is not None:
                 cut = error
                 break
-            if isinstance(record, Schema):
-                schema_ids[record.id] = writer.register_schema(record.name, record.encoding, record.data)
-            elif isinstance(record, Channel):
-                channel_ids[record.id] = writer.register_channel(
-                    record.topic, record.message_encoding, schema_ids.get(record.schema_id, 0), dict(record.metadata))
+            if isinstance(record, (Schema, Channel)):
+                _copy_declaration(writer, record, schema_ids, channel_ids)
             elif isinstance(record, Metadata):
                 writer.add_metadata(record.name, dict(record.metadata))
                 metadata += 1
@@ -86,13 +92,10 @@ def salvage(path: Path, *, base_ns: int, packed_batches: list[bytes], events: li
                 if error is not None:
                     cut = error
                     break
-                if isinstance(record, Schema):
-                    schema_ids[record.id] = writer.register_schema(record.name, record.encoding, record.data)
-                elif isinstance(record, Channel):
-                    cid = writer.register_channel(record.topic, record.message_encoding,
-                                                  schema_ids.get(record.schema_id, 0), dict(record.metadata))
-                    channel_ids[record.id] = cid
-                    topic_channel[record.topic] = cid
+                if isinstance(record, (Schema, Channel)):
+                    _copy_declaration(writer, record, schema_ids, channel_ids)
+                    if isinstance(record, Channel):
+                        topic_channel[record.topic] = channel_ids[record.id]
                 elif isinstance(record, Metadata) and record.name != "events":
                     writer.add_metadata(record.name, dict(record.metadata))
                     seen_meta.add(record.name)
@@ -122,12 +125,13 @@ def salvage(path: Path, *, base_ns: int, packed_batches: list[bytes], events: li
             stop = next((e for e in reversed(events) if e["kind"] in ("stop", "fault")), None)
             rows = [v for batch in packed_batches for v in lf.ROW.iter_unpack(batch)]
             for values in rows:
-                if values[0] <= last_tick:  # in the file already (the closing row too, if it got there)
+                row = dict(zip(lf.ROW_NAMES, values))
+                if row["tick"] <= last_tick:  # in the file already (the closing row too, if it got there)
                     continue
-                reason = stop["detail"].partition(":")[0] if stop and values[10] & lf.FINAL_FLAG else None
+                reason = stop["detail"].partition(":")[0] if stop and row["flags"] & lf.FINAL_FLAG else None
                 t_ns = lf.row_log_time_ns(values, base_ns)
                 writer.add_message(topic_channel[lf.STATE_TOPIC], t_ns, lf.row_to_json(values, reason), t_ns,
-                                   values[0] & 0xFFFFFFFF)
+                                   row["tick"] & 0xFFFFFFFF)
                 messages += 1
             for ev in events:
                 if (ev["t_s"], ev["kind"], ev["detail"]) in seen_events:
