@@ -57,6 +57,10 @@ class SafetyLimits:
             raise ConfigError(f"stale_periods = {self.stale_periods!r}: expected 1 to 1000 periods")
 
 
+#: The device's fault bits (a stale sample has its own stop reason); once, not on every tick.
+_DEVICE_FAULTS = int(FAULT_FLAGS & ~SampleFlag.STALE)
+
+
 class Supervisor:
     """Checks every sample and every command against :class:`SafetyLimits`."""
 
@@ -67,7 +71,7 @@ class Supervisor:
 
     def check_sample(self, sample: Sample, now_s: float) -> StopReason | None:
         """A reason to stop, or None when the sample is fit for control."""
-        if not math.isfinite(sample.theta_rad) or sample.flags & FAULT_FLAGS & ~SampleFlag.STALE:
+        if not math.isfinite(sample.theta_rad) or sample.flags & _DEVICE_FAULTS:
             return StopReason.SENSOR_FAULT
         # written so that a NaN time stamp (age unknown) counts as stale: the rule must fail closed
         if not now_s - sample.t_s <= self.limits.stale_periods * self.period_s or sample.flags & SampleFlag.STALE:

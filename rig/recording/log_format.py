@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import operator
 import struct
 
 LOG_FORMAT_VERSION = 1
@@ -75,11 +76,15 @@ STATE_FIELDS = tuple((json_name, _KINDS[_TYPES[name]][2], f"{desc}{f' [{unit}]' 
                      for name, json_name, _, unit, _, desc in ROW_FIELDS)
 
 
+_ROW_VALUES = operator.attrgetter(*ROW_NAMES)
+assert _SEQ == len(ROW_NAMES) - 1, "pack_row wraps the last field"
+
+
 def pack_row(row) -> bytes:
-    """A :class:`control.loop.TickRow` as one packed record (the sequence number wrapped to 32 bits)."""
-    values = [getattr(row, n) for n in ROW_NAMES]
-    values[_SEQ] &= 0xFFFFFFFF
-    return ROW.pack(*values)
+    """A :class:`control.loop.TickRow` as one packed record (the sequence number wrapped to 32 bits); on
+    every tick of the loop, so one attrgetter call rather than a loop over the fields."""
+    values = _ROW_VALUES(row)
+    return ROW.pack(*values[:-1], values[-1] & 0xFFFFFFFF)
 
 
 def fields_table() -> str:
