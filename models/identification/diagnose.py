@@ -143,7 +143,8 @@ class _RigLevel:
     both levels use (:mod:`models.identification.score_test`), refits of the shortlist (own parameters,
     then nested on the current model with every baseline parameter free), held-out RMSE in rad."""
 
-    def __init__(self, base: SystemFit, train, held, free: tuple[str, ...], evidence: dict, progress):
+    def __init__(self, base: SystemFit, base_held: dict[str, float], train, held, free: tuple[str, ...],
+                 evidence: dict, progress):
         self.train, self.held, self.free, self.evidence, self.progress = train, held, free, evidence, progress
         self.say = progress or (lambda s: None)
         self.dts = {t.name: float(np.median(np.diff(t.t_s))) for t in held}
@@ -152,7 +153,7 @@ class _RigLevel:
         self.chosen_params: tuple[str, ...] = ()
         self.current = base
         self._basis = (None, None)
-        self.current_held = _rms(base.held_out_rmse(held))
+        self.current_held = _rms(base_held)
         self.residuals = self._by_name(base.held_out_residuals(held))
 
     def _by_name(self, residuals) -> dict[str, np.ndarray]:
@@ -218,7 +219,7 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
     skipped = [why for e in library if (why := e.untestable(all_tests))]
     testable = [e for e in library if e.untestable(all_tests) is None]
     # 2. the shared search: screen, refit the shortlist, judge on the held-out tests, accept, repeat
-    level = _RigLevel(base, train, held_out, free, evidence, progress)
+    level = _RigLevel(base, base_held, train, held_out, free, evidence, progress)
     candidates: list[dict] = []
     greedy_search(level, testable, rounds=max_effects, shortlist=SHORTLIST, min_gain=MIN_RELATIVE_GAIN,
                   log=candidates)
