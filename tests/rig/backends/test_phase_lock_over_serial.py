@@ -53,9 +53,10 @@ def test_ticks_lock_to_the_bridges_samples_wait_little_and_use_fresh_samples():
 
 @pytest.mark.slow
 def test_a_bridge_at_another_rate_does_not_set_the_loops_pace():
-    # a bridge sampling at 2 kHz (rig emulate --rate 2000) under a 1 kHz loop: no lock, and the loop keeps
-    # its own period (locking to it would shorten the ticks)
-    backend, pacer, result = locked_run(P / 2, seconds=1.0)
+    # a bridge sampling at 500 Hz (rig emulate --rate 500) under a 1 kHz loop: no lock, and the loop keeps
+    # its own period (locking to it would lengthen the ticks). Slower, not faster: an emulator asked for
+    # 2 kHz on a loaded machine delivers what it can, which may be 1 kHz, and then is the loop's rate
+    backend, pacer, result = locked_run(2 * P, seconds=1.0)
     assert not backend.free_running and not result.timing.phase_locked
     assert pacer.deadline(1000) - pacer.deadline(0) == pytest.approx(1.0, abs=1e-9)
 
@@ -68,3 +69,18 @@ def test_in_lockstep_the_bridge_is_not_free_running():
             backend.read()
             backend.command(0.0)
         assert not backend.free_running
+
+
+@pytest.mark.parametrize("bridge_period_s, locks", [(P, True), (P / 2, False), (2 * P, False), (1.04 * P, True),
+                                                    (1.06 * P, False)])
+def test_the_loop_locks_only_to_a_bridge_whose_sample_period_is_its_own(bridge_period_s, locks):
+    # the rate rule alone, on the samples a streaming bridge sends (counters and device time stamps), two
+    # per read: deterministic, whatever the machine's load does to an emulator process
+    from control.backend import Sample
+
+    backend = SerialBackend(SerialOptions(port="loop://"), P)
+    backend._streaming = True  # a read found more than one new sample
+    for k in range(0, 64, 2):
+        backend._watch_rate(Sample(t_s=k * P, theta_rad=0.0, current_a=0.0, seq=k,
+                                   device_time_s=k * bridge_period_s))
+    assert backend.free_running is locks
