@@ -43,7 +43,7 @@ def write_log(path: Path, n: int) -> None:
                 for k in range(start, min(start + 50, n)):
                     t = k * 1e-3
                     rows += lf.ROW.pack(k, t, 0.05 * math.sin(6.0 * t), 0.3 * math.cos(6.0 * t), float(k // 50 % 2),
-                                        float(k // 50 % 2), math.nan, 0.8, 1e-6, 3e-5, 16, k)
+                                        float(k // 50 % 2), math.nan, 0.8, 1e-6, 3e-5, 16, t, k)
                 w.write(lf.RECORD_HEADER.pack(lf.REC_ROWS, len(rows)) + rows)
             w.write(lf.RECORD_HEADER.pack(lf.REC_FINISH, 0))
 

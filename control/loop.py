@@ -36,6 +36,9 @@ class TickRow:
     lateness_s: float
     compute_s: float
     flags: int
+    #: The sample's device time stamp (``Sample.device_time_s``, NaN when the backend gives none and on
+    #: the closing row); before ``seq``, which stays last (the log's packing wraps it).
+    device_time_s: float
     seq: int
 
 
@@ -169,7 +172,7 @@ def run_loop(
                     try:
                         publish(TickRow(tick, t_run, sample.theta_rad, omega, current, sample.current_a,
                                         out.torque_request_nm, sample.damper_torque_nm, lateness, compute,
-                                        int(sample.flags), sample.seq))
+                                        int(sample.flags), sample.device_time_s, sample.seq))
                     except Exception as exc:  # noqa: BLE001 - an unlogged run must not go on commanding current
                         reason, detail = StopReason.LOG_FAILED, f"{type(exc).__name__}: {exc}"
                         break
@@ -185,7 +188,7 @@ def run_loop(
         nan = math.nan
         try:
             publish(TickRow(final_tick, final_tick * period, nan, nan, 0.0, nan, nan, nan, nan, nan,
-                            int(SampleFlag.FINAL), last_seq))
+                            int(SampleFlag.FINAL), nan, last_seq))
         except Exception:  # noqa: BLE001 - a log that already failed is reported by the stop reason
             pass
     if on_event is not None:

@@ -49,10 +49,30 @@ def summarize(log) -> dict:
         "timing": {"lateness_p50_us": pct(late, 50), "lateness_p99_us": pct(late, 99),
                    "lateness_max_us": round(float(late.max()), 2) if late.size else None,
                    "compute_p99_us": pct(comp, 99)},
+        "device_clock": _device_clock(st.get("device_time_s")),
         "metadata": sorted(log.metadata),
         "truncated": log.truncated,
         "problem": log.problem,
     }
+
+
+def _device_clock(device_time_s) -> dict:
+    """The spacing of the rows' device time stamps, as the device's clock measured it: a bridge's sample
+    period (0 for a sample repeated); ``steps_back`` counts the stamps that went back (the clock wrapped, as
+    a bridge's does: serial every 71.6 min, CAN every 16.8 s). No stamps (a log written before
+    ``device_time_s``, or a backend that gives none): ``stamped_rows`` 0 and no spacing."""
+    import numpy as np
+
+    t = np.asarray(device_time_s if device_time_s is not None else [], dtype=float)
+    t = t[np.isfinite(t)]
+    d = np.diff(t) * 1e6
+    ahead = d[d >= 0]
+    out = {"stamped_rows": int(t.size), "spacing_p50_us": None, "spacing_min_us": None, "spacing_max_us": None,
+           "steps_back": int(np.sum(d < 0))}
+    if ahead.size:
+        out.update(spacing_p50_us=round(float(np.median(ahead)), 3), spacing_min_us=round(float(ahead.min()), 3),
+                   spacing_max_us=round(float(ahead.max()), 3))
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -72,6 +92,14 @@ def run(args: argparse.Namespace) -> int:
         if s["ticks"]:
             print(f"  lateness p50 {t['lateness_p50_us']} us, p99 {t['lateness_p99_us']} us, max {t['lateness_max_us']} us;"
                   f" compute p99 {t['compute_p99_us']} us")
+        dc = s["device_clock"]
+        if dc["spacing_p50_us"] is not None:
+            print(f"  device clock: {dc['stamped_rows']} stamped rows, spacing p50 {dc['spacing_p50_us']} us "
+                  f"(min {dc['spacing_min_us']}, max {dc['spacing_max_us']})"
+                  + (f", {dc['steps_back']} steps back (wraps)" if dc["steps_back"] else ""))
+        else:
+            print(f"  device clock: {dc['stamped_rows']} stamped rows (a log from before device_time_s, or a "
+                  f"backend without time stamps)")
         print(f"  ended: {s['stop'] or 'no stop event (cut short?)'}"
               + ("; closing row: 0 A" if s["closed_at_zero"] else "; no closing 0 A row"))
         for f in s["faults"]:

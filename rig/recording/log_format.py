@@ -41,6 +41,10 @@ ROW_FIELDS: tuple[tuple[str, str, float | None, str, bool, str], ...] = (
     ("flags", "flags", None, "", False,
      "status bits: 1 watchdog tripped, 2 current limited, 4 sensor fault, 8 amplifier fault, 16 output enabled "
      "(as on the wire), 256 stale, 512 samples missed before this one, 1024 the closing row"),
+    ("device_time_s", "device_time_s", None, "s", True,
+     "the device's time stamp of the sample, as the backend reports it: the sim's virtual sample time, a "
+     "bridge's clock as sent (not unwrapped: serial wraps every 2^32 us, 71.6 min; CAN every 2^24 us, 16.8 s); "
+     "null where the backend gives none, on the closing row and in logs written before this field"),
     ("seq", "seq", None, "", False, "the device's sample sequence number"),
 )
 #: The row's field names, in order (those of ``TickRow``).
@@ -70,6 +74,8 @@ _TYPES = _check_row_fields()
 ROW = struct.Struct("<" + "".join(_KINDS[_TYPES[n]][0] for n in ROW_NAMES))
 ROW_DTYPE = [(n, _KINDS[_TYPES[n]][1]) for n in ROW_NAMES]
 _T, _LATE, _SEQ = ROW_NAMES.index("t_s"), ROW_NAMES.index("lateness_s"), ROW_NAMES.index("seq")
+#: Where a packed row's ``flags`` is (the recorder looks for the closing row by it).
+FLAGS_AT = ROW_NAMES.index("flags")
 
 #: Field order of a state message: (JSON name, JSON type, description with unit).
 STATE_FIELDS = tuple((json_name, _KINDS[_TYPES[name]][2], f"{desc}{f' [{unit}]' if unit else ''}")
@@ -77,6 +83,8 @@ STATE_FIELDS = tuple((json_name, _KINDS[_TYPES[name]][2], f"{desc}{f' [{unit}]' 
 
 
 _ROW_VALUES = operator.attrgetter(*ROW_NAMES)
+# seq stays the last field (a field added goes before it): pack_row wraps the last value, which keeps the
+# per-tick packing one slice.
 assert _SEQ == len(ROW_NAMES) - 1, "pack_row wraps the last field"
 
 
@@ -130,10 +138,47 @@ EVENT_SCHEMA = {
 }
 
 #: Packed rows are also stored as MCAP attachments of this name prefix and media type, every
-#: ROWS_PER_ATTACHMENT rows, so a reader can load a whole log with one numpy call (see ROW_DTYPE).
-ROWS_ATTACHMENT_PREFIX = f"sas_rig.rows/v{LOG_FORMAT_VERSION}/"
+#: ROWS_PER_ATTACHMENT rows, so a reader can load a whole log with one numpy call (see ROW_DTYPE). The
+#: prefix holds the packed layout's own version, ROW_LAYOUT_VERSION: JSON messages are read by field name,
+#: so a field added keeps LOG_FORMAT_VERSION, but packed rows are read by position, so it takes a new layout.
+ROW_LAYOUT_VERSION = 2
+ROWS_ATTACHMENT_STEM = "sas_rig.rows/"
+ROWS_ATTACHMENT_PREFIX = f"{ROWS_ATTACHMENT_STEM}v{ROW_LAYOUT_VERSION}/"
 ROWS_MEDIA_TYPE = "application/x-sas-rig-rows"
 ROWS_PER_ATTACHMENT = 5000
+#: The fields of every packed-row layout, in order (each with its type in ROW_FIELDS); a reader gives the
+#: fields a layout lacks as NaN. Layout 1: logs written before ``device_time_s``. Frozen: never edit an old
+#: layout, add a new one.
+ROW_LAYOUTS: dict[int, tuple[str, ...]] = {
+    1: ("tick", "t_s", "theta_rad", "omega_est_rad_s", "current_cmd_a", "current_meas_a", "torque_request_nm",
+        "damper_torque_nm", "lateness_s", "compute_s", "flags", "seq"),
+    2: ROW_NAMES,
+}
+if ROW_LAYOUTS.get(ROW_LAYOUT_VERSION) != ROW_NAMES:
+    raise RuntimeError("log format: the row fields changed; add a layout to ROW_LAYOUTS and raise ROW_LAYOUT_VERSION")
+
+
+def rows_layout(attachment_name: str) -> tuple[str, ...] | None:
+    """The field names, in order, of the packed rows in the attachment named ``attachment_name``; None for
+    an attachment that holds no rows or rows of a layout this version does not know.
+
+    >>> rows_layout("sas_rig.rows/v1/0000005000")[-2:]
+    ('flags', 'seq')
+    >>> rows_layout("sas_rig.rows/v9/0000000000") is None
+    True
+    """
+    if not attachment_name.startswith(ROWS_ATTACHMENT_STEM):
+        return None
+    version = attachment_name[len(ROWS_ATTACHMENT_STEM):].partition("/")[0]
+    if not (version.startswith("v") and version[1:].isdigit()):
+        return None
+    return ROW_LAYOUTS.get(int(version[1:]))
+
+
+def layout_dtype(names: tuple[str, ...]) -> list[tuple[str, str]]:
+    """The numpy dtype of packed rows of the layout with fields ``names`` (see :func:`rows_layout`)."""
+    return [(n, _KINDS[_TYPES[n]][1]) for n in names]
+
 
 # Pipe records: a type byte and a length, then the payload.
 REC_ROWS, REC_EVENT, REC_METADATA, REC_FINISH = 1, 2, 3, 4
@@ -148,6 +193,8 @@ def row_to_json(values: tuple, stop_reason: str | None = None) -> bytes:
             msg[json_name] = v
         elif name == "t_s":
             msg[json_name] = round(v, 9)
+        elif name == "device_time_s":  # whole nanoseconds: a device clock ticks in microseconds at best
+            msg[json_name] = _num(round(v, 9) if math.isfinite(v) else v)
         else:
             msg[json_name] = _num(round(v * factor, 3) if factor else v)
     if stop_reason is not None:

@@ -22,7 +22,8 @@ from rig.recording import log_format as lf
 
 @dataclass
 class RunLog:
-    """A run log as arrays: ``state[name]`` is one column of ``/sas/state`` (NaN for null)."""
+    """A run log as arrays: ``state[name]`` is one column of ``/sas/state`` (NaN for null; a field that an
+    older log does not have, such as ``device_time_s`` before it was added, is there all NaN)."""
 
     path: Path
     metadata: dict[str, dict[str, str]]
@@ -88,20 +89,44 @@ def _read_indexed(path: Path) -> RunLog | None:
             metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
             if "events" not in metadata:
                 return None
-            blocks = sorted((a.name, a.data) for a in reader.iter_attachments()
-                            if a.name.startswith(lf.ROWS_ATTACHMENT_PREFIX))
+            blocks = sorted(((a.name.rpartition("/")[2], lf.rows_layout(a.name), a.data)
+                             for a in reader.iter_attachments() if a.name.startswith(lf.ROWS_ATTACHMENT_STEM)),
+                            key=lambda b: b[0])  # by first tick (the name's last part)
             counts = {c.topic: summary.statistics.channel_message_counts.get(c.id, 0)
                       for c in summary.channels.values()} if summary.statistics else {}
     except Exception:  # noqa: BLE001 - anything odd: the slow path reads what it can and says why
         return None
-    rows = np.frombuffer(b"".join(d for _, d in blocks), dtype=lf.ROW_DTYPE)
-    state = {name: rows[name].astype(float) for name, _ in lf.ROW_DTYPE}
-    for name in ("tick", "flags", "seq"):
-        state[name] = rows[name].astype(np.int64)
+    state = _packed_columns(blocks)
+    if state is None:
+        return None
     state["lateness_us"] = state.pop("lateness_s") * 1e6
     state["compute_us"] = state.pop("compute_s") * 1e6
     events = json.loads(metadata.pop("events")["json"])
     return RunLog(path, metadata, state, events, counts, truncated=False)
+
+
+def _packed_columns(blocks: list[tuple[str, tuple[str, ...] | None, bytes]]) -> dict[str, np.ndarray] | None:
+    """The row columns of the packed-row attachments ``(first tick, layout, data)``, in order: every field of
+    today's rows, NaN where a block's layout (an older log's) lacks it. None when a block has a layout this
+    version does not know or a size that is not whole rows: the stream path then reads the JSON messages."""
+    from itertools import groupby
+
+    parts: dict[str, list[np.ndarray]] = {name: [] for name in lf.ROW_NAMES}
+    for layout, group in groupby(blocks, key=lambda b: b[1]):
+        if layout is None:
+            return None
+        dtype = np.dtype(lf.layout_dtype(layout))
+        data = b"".join(d for _, _, d in group)
+        if len(data) % dtype.itemsize:
+            return None
+        rows = np.frombuffer(data, dtype=dtype)
+        for name, cols in parts.items():
+            cols.append(rows[name] if name in layout else np.full(rows.size, np.nan))
+    state = {}
+    for name, cols in parts.items():  # the integer fields are in every layout
+        col = cols[0] if len(cols) == 1 else np.concatenate(cols) if cols else np.array([], dtype=float)
+        state[name] = col.astype(np.int64 if name in ("tick", "flags", "seq") else float)
+    return state
 
 
 def _read_stream(path: Path) -> RunLog:

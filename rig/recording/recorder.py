@@ -165,7 +165,7 @@ def record(path: Path, stream_fd: int, *, virtual_time: bool, start_ns: int, out
                         attach_rows()
                     for values in lf.ROW.iter_unpack(payload):
                         rows += 1
-                        if values[10] & lf.FINAL_FLAG:
+                        if values[lf.FLAGS_AT] & lf.FINAL_FLAG:
                             final = values
                         else:
                             write_row(values)

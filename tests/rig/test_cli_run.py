@@ -35,6 +35,16 @@ def test_run_sim_with_no_flags_does_a_drop_test(capsys):
 def test_run_each_transport_against_the_emulator(capsys, backend):
     code, s, _ = run_json(capsys, "--backend", backend, "--emulate", "--clock", "virtual", "--duration", "0.5")
     assert code == 0 and s["ticks"] == 501 and s["backend"] == f"{backend} (emulated)"
+    # the log carries the bridge's time stamp of every sample: one period apart on the bridge's clock
+    from mcap.reader import make_reader
+
+    with open(s["log"], "rb") as f:
+        msgs = [json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=["/sas/state"])]
+    *ticks, closing = msgs
+    assert len(ticks) == 501 and closing["flags"] & 1024 and closing["device_time_s"] is None
+    dev = np.array([m["device_time_s"] for m in ticks], dtype=float)
+    np.testing.assert_allclose(np.diff(dev), 1e-3, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(read_log(s["log"]).state["device_time_s"][:-1], dev, rtol=0, atol=1e-9)
 
 
 def test_config_file_sets_run_and_backend_options(capsys, tmp_path):

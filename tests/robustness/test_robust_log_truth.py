@@ -46,10 +46,10 @@ def test_every_stop_ends_with_a_closing_zero_current_row_and_its_reason(capsys, 
     rows = state_messages(Path(s["log"]))
     (_, last), (_, closing) = rows[-2], rows[-1]
     # no new sample, 0 A, its own tick (the next one) and time, and why: the importer's contract
-    assert closing["theta_rad"] is None and closing["current_cmd_a"] == 0.0
+    assert closing["theta_rad"] is None and closing["current_cmd_a"] == 0.0 and closing["device_time_s"] is None
     assert closing["tick"] == last["tick"] + 1 == s["ticks"] and closing["t_s"] == pytest.approx(closing["tick"] * 1e-3)
     assert closing["stop_reason"] == reason and closing["flags"] == 1024
-    assert last["theta_rad"] is not None and len(rows) == s["ticks"] + 1
+    assert last["theta_rad"] is not None and last["device_time_s"] is not None and len(rows) == s["ticks"] + 1
     ev = events(Path(s["log"]))
     assert ev[-1]["kind"] == ("stop" if code == 0 else "fault") and ev[-1]["detail"].startswith(reason)
     assert ev[-1]["t_s"] == pytest.approx(closing["t_s"])

@@ -54,6 +54,12 @@ def test_sim_serial_and_can_give_the_same_trajectory():
     cur_sim = np.array([r.current_meas_a for r in rows_sim])
     cur_can = np.array([r.current_meas_a for r in rows_can])
     assert np.max(np.abs(cur_can - cur_sim)) <= 1e-3
+    # every row carries its sample's device time: the sim's virtual sample time, the bridge's own clock
+    dev = [np.array([r.device_time_s for r in rows]) for rows in (rows_sim, rows_ser, rows_can)]
+    np.testing.assert_allclose(dev[0], [r.tick * PERIOD for r in rows_sim], rtol=0, atol=1e-9)
+    for d in dev[1:]:  # one sample per tick in lockstep, stamped one period apart (1 us resolution)
+        assert np.all(np.isfinite(d))
+        np.testing.assert_allclose(np.diff(d), PERIOD, rtol=0, atol=1e-9)
 
 
 def test_lost_samples_in_lockstep_end_the_run_at_zero_current_with_a_timeout():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import signal
@@ -65,6 +66,24 @@ def test_a_run_writes_one_state_message_per_tick_and_its_configuration(capsys, t
     assert [e["kind"] for e in events] == ["start", "controller", "controller", "stop"]
     assert events[2]["t_s"] == pytest.approx(1.0) and "1 A" in events[2]["detail"]
     assert events[-1]["t_s"] == pytest.approx(1.001)  # the stop event goes with the closing row
+    assert "ok" in rerun_check(log)
+
+
+def test_a_sim_run_logs_each_sample_s_device_time_its_virtual_sample_time(capsys, tmp_path):
+    code, s = run_cli(capsys, "--backend", "sim", "--log-dir", str(tmp_path), "--duration", "0.5")
+    assert code == 0
+    log = Path(s["log"])
+    *ticks, closing = (json.loads(d) for _, d in messages(log, "/sas/state"))
+    assert len(ticks) == 501 and closing["flags"] == 1024 and closing["device_time_s"] is None
+    for m in ticks:  # tick k's sample was taken at k periods of the sim's virtual time
+        assert abs(m["device_time_s"] - m["tick"] * 1e-3) <= 1e-9, m
+    st = read_log(log).state  # the packed rows say the same
+    assert abs(st["device_time_s"][:-1] - st["tick"][:-1] * 1e-3).max() <= 1e-9
+    assert math.isnan(st["device_time_s"][-1])
+    assert main(["log", "info", "--json", str(log)]) == 0
+    clock = json.loads(capsys.readouterr().out)["device_clock"]
+    assert clock["stamped_rows"] == 501 and clock["steps_back"] == 0
+    assert clock["spacing_min_us"] == clock["spacing_p50_us"] == clock["spacing_max_us"] == 1000.0
     assert "ok" in rerun_check(log)
 
 

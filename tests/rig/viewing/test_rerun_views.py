@@ -74,6 +74,7 @@ def test_fast_and_stream_readers_agree(run_log):
     for key in ("tick", "theta_rad", "current_cmd_a", "damper_torque_nm", "flags", "seq"):
         np.testing.assert_array_equal(fast.state[key], slow.state[key])
     np.testing.assert_allclose(fast.state["lateness_us"], slow.state["lateness_us"], atol=1e-3)
+    np.testing.assert_allclose(fast.state["device_time_s"], slow.state["device_time_s"], rtol=0, atol=1e-9)
     assert fast.events == slow.events
 
 
