@@ -31,6 +31,8 @@ class FaultCode(enum.IntEnum):
     OVERCURRENT = 3
     AMPLIFIER = 4
     BAD_COMMAND = 5
+    #: The bridge's emergency-stop input is (or was, until the next HELLO) active: the output is off.
+    EMERGENCY_STOP = 6
 
 
 def fault_code(value: int) -> FaultCode | int:

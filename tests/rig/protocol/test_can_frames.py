@@ -60,7 +60,9 @@ def test_dbc_signal_widths_scaling_and_fault_table():
     assert db.get_message_by_name("SAS_STATUS").get_signal_by_name("WatchdogTimeout").unit == "ms"
     fault = db.get_message_by_name("SAS_STATUS").get_signal_by_name("Fault")
     assert {int(k): str(v) for k, v in fault.choices.items()} == {
-        0: "NONE", 1: "WATCHDOG", 2: "SENSOR_STUCK", 3: "OVERCURRENT", 4: "AMPLIFIER", 5: "BAD_COMMAND"}
+        0: "NONE", 1: "WATCHDOG", 2: "SENSOR_STUCK", 3: "OVERCURRENT", 4: "AMPLIFIER", 5: "BAD_COMMAND",
+        6: "EMERGENCY_STOP"}
+    assert {int(k): str(v) for k, v in fault.choices.items()} == {c.value: c.name for c in FaultCode}
     assert db.get_message_by_name("SAS_COMMAND").cycle_time == 1
     assert db.get_message_by_name("SAS_STATUS").cycle_time == 100
 

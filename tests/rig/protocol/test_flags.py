@@ -15,7 +15,8 @@ PROTOCOL_DOC = Path(__file__).parents[3] / "docs" / "protocol.md"
 # The status bits as docs/protocol.md assigns them (serial "`status` flags", CAN "`Status` flags").
 SPEC_BITS = {0: "WATCHDOG_TRIPPED", 1: "CURRENT_LIMITED", 2: "SENSOR_FAULT", 3: "AMPLIFIER_FAULT",
              4: "OUTPUT_ENABLED"}
-SPEC_FAULTS = {0: "NONE", 1: "WATCHDOG", 2: "SENSOR_STUCK", 3: "OVERCURRENT", 4: "AMPLIFIER", 5: "BAD_COMMAND"}
+SPEC_FAULTS = {0: "NONE", 1: "WATCHDOG", 2: "SENSOR_STUCK", 3: "OVERCURRENT", 4: "AMPLIFIER", 5: "BAD_COMMAND",
+               6: "EMERGENCY_STOP"}
 
 
 def _documented_bits(heading: str) -> dict[int, str]:
