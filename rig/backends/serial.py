@@ -72,6 +72,7 @@ class SerialBackend(BridgeBackend):
                     if frame.payload.protocol_version != sf.PROTOCOL_VERSION:
                         raise BackendError(f"serial port {self.options.port!r}: bridge speaks protocol "
                                            f"{frame.payload.protocol_version}, expected {sf.PROTOCOL_VERSION}")
+                    _check_bridge_constants(frame.payload, self.options.port)
                     self.info = frame.payload
                     self._pending = frames[j + 1:]
                     return
@@ -180,6 +181,22 @@ class SerialBackend(BridgeBackend):
             return self._decoder.feed(data)
         except (serial.SerialException, OSError) as exc:
             raise BackendError(f"serial port {self.options.port!r}: {_why(exc)}") from None
+
+
+#: What a HELLO_REPLY may report: (field, lowest, highest, what it is). Angles are counts / counts_per_rev,
+#: so a resolution outside this range is a bridge built wrong, not a rig.
+_BRIDGE_CONSTANTS = (("encoder_counts_per_rev", 4, 2**24, "arm encoder counts per revolution"),
+                     ("drum_counts_per_rev", 4, 2**24, "drum encoder counts per revolution"),
+                     ("watchdog_timeout_ms", 1, 10_000, "watchdog timeout [ms]"))
+
+
+def _check_bridge_constants(info: sf.HelloReplyPayload, port: str) -> None:
+    """One line naming the first constant of a bridge's HELLO_REPLY that no rig can have."""
+    for name, lo, hi, what in _BRIDGE_CONSTANTS:
+        value = getattr(info, name)
+        if not lo <= value <= hi:
+            raise BackendError(f"serial port {port!r}: bridge (firmware {info.firmware_version:#06x}) reports "
+                               f"{name} = {value} ({what}); expected {lo} to {hi}")
 
 
 def _fileno(port) -> int | None:
