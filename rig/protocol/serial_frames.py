@@ -35,7 +35,7 @@ from rig.protocol.errors import FrameError, FrameErrorReason
 from rig.protocol.flags import FaultCode, StatusFlag, fault_code
 
 __all__ = [
-    "MAX_FRAME_BYTES", "PAYLOAD_TYPES", "PROTOCOL_VERSION",
+    "CRC", "HEADER", "HEADER_FIELDS", "MAX_FRAME_BYTES", "PAYLOAD_TYPES", "PROTOCOL_VERSION",
     "CommandPayload", "FaultCode", "FaultPayload", "Frame", "FrameDecoder", "FrameType", "HeartbeatPayload",
     "HelloPayload", "HelloReplyPayload", "Payload", "SamplePayload", "StatusFlag", "StatusPayload",
     "command_frame", "decode_body", "decode_frame", "encode_body", "encode_frame", "heartbeat_frame",
@@ -47,8 +47,12 @@ PROTOCOL_VERSION = 1
 #: Longest encoded frame (without its delimiter) the decoder buffers; the longest valid one is 26 bytes.
 MAX_FRAME_BYTES = 64
 
-_HEADER = struct.Struct("<BBHI")
-_CRC = struct.Struct("<H")
+#: The 8-byte header and its fields' names, in order; the C firmware's header is generated from these.
+HEADER = struct.Struct("<BBHI")
+HEADER_FIELDS = ("version", "type", "seq", "device_time_us")
+#: The CRC-16 that ends every body.
+CRC = struct.Struct("<H")
+_HEADER, _CRC = HEADER, CRC
 _OVERHEAD = _HEADER.size + _CRC.size
 
 # Value range of each struct format character used in the payload layouts.
