@@ -39,7 +39,7 @@ def _python_cobs_vectors():
 
 @pytest.fixture(scope="module")
 def core() -> Path:
-    if not (BUILD / "native" / "test_core").exists(): make("native")
+    make("native")
     return BUILD / "native" / "test_core"
 
 
