@@ -244,6 +244,25 @@ def test_hello_reply_is_the_emulators_but_for_the_firmware_version(board):
     assert firmware.payload.encoder_counts_per_rev == 4096 and firmware.payload.watchdog_timeout_ms == 50
 
 
+def test_the_board_boots_and_every_session_starts_at_zero_amps_with_the_output_off(board):
+    host = RawHost(board.host_port)
+    try:
+        before = host.pump(0.2)  # the board samples from boot, before any host speaks
+        host.hello()
+        host.frame(sf.command_frame(host.next_seq(), 400))
+        host.pump(0.05)
+        host.hello()  # a new session while the output is on
+        after = host.pump(0.1)
+    finally:
+        host.close()
+    samples = [f for f in before if f.type is sf.FrameType.SAMPLE]
+    assert len(samples) > 100
+    assert all(not s.payload.flags & StatusFlag.OUTPUT_ENABLED and s.payload.current_meas_ma == 0 for s in samples)
+    assert [(a[2], a[3]) for a in board.log.of("A")][-2:] == [(400, 1), (0, 0)]
+    later = [f for f in after if f.type is sf.FrameType.SAMPLE]
+    assert later and all(not s.payload.flags & StatusFlag.OUTPUT_ENABLED for s in later)
+
+
 # ------------------------------------------------------------------ the watchdog
 
 
