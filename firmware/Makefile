@@ -3,7 +3,7 @@
 #   make -C firmware            all three: native, qemu-elf, nucleo (each ARM link prints flash and RAM use)
 #   make -C firmware native     host gcc: build/native/test_core and test_can (when their sources exist),
 #                               test_plant (the QEMU board's plant model: test_plant [total_ms [switch_ms [mA]]])
-#   make -C firmware test       build the native binaries and run test_core and test_can
+#   make -C firmware test       build the native binaries, run test_can and test_core's boot check
 #   make -C firmware qemu-elf   build/qemu/bridge.elf (QEMU 7.2 netduinoplus2)
 #   make -C firmware nucleo     build/nucleo/bridge.elf and bridge.bin (flash the .bin at 0x08000000)
 #   make -C firmware qemu-bench build/qemu-bench/bench.elf: bench/*.c instead of core/main.c, for the
@@ -74,8 +74,13 @@ $(BUILD)/native/test_plant: $(TEST_PLANT_SRCS) boards/qemu_f405/plant.h Makefile
 	@echo "  CC      $@"
 	$(Q)$(HOST_CC) $(HOST_CFLAGS) -Iboards/qemu_f405 -o $@ $(filter %.c,$^)
 
+# test_can checks itself; test_core is a driver that pytest feeds from the host's codec
+# (python -m pytest tests/firmware), so here it only has to start and say the boot state.
 test: $(NATIVE_BINS)
-	@for t in $(NATIVE_TESTS); do echo "  RUN     $$t"; ./$$t </dev/null || exit 1; done
+	@echo "  RUN     $(BUILD)/native/test_can"; ./$(BUILD)/native/test_can
+	@echo "  RUN     $(BUILD)/native/test_core (boot state)"; echo state | ./$(BUILD)/native/test_core | \
+	  grep -q "^state applied=0 enabled=0" || { echo "test_core: not at 0 A with the output off at boot" >&2; exit 1; }
+	@echo "  the core's full tests: python -m pytest tests/firmware"
 
 # ---- ARM (both STM32F4 boards) ------------------------------------------------------------------------
 ARM_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
