@@ -127,17 +127,21 @@ def test_a_host_run_against_the_board_completes_at_1khz_and_matches_the_simulato
     rms = float(np.sqrt(np.mean((theta_deg[moving] - expected_deg[steps[moving]]) ** 2)))
     assert rms < 0.05, f"board vs the rig model on the applied currents: {rms:.4f} deg RMS"
 
-    # 2. The whole run against `rig run --backend sim` with the same plant, aligned at the release. The
-    #    host's first ticks run late (5 to 12 ms of its own start-up in wall-clock mode), so its 1 A step
-    #    reaches the board that much earlier in plant time than the sim's; that, not the board, is most of
-    #    what is left (measured 0.039 to 0.045 deg RMS here).
+    # 2. Against `rig run --backend sim` with the same plant, aligned at the release, over the drop at 0 A
+    #    (up to the first 1 A the board's amplifier got). After that the two differ by when the host's 1 A
+    #    reached the board in plant time: the host's first ticks run late in wall-clock mode (5 to 12 ms of
+    #    its own start-up here, 0.04 to 0.17 deg RMS over the whole run), which 1. covers with the currents
+    #    the amplifier really got.
     code, sim = rig_run("--backend", "sim", "--duration", "3", "--log-dir", str(tmp_path / "sim"))
     assert code == 0
     reference = read_log(Path(sim["log"]))
     sim_deg = np.degrees(reference.state["theta_rad"][:reference.ticks])
-    both = moving & (steps < sim_deg.size)
-    rms_sim = float(np.sqrt(np.mean((theta_deg[both] - sim_deg[steps[both]]) ** 2)))
-    assert rms_sim < 0.1, f"board vs rig run --backend sim: {rms_sim:.4f} deg RMS"
+    switch_us = min(a[1] for a in amplifier if a[2] > 0 and a[3])
+    switch_step = min(round((switch_us - release_us) / 1000), 1000)  # the sim's step is at 1000
+    drop = moving & (steps < switch_step)
+    assert drop.sum() > 800
+    rms_sim = float(np.sqrt(np.mean((theta_deg[drop] - sim_deg[steps[drop]]) ** 2)))
+    assert rms_sim < 0.05, f"board vs rig run --backend sim over the 0 A drop: {rms_sim:.4f} deg RMS"
 
 
 def test_the_identification_schedule_runs_against_the_board(board, tmp_path):
