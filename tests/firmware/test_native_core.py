@@ -43,10 +43,6 @@ def core() -> Path:
     return BUILD / "native" / "test_core"
 
 
-def host(frame_maker, *args) -> str:
-    return "rx " + wire(frame_maker(*args))
-
-
 def hello(seq=1):
     return "rx " + wire(sf.hello_frame(seq))
 
