@@ -302,3 +302,28 @@ def test_safety_inputs_force_zero_amps_until_a_hello_finds_them_clear(core, line
     assert (faults[0].payload.fault_code, faults[0].payload.detail) == (code, detail)
     assert (0, False) in [(ma, en) for ma, en, _ in out.amp[2:]]
     assert out.counters[-1]["commands_refused"] >= 1
+
+
+def test_a_build_for_another_rig_reports_and_enforces_its_own_constants(tmp_path):
+    """rig_config.h's -D overrides (another encoder, another amplifier) reach HELLO_REPLY and the clamp."""
+    import shutil
+    import subprocess
+
+    from firmware_build import FIRMWARE
+
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    binary = tmp_path / "test_core_other_rig"
+    sources = [FIRMWARE / "core" / f for f in ("cobs.c", "crc16.c", "frames.c", "bridge.c")]
+    subprocess.run([cc, "-std=c11", "-Wall", "-Wextra", "-Werror", "-O2", "-DSAS_ENCODER_COUNTS_PER_REV=2000u",
+                    "-DSAS_DRUM_COUNTS_PER_REV=500u", "-DSAS_CURRENT_LIMIT_MA=800u", "-DSAS_WATCHDOG_TIMEOUT_MS=20u",
+                    f"-I{FIRMWARE / 'core'}", f"-I{FIRMWARE / 'boards' / 'native'}", *map(str, sources),
+                    str(FIRMWARE / "boards" / "native" / "hal_native.c"), str(FIRMWARE / "tests" / "test_core.c"),
+                    "-o", str(binary)], check=True, capture_output=True, timeout=120)
+    out = run_driver(binary, ["time 0", hello(), command(5000), "ticks 20 1000", "state", "ticks 1 1000", "state"])
+    reply = out.frames()[0].payload
+    assert (reply.encoder_counts_per_rev, reply.drum_counts_per_rev, reply.current_limit_ma,
+            reply.watchdog_timeout_ms) == (2000, 500, 800, 20)
+    assert out.states[0]["applied"] == 800  # clamped to this rig's limit
+    assert out.states[1]["tripped"] == 1  # its 20 ms watchdog, not the default 50
