@@ -52,10 +52,14 @@ EXPECTED_KEY = {"force_lowpass": "measurement_filter/force_lowpass",
                 "motion_delay": "measurement_filter/motion_delay"}
 
 
+#: Mechanisms whose hidden-effect case lives in another file (data from another integrator), with that file.
+COVERED_ELSEWHERE: dict[str, str] = {}
+
+
 def test_every_fitted_bench_mechanism_of_the_registry_has_a_hidden_effect_case():
     # forms measured from the data (a late velocity channel) are checked on the UTFSM files instead
     fitted = {c.key for c in CANDIDATES if c.form.estimate is None}
-    hidden = {EXPECTED_KEY.get(case, case) for case in HIDDEN}
+    hidden = {EXPECTED_KEY.get(case, case) for case in HIDDEN} | set(COVERED_ELSEWHERE)
     assert fitted == hidden, fitted ^ hidden
 
 
