@@ -207,7 +207,6 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
              progress: Callable[[str], None] | None = None) -> Diagnosis:
     """Run the whole diagnosis; see the module doc."""
     say = progress or (lambda s: None)
-    all_tests = train + held_out
     free = _free_for(nominal)
     # 1. nominal and refitted baseline
     nominal_fit = SystemFit(nominal, (), max_nfev=5).fit(train)  # only the initial angles move
@@ -216,8 +215,9 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
     base = SystemFit(nominal, free, progress=progress).fit(train)
     base_held = base.held_out_rmse(held_out)
     evidence = residual_evidence(base, train)
-    skipped = [why for e in library if (why := e.untestable(all_tests))]
-    testable = [e for e in library if e.untestable(all_tests) is None]
+    # testability is a property of what the fit can learn from: the training tests (the held-out ones judge gains)
+    skipped = [why for e in library if (why := e.untestable(train))]
+    testable = [e for e in library if e.untestable(train) is None]
     # 2. the shared search: screen, refit the shortlist, judge on the held-out tests, accept, repeat
     level = _RigLevel(base, base_held, train, held_out, free, evidence, progress)
     candidates: list[dict] = []

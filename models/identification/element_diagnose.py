@@ -107,8 +107,10 @@ def held_residuals(model: BenchModel, held) -> dict[str, np.ndarray]:
 
 
 def sort_library(model: str, candidates: Sequence[Candidate], train, held) -> tuple[list, list, list]:
-    """(candidates to try, untestable, absorbed): each mechanism's testability on the training and on the
-    held-out tests, and whether the structure already contains it."""
+    """(candidates to try, untestable, absorbed): each mechanism's testability on the training tests (what
+    the fit can learn from; the held-out tests only judge the gain), and whether the structure already
+    contains it. ``held`` is kept for the signature: a mechanism the held-out tests cannot show simply gains
+    nothing there and is not accepted."""
     absorbed, untestable, tried = [], [], []
     for m in MECHANISMS:
         if not any(c.mechanism is m for c in candidates):
@@ -116,11 +118,9 @@ def sort_library(model: str, candidates: Sequence[Candidate], train, held) -> tu
         if model in m.absorbed_by:
             absorbed.append({"effect": m.name, "reason": f"part of the {model} structure"})
             continue
-        why, where = m.testable(train), "training"
-        if why is None:
-            why, where = m.testable(held), "held-out"
+        why = m.testable(train)
         if why is not None:
-            untestable.append({"effect": m.name, "reason": f"{why} (in the {where} tests)"})
+            untestable.append({"effect": m.name, "reason": f"{why} (in the training tests)"})
             continue
         tried.append(m)
     return [c for c in candidates if c.mechanism in tried], untestable, absorbed
