@@ -2,19 +2,37 @@
 
 Also the plausibility limits that catch a column in the wrong unit: a value that cannot be SI for its
 signal is an error that suggests the mapping, never a fit that quietly goes wrong.
+
+The command (``current``) is a coil current in A, or, for a damper driven through its amplifier, a
+voltage: ``current=U:V`` (or ``mV``) keeps it in volts, and everything downstream says V (see
+:mod:`rig.importing.command_unit`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from models.errors import InputDataError
 
-UNITS = {"": 1.0, "s": 1.0, "ms": 1e-3, "us": 1e-6, "rad": 1.0, "deg": math.pi / 180.0, "a": 1.0, "ma": 1e-3,
-         "m": 1.0, "mm": 1e-3, "um": 1e-6, "n": 1.0, "kn": 1e3, "nm": 1.0, "m/s": 1.0, "mm/s": 1e-3,
-         "rad/s": 1.0, "deg/s": math.pi / 180}
+_INCH_M = 0.0254
+_LBF_N = 4.4482216152605
+
+#: unit (lower case) -> (quantity, factor to the SI unit of that quantity).
+UNITS = {
+    "m": ("length", 1.0), "cm": ("length", 1e-2), "mm": ("length", 1e-3), "um": ("length", 1e-6),
+    "in": ("length", _INCH_M),
+    "m/s": ("speed", 1.0), "cm/s": ("speed", 1e-2), "mm/s": ("speed", 1e-3), "in/s": ("speed", _INCH_M),
+    "n": ("force", 1.0), "kn": ("force", 1e3), "lbf": ("force", _LBF_N), "kip": ("force", 1e3 * _LBF_N),
+    "nm": ("torque", 1.0),
+    "rad": ("angle", 1.0), "deg": ("angle", math.pi / 180.0),
+    "rad/s": ("angular speed", 1.0), "deg/s": ("angular speed", math.pi / 180.0),
+    "s": ("time", 1.0), "ms": ("time", 1e-3), "us": ("time", 1e-6),
+    "a": ("current", 1.0), "ma": ("current", 1e-3),
+    "v": ("voltage", 1.0), "mv": ("voltage", 1e-3),
+}
 
 #: signal -> (SI unit, largest plausible magnitude, the unit a too-large value probably is in).
 SIGNALS = {
@@ -28,34 +46,78 @@ SIGNALS = {
     "v": ("m/s", 20.0, "mm/s"),
     "force": ("N", None, None),
 }
+#: A voltage command's plausibility (a driver's input or a band's supply, not a coil current).
+VOLTAGE_LIMIT = (60.0, "mV")
+
+#: signal -> the quantities its unit may be (a rotary damper's x is an angle, its force a torque).
+QUANTITIES = {
+    "t": ("time",), "theta": ("angle",), "omega": ("angular speed",), "current": ("current", "voltage"),
+    "current_meas": ("current",), "torque_in": ("torque",), "x": ("length", "angle"),
+    "v": ("speed", "angular speed"), "force": ("force", "torque"),
+}
 
 
-def parse_column_map(spec: str | None) -> dict[str, tuple[str, float]]:
-    """``theta=angle_deg:deg,current=I:mA`` -> {"theta": ("angle_deg", pi/180), "current": ("I", 1e-3)}.
+class Column(NamedTuple):
+    """One mapped column: its name in the file, the factor to SI, and the command's unit (``current``
+    only: "A" or "V"; otherwise "")."""
 
-    >>> parse_column_map("x=pos:mm")
-    {'x': ('pos', 0.001)}
+    source: str
+    scale: float
+    command_unit: str = ""
+
+
+def parse_unit(signal: str, unit: str, where: str) -> tuple[float, str]:
+    """(factor to SI, command unit) of ``unit`` on ``signal``; an unknown unit or one of another quantity
+    (a length on a force) is an error naming both.
+
+    >>> parse_unit("x", "in", "--columns x")
+    (0.0254, '')
+    >>> parse_unit("current", "mV", "--columns current")
+    (0.001, 'V')
     """
-    out: dict[str, tuple[str, float]] = {}
+    if unit == "":
+        return 1.0, "A" if signal == "current" else ""
+    known = UNITS.get(unit.lower())
+    if known is None:
+        raise InputDataError(f"{where}: unknown unit {unit!r}; known: {', '.join(UNITS)}")
+    quantity, scale = known
+    allowed = QUANTITIES[signal]
+    if quantity not in allowed:
+        raise InputDataError(f"{where}: {unit!r} is a {quantity} unit and {signal} is a {' or '.join(allowed)}")
+    command = {"current": "A", "voltage": "V"}.get(quantity, "") if signal == "current" else ""
+    return scale, command
+
+
+def parse_column_map(spec: str | None, where: str = "--columns") -> dict[str, Column]:
+    """``theta=angle_deg:deg,current=I:mA`` -> {"theta": Column("angle_deg", pi/180), "current": ...}.
+
+    >>> parse_column_map("x=pos:mm")["x"].scale
+    0.001
+    >>> parse_column_map("force=F:lbf,current=U:V")["current"]
+    Column(source='U', scale=1.0, command_unit='V')
+    """
+    out: dict[str, Column] = {}
     if not spec:
         return out
     for item in spec.split(","):
         target, eq, source = item.partition("=")
         target = target.strip()
         if not eq or not target or not source.strip():
-            raise InputDataError(f"--columns item {item!r}: expected NAME=COLUMN[:UNIT]")
+            raise InputDataError(f"{where} item {item!r}: expected NAME=COLUMN[:UNIT]")
         if target not in SIGNALS:
-            raise InputDataError(f"--columns {target}: not a signal; known: {', '.join(SIGNALS)}")
+            raise InputDataError(f"{where} {target}: not a signal; known: {', '.join(SIGNALS)}")
         col, _, unit = source.rpartition(":") if ":" in source else (source, "", "")
-        if unit.lower() not in UNITS:
-            raise InputDataError(f"--columns {target}: unknown unit {unit!r}; known: {', '.join(u for u in UNITS if u)}")
-        out[target] = (col.strip(), UNITS[unit.lower()])
+        scale, command = parse_unit(target, unit.strip(), f"{where} {target}")
+        out[target] = Column(col.strip(), scale, command)
     return out
 
 
-def check_magnitude(path, signal: str, values: np.ndarray, source: str) -> None:
-    """Refuse values that cannot be SI for ``signal``, suggesting the unit they are probably in."""
+def check_magnitude(path, signal: str, values: np.ndarray, source: str, command_unit: str = "A") -> None:
+    """Refuse values that cannot be SI for ``signal``, suggesting the unit they are probably in (a
+    voltage command has its own range)."""
     unit, limit, likely = SIGNALS[signal]
+    if signal == "current" and command_unit == "V":
+        unit, (limit, likely) = "V", VOLTAGE_LIMIT
     if limit is None or values.size == 0:
         return
     k = int(np.argmax(np.abs(values)))

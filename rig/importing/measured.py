@@ -2,39 +2,47 @@
 
 System level (the rig): ``t`` [s], ``theta`` [rad], ``current`` [A] (commanded), optional ``torque_in``
 [N m] and ``omega`` [rad/s] (the first sample is taken at rest otherwise). Element level (a damper on a
-bench): ``t``, ``force`` [N], ``x`` [m] and/or ``v`` [m/s], ``current``. Other names and units map with
-``--columns``; a file without a time column takes ``--rate``; a file without a current column takes
-``--current-a`` (a missing current is never taken as 0 A). The project's MCAP run logs and the UTFSM bench
-files (``<amp>mm<freq>Hz<current>A.txt``) are read in their own formats.
+bench): ``t``, ``force`` [N], ``x`` [m] and/or ``v`` [m/s], ``current`` (a coil current in A, or a command
+voltage kept in V: ``--columns current=U:V``). Other names and units map with ``--columns``; a file without
+a time column takes ``--rate``; a file without a command column takes ``--current-a`` or ``--command``
+(a missing command is never taken as 0). The project's MCAP run logs are read in their own format; the
+UTFSM bench files (``<amp>mm<freq>Hz<current>A.txt``) are tables whose manifest entry is made from the
+name (:func:`rig.importing.manifest.utfsm_entry`).
 """
 
 from __future__ import annotations
 
-import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from models.errors import InputDataError
 from models.identification.data import ElementTest, SystemTest
-from rig.importing.columns import check_magnitude
+from rig.importing.columns import VOLTAGE_LIMIT, Column, check_magnitude
 from rig.importing.tables import Table, read_table
 
 LEVELS = ("system", "element")
 #: A median sample step this long is a time column in the wrong unit (ms taken as s), not a record.
 SLOWEST_STEP_S = 0.5
-_UTFSM = re.compile(r"(\d+(?:x\d+)?)mm(\d+(?:x\d+)?)Hz(\d+(?:x\d+)?)A\.txt$")
 
 
 @dataclass(frozen=True)
 class ImportOptions:
-    """How to read measured files: column map, level, and what the files do not say themselves."""
+    """How to read measured files: column map, level, and what the files do not say themselves.
 
-    columns: dict[str, tuple[str, float]] = field(default_factory=dict)
+    ``current_a`` or ``command_v``: the constant command of a file without a command column (a coil
+    current in A, or a voltage, kept in V). ``name`` replaces the file's stem as the test's name; ``meta``
+    is added to the test's (a manifest's constants: temperature, ...).
+    """
+
+    columns: dict[str, Column] = field(default_factory=dict)
     level: str = "auto"
     rate_hz: float | None = None
     current_a: float | None = None
+    command_v: float | None = None
+    name: str | None = None
+    meta: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if self.level not in ("auto", *LEVELS):
@@ -43,15 +51,28 @@ class ImportOptions:
             raise InputDataError(f"--rate {self.rate_hz!r}: expected a positive sample rate in Hz")
         if self.current_a is not None and not (np.isfinite(self.current_a) and 0 <= self.current_a <= 10):
             raise InputDataError(f"--current-a {self.current_a!r}: expected a current in [0, 10] A")
+        limit = VOLTAGE_LIMIT[0]
+        if self.command_v is not None and not (np.isfinite(self.command_v) and 0 <= self.command_v <= limit):
+            raise InputDataError(f"--command {self.command_v!r} V: expected a voltage in [0, {limit:g}] V")
+        if self.current_a is not None and self.command_v is not None:
+            raise InputDataError("a current and a voltage command for the same files: give one")
 
-
-def is_utfsm(path: Path) -> bool:
-    return Path(path).suffix == ".txt" and _UTFSM.search(Path(path).name) is not None
+    @property
+    def command_unit(self) -> str:
+        """The command unit these options give: "V" from a voltage column or ``command_v``, else "A"."""
+        col = self.columns.get("current")
+        if col is not None:
+            return col.command_unit or "A"
+        return "V" if self.command_v is not None else "A"
 
 
 def load_tests(paths, options: ImportOptions = ImportOptions()) -> list[SystemTest] | list[ElementTest]:
     """Load every file as a test; all must be of one level."""
-    tests = [load_test(p, options) for p in paths]
+    return check_one_level(paths, [load_test(p, options) for p in paths])
+
+
+def check_one_level(paths, tests):
+    """``tests``, refused when they are not all of one level (named by their ``paths``)."""
     first = level_of(tests[0]) if tests else None
     for p, t in zip(paths, tests):
         if level_of(t) != first:
@@ -66,6 +87,17 @@ def level_of(test) -> str:
 
 def load_test(path, options: ImportOptions = ImportOptions()) -> SystemTest | ElementTest:
     """One test from an MCAP run log, a UTFSM bench file, a text table or a .mat file."""
+    from rig.importing.manifest import is_utfsm, utfsm_entry
+
+    path = Path(path)
+    if is_utfsm(path) and options.level != "system":
+        _refuse_extras(path, options, "a UTFSM file's columns and current are fixed by its format and name")
+        return utfsm_entry(path).load()
+    return load_file(path, options)
+
+
+def load_file(path: Path, options: ImportOptions) -> SystemTest | ElementTest:
+    """One test from a file read as ``options`` say (no file-name layouts)."""
     path = Path(path)
     if path.is_dir():
         raise InputDataError(f"{path}: a folder, not a test file; give its files (e.g. {path}/*.mcap)")
@@ -77,9 +109,9 @@ def load_test(path, options: ImportOptions = ImportOptions()) -> SystemTest | El
         _refuse_extras(path, options, "a run log has its own time, current and column names")
         from rig.importing.run_logs import load_run_log
 
-        return load_run_log(path)
-    if is_utfsm(path) and options.level != "system":
-        return _load_utfsm(path, options)
+        test = load_run_log(path)
+        test.meta.update(options.meta)
+        return replace(test, name=options.name) if options.name else test
     table = read_table(path)
     cols = _Columns(table, options)
     level = options.level if options.level != "auto" else cols.level()
@@ -88,7 +120,8 @@ def load_test(path, options: ImportOptions = ImportOptions()) -> SystemTest | El
 
 def _refuse_extras(path, options: ImportOptions, why: str) -> None:
     given = [flag for flag, v in (("--columns", options.columns), ("--rate", options.rate_hz),
-                                  ("--current-a", options.current_a)) if v]
+                                  ("--current-a", options.current_a), ("--command", options.command_v))
+             if v is not None and v != {}]
     if given:
         raise InputDataError(f"{path}: {given[0]} does not apply ({why})")
 
@@ -98,13 +131,13 @@ class _Columns:
 
     def __init__(self, table: Table, options: ImportOptions):
         self.table, self.options, self.path = table, options, table.path
-        for signal, (source, _) in options.columns.items():
+        for signal, (source, *_) in options.columns.items():
             if source not in table.columns:
                 raise InputDataError(f"{self.path}: --columns {signal}={source}: no column {source!r}; columns are "
                                      f"{', '.join(table.columns)}")
 
     def source(self, signal: str) -> str:
-        return self.options.columns.get(signal, (signal, 1.0))[0]
+        return self.options.columns.get(signal, Column(signal, 1.0)).source
 
     def has(self, signal: str) -> bool:
         return self.source(signal) in self.table.columns
@@ -112,9 +145,9 @@ class _Columns:
     def get(self, signal: str) -> np.ndarray | None:
         if not self.has(signal):
             return None
-        source, scale = self.options.columns.get(signal, (signal, 1.0))
+        source, scale, _ = self.options.columns.get(signal, Column(signal, 1.0))
         values = self.table.columns[source] * scale
-        check_magnitude(self.path, signal, values, source)
+        check_magnitude(self.path, signal, values, source, self.options.command_unit)
         return values
 
     def require(self, signal: str, needed_for: str) -> np.ndarray:
@@ -156,17 +189,26 @@ class _Columns:
         return np.arange(self.table.n_rows) / rate
 
     def current(self, n: int) -> np.ndarray:
-        given = self.options.current_a
+        """The command, in A or (a voltage) in V: :attr:`ImportOptions.command_unit` says which."""
+        given = self.options.current_a if self.options.command_v is None else self.options.command_v
         if self.has("current"):
             if given is not None:
                 raise InputDataError(f"{self.path}: has a current column {self.source('current')!r}; --current-a "
-                                     f"is for files without one")
+                                     f"and --command are for files without one")
             return self.get("current")
         if given is None:
             raise InputDataError(f"{self.path}: no current column {self.source('current')!r} (columns are "
-                                 f"{', '.join(self.table.columns)}); map it with --columns current=COLUMN[:mA], or "
-                                 f"say what it was with --current-a A (it is never assumed to be 0 A)")
+                                 f"{', '.join(self.table.columns)}); map it with --columns current=COLUMN[:mA|:V], "
+                                 f"or say what it was with --current-a A or --command VALUE:V (it is never "
+                                 f"assumed to be 0)")
         return np.full(n, float(given))
+
+    def meta(self, notes: list[str]) -> dict:
+        return {"source": str(self.path), "notes": notes, "command_unit": self.options.command_unit,
+                **self.options.meta}
+
+    def name(self) -> str:
+        return self.options.name or self.path.stem
 
     def same_length(self, arrays: dict[str, np.ndarray | None]) -> None:
         sizes = {k: v.size for k, v in arrays.items() if v is not None}
@@ -176,6 +218,9 @@ class _Columns:
 
 
 def _system(c: _Columns) -> SystemTest:
+    if c.options.command_unit != "A":
+        raise InputDataError(f"{c.path}: a rig test's command is the coil current in A; a voltage command is for "
+                             f"bench (element-level) tests")
     theta = c.require("theta", "a rig test")
     t = c.time()
     omega = c.get("omega")
@@ -184,9 +229,9 @@ def _system(c: _Columns) -> SystemTest:
     torque = c.get("torque_in")
     current = c.current(theta.size)
     c.same_length({"t": t, "theta": theta, "current": current, "omega": omega, "torque_in": torque})
-    return SystemTest(c.path.name, t, theta, current, torque_in_nm=torque,
+    return SystemTest(c.options.name or c.path.name, t, theta, current, torque_in_nm=torque,
                       omega0_rad_s=float(omega[0]) if omega is not None else 0.0,
-                      meta={"source": str(c.path), "notes": []}, command_in_gaps="midway")
+                      meta=c.meta([]), command_in_gaps="midway")
 
 
 def _element(c: _Columns) -> ElementTest:
@@ -205,7 +250,7 @@ def _element(c: _Columns) -> ElementTest:
     if x is None:
         x = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
         notes.append("x integrated from v (trapezoid, starting at 0)")
-    return ElementTest(c.path.stem, t, x, force, current, v=v, meta={"source": str(c.path), "notes": notes})
+    return ElementTest(c.name(), t, x, force, current, v=v, meta=c.meta(notes))
 
 
 def _check_rate_consistency(c: _Columns, pos_name: str, pos: np.ndarray, rate_name: str, rate: np.ndarray,
@@ -223,16 +268,3 @@ def _check_rate_consistency(c: _Columns, pos_name: str, pos: np.ndarray, rate_na
             f"{c.path}: column {c.source(rate_name)!r} ({rate_name}) is {ratio:.3g} times the rate of change of "
             f"{c.source(pos_name)!r} ({pos_name}); are the two in different units? (map them with --columns, "
             f"e.g. {pos_name}={c.source(pos_name)}:mm)")
-
-
-def _load_utfsm(path: Path, options: ImportOptions) -> ElementTest:
-    """The UTFSM bench format: no header, t [s], x [mm], dx [mm/s], F [N]; the current is in the name."""
-    _refuse_extras(path, options, "a UTFSM file's columns and current are fixed by its format and name")
-    table = read_table(path)
-    if table.has_header or len(table.columns) != 4:
-        raise InputDataError(f"{path}: a UTFSM bench file has 4 unnamed columns (t, x, dx, F); found "
-                             f"{len(table.columns)}{' and a header' if table.has_header else ''}")
-    t, x, dx, f = (table.columns[str(k)] for k in range(1, 5))
-    current = float(_UTFSM.search(path.name).group(3).replace("x", "."))
-    return ElementTest(path.stem, t, x * 1e-3, f, np.full(t.size, current), v=dx * 1e-3,
-                       meta={"source": str(path), "notes": [], "current_from": "file name"})

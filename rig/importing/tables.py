@@ -3,10 +3,15 @@
 Text tables (CSV with comma, semicolon or tab, or whitespace-separated; a header line or none; ``#`` and
 ``%`` comment lines) and MATLAB .mat files. Every problem is one :class:`InputDataError` naming the file,
 the column and the row (data rows count from 1; the line number in the file is given too).
+
+Published files are read as they are: a trailing delimiter (on the header, the rows or both) and unnamed
+columns that hold nothing are no columns, and a column is parsed only when it is read, so a column nobody
+maps (a sample rate written once in row 1, a text note) cannot refuse the file.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,15 +26,16 @@ TEXT_SUFFIXES = (".csv", ".txt", ".dat", ".tsv")
 
 @dataclass(frozen=True)
 class Table:
-    """Columns by name (a file without a header names them "1", "2", ... from the left)."""
+    """Columns by name (a file without a header names them "1", "2", ... from the left).
+
+    A text table's columns are parsed when first read, so a column nobody asks for (a sample rate
+    written once, a comment column) cannot refuse the file.
+    """
 
     path: Path
-    columns: dict[str, np.ndarray]
+    columns: Mapping[str, np.ndarray]
     has_header: bool
-
-    @property
-    def n_rows(self) -> int:
-        return max((c.size for c in self.columns.values()), default=0)
+    n_rows: int
 
 
 def read_table(path: Path) -> Table:
@@ -66,9 +72,12 @@ def _delimiter(line: str) -> str | None:
     return None  # whitespace
 
 
+def _clean(field: str) -> str:
+    return field.strip().strip('"').strip("'").strip()
+
+
 def _split(line: str, delim: str | None) -> list[str]:
-    fields = line.split(delim) if delim else line.split()
-    return [f.strip().strip('"').strip("'").strip() for f in fields]
+    return line.split(delim) if delim else line.split()
 
 
 def _is_number(s: str) -> bool:
@@ -81,51 +90,139 @@ def _is_number(s: str) -> bool:
 
 def _read_text(path: Path) -> Table:
     text = _decode(path)
-    lines = [(no, line) for no, line in enumerate(text.splitlines(), start=1)
-             if line.strip() and not line.lstrip().startswith(("#", "%"))]
+    lines = text.splitlines()
+    if "#" in text or "%" in text or not all(ln.strip() for ln in lines):
+        kept = [(no, ln) for no, ln in enumerate(lines, start=1)
+                if ln.strip() and not ln.lstrip().startswith(("#", "%"))]
+        line_nos, lines = [no for no, _ in kept], [ln for _, ln in kept]
+    else:
+        line_nos = range(1, len(lines) + 1)  # nothing to skip: row k is line k (no list of 100k numbers)
     if not lines:
         raise InputDataError(f"{path}: no data (only comments or blank lines)")
-    delim = _delimiter(lines[0][1])
-    first = _split(lines[0][1], delim)
+    delim = _delimiter(lines[0])
+    first = [_clean(f) for f in _split(lines[0], delim)]
     for f in first:
         if len(f) > MAX_FIELD_CHARS:
-            raise InputDataError(f"{path}: line {lines[0][0]}: a field of {len(f)} characters; not a column name "
+            raise InputDataError(f"{path}: line {line_nos[0]}: a field of {len(f)} characters; not a column name "
                                  f"or a number")
+    while first and not first[-1]:
+        first.pop()  # a trailing delimiter names no column
+    if not first:
+        raise InputDataError(f"{path}: line {line_nos[0]}: only delimiters, no column name or number")
     has_header = not all(_is_number(f) for f in first)
+    header_no = line_nos[0]
     if has_header:
         names = first
-        body = lines[1:]
-        empty = [k + 1 for k, n in enumerate(names) if not n]
-        if empty:
-            raise InputDataError(f"{path}: header line {lines[0][0]}: column {empty[0]} has no name")
-        dup = sorted({n for n in names if names.count(n) > 1})
+        dup = sorted({n for n in names if n and names.count(n) > 1})
         if dup:
-            raise InputDataError(f"{path}: header line {lines[0][0]}: column name {dup[0]!r} appears twice")
-        if not body:
+            raise InputDataError(f"{path}: header line {line_nos[0]}: column name {dup[0]!r} appears twice")
+        if len(lines) == 1:
             raise InputDataError(f"{path}: a header ({', '.join(names)}) and no data rows")
+        line_nos, lines = line_nos[1:], lines[1:]
     else:
         names = [str(k + 1) for k in range(len(first))]
-        body = lines
-    values = np.empty((len(body), len(names)))
-    for r, (line_no, line) in enumerate(body, start=1):
-        fields = _split(line, delim)
-        if len(fields) != len(names):
-            raise InputDataError(f"{path}: row {r} (line {line_no}) has {len(fields)} fields, "
-                                 f"{'the header has' if has_header else 'the first row has'} {len(names)}")
-        for c, f in enumerate(fields):
-            if len(f) > MAX_FIELD_CHARS:
-                raise InputDataError(f"{path}: column {names[c]!r}, row {r} (line {line_no}): a field of {len(f)} "
-                                     f"characters; not a number")
+    columns = _TextColumns(path, names, has_header, line_nos, lines, delim)
+    columns.check_shape(header_no)
+    return Table(path, columns, has_header, len(lines))
+
+
+class _TextColumns(Mapping):
+    """A text table's named columns, each parsed to floats when first read (and then kept).
+
+    When every row has the same number of fields (the usual file), the whole body is split once and a
+    column is every w-th field; otherwise rows are split one by one.
+    """
+
+    def __init__(self, path: Path, names: list[str], has_header: bool, line_nos, lines: list[str],
+                 delim: str | None):
+        self.path, self.names, self.has_header, self.line_nos = path, names, has_header, line_nos
+        self._index = {n: k for k, n in enumerate(names) if n}
+        self._cache: dict[str, np.ndarray] = {}
+        self._flat = None
+        if delim is not None:
+            self._widths = [ln.count(delim) + 1 for ln in lines]
+            if min(self._widths) == max(self._widths):
+                self._flat, self._stride = delim.join(lines).split(delim), self._widths[0]
+        if self._flat is None:
+            self._rows = [_split(ln, delim) for ln in lines]
+            self._widths = [len(r) for r in self._rows]
+
+    def _fields(self, k: int) -> list[str]:
+        """Column ``k``'s raw fields (every row has one: checked before)."""
+        if self._flat is not None:
+            return self._flat[k::self._stride]
+        return [row[k] for row in self._rows]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self._cache:
+            self._cache[name] = self._parse(name, self._index[name])
+        return self._cache[name]
+
+    def __contains__(self, name) -> bool:
+        return name in self._index
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._index)
+
+    def __len__(self) -> int:
+        return len(self._index)
+
+    def _width_error(self, r: int) -> InputDataError:
+        return InputDataError(f"{self.path}: row {r + 1} (line {self.line_nos[r]}) has {self._widths[r]} fields, "
+                              f"{'the header has' if self.has_header else 'the first row has'} {len(self.names)}")
+
+    def _first_value(self, k: int) -> int | None:
+        """The first row with a value in column ``k`` (rows too short to have one have none)."""
+        if self._flat is not None:
+            return next((r for r, f in enumerate(self._fields(k)) if _clean(f)), None)
+        return next((r for r, row in enumerate(self._rows) if len(row) > k and _clean(row[k])), None)
+
+    def check_shape(self, header_line: int) -> None:
+        """Refuse values where no column is: beyond the last name, or under a column without one (empty
+        fields there, as a trailing delimiter leaves, are no column)."""
+        n = len(self.names)
+        for k in range(n, max(self._widths)):
+            r = self._first_value(k)
+            if r is not None:
+                raise self._width_error(r)
+        for k in (k for k, name in enumerate(self.names) if not name):
+            r = self._first_value(k)
+            if r is not None:
+                raise InputDataError(f"{self.path}: header line {header_line}: column {k + 1} has no name "
+                                     f"(row {r + 1}, line {self.line_nos[r]}, holds {_clean(self._fields(k)[r])!r})")
+
+    def _parse(self, name: str, k: int) -> np.ndarray:
+        if min(self._widths) <= k:
+            raise self._width_error(next(r for r, w in enumerate(self._widths) if w <= k))
+        raw = self._fields(k)
+        values = None
+        if max(map(len, raw)) <= MAX_FIELD_CHARS:
             try:
-                v = float(f)
+                values = np.array(raw, dtype=float)  # the fast path: numpy parses the whole column
             except ValueError:
-                what = "an empty cell" if not f else f"{f!r} is not a number"
-                raise InputDataError(f"{path}: column {names[c]!r}, row {r} (line {line_no}): {what}") from None
-            if not np.isfinite(v):
-                raise InputDataError(f"{path}: column {names[c]!r}, row {r} (line {line_no}): {f!r} is not a "
-                                     f"finite number")
-            values[r - 1, c] = v
-    return Table(path, {n: values[:, k].copy() for k, n in enumerate(names)}, has_header)
+                pass
+        if values is None:
+            values = self._parse_cells(name, raw)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            r = int(bad[0])
+            raise InputDataError(f"{self.path}: column {name!r}, row {r + 1} (line {self.line_nos[r]}): "
+                                 f"{_clean(raw[r])!r} is not a finite number")
+        return values
+
+    def _parse_cells(self, name: str, raw: list[str]) -> np.ndarray:
+        """Cell by cell: quoted numbers, or the first cell that is not a number, named."""
+        values = np.empty(len(raw))
+        for r, field in enumerate(raw):
+            f = _clean(field)
+            where = f"{self.path}: column {name!r}, row {r + 1} (line {self.line_nos[r]})"
+            if len(f) > MAX_FIELD_CHARS:
+                raise InputDataError(f"{where}: a field of {len(f)} characters; not a number")
+            try:
+                values[r] = float(f)
+            except ValueError:
+                raise InputDataError(f"{where}: {'an empty cell' if not f else f'{f!r} is not a number'}") from None
+        return values
 
 
 def _read_mat(path: Path) -> Table:
@@ -151,4 +248,4 @@ def _read_mat(path: Path) -> Table:
     if not cols:
         names = [k for k in m if not k.startswith("__")]
         raise InputDataError(f"{path}: no numeric vector in the file (variables: {', '.join(names) or 'none'})")
-    return Table(path, cols, True)
+    return Table(path, cols, True, max(c.size for c in cols.values()))
