@@ -31,3 +31,20 @@ class SimulationError(RigError, ArithmeticError):
     """A simulation diverged (NaN or infinite state)."""
 
     exit_code = 5
+
+
+class StiffnessError(SimulationError):
+    """A model is too stiff for the integrator's step budget on an input (the numbers are in the message)."""
+
+    exit_code = 5
+
+    def __init__(self, message: str, *, time_s: float = float("nan"), rate_per_s: float = float("nan"),
+                 substeps: float = float("nan"), cap: int = 0):
+        super().__init__(message)
+        self.time_s, self.rate_per_s, self.substeps, self.cap = time_s, rate_per_s, substeps, cap
+
+
+class FitError(SimulationError):
+    """A fit's result is unusable: its simulation diverges on a test, or it ended worse than its start."""
+
+    exit_code = 13

@@ -17,6 +17,8 @@ because (BW-2) then needs no ``pow``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
@@ -346,42 +348,137 @@ def _spencer_rates(p, x, v, y, z, alpha, c0, c1, inv):
     return yd, zd, c1 * yd + p[S_K1] * (x - p[S_X0])
 
 
+#: RK4's stability interval on the negative real axis is h lambda > -2.785 (2.83 on the imaginary axis): the
+#: adaptive Spencer step keeps h times a bound of the Jacobian's spectral radius at or below this, a margin of
+#: 1.4 where the bound is tight, and it rarely is (it adds the Gershgorin rows' magnitudes and takes the peak
+#: speed of the interval). Against solve_ivp the force is then within 5e-5 of its spread on stiff models
+#: (tests/models/test_spencer_stiff.py); 1.4 halves that error for 1.3 times the substeps.
+SPENCER_STEP_RATE = 2.0
+#: Status codes of ``spencer_element`` (``info[0]``).
+SPENCER_OK, SPENCER_DIVERGED, SPENCER_TOO_STIFF = 0, 1, 2
+
+
+@njit(inline="always", fastmath=_FAST)
+def _spencer_rate_bound(p, z_bound, vmax, dv, xy, z, unloading, dt, alpha, c0, c1, inv):
+    """A bound of the spectral radius of the Jacobian of (y', z') over one sample interval, 1/s.
+
+    Gershgorin's row sums of d(y', z')/d(y, z). The y row is (|k0| + |alpha|) / (c0 + c1); the z row adds
+    |dz'/dvr| times that (vr = x' - y' depends on y and z through y') and |dz'/dz| at fixed vr, which is
+    n |vr| |z|^(n-1) times gamma + beta while |z| grows (loading) or gamma - beta while it shrinks after a
+    reversal (unloading: often far larger). Loading stops at the Bouc-Wen bound z_max = (A / (gamma +
+    beta))^(1/n) (``z_bound``; 0 when gamma + beta <= 0). |vr| is bounded with the interval's peak speed ``vmax``: ((c0 + c1) |x'| - visc + |alpha|
+    z_max + |k0| |x - y|) / (c0 + c1). Unloading at that |vr| is only possible if the interval starts
+    unloading (and then from |z| down); otherwise it must start at a zero of vr inside the interval, and vr
+    is continuous, so there |vr| is at most its change over the interval: |dv| + (2 |alpha| z_max + |k0| dt
+    |vr|) / (c0 + c1)."""
+    n = p[S_N]
+    g_load = abs(p[S_GAMMA] + p[S_BETA])
+    g_unload = abs(p[S_GAMMA] - p[S_BETA])
+    vs = p[S_VSHEAR]
+    visc = c0 * vmax if vs <= 0.0 else c0 * vmax / (1.0 + vmax / vs)
+    ai = abs(inv)
+    ak = (abs(alpha) + abs(p[S_K0])) * ai
+    v_free = abs(((c0 + c1) * vmax - visc) * inv)
+    zabs = abs(z)
+    if z_bound > 0.0:  # (A / (gamma + beta))^(1/n), computed once per run
+        zm = max(zabs, z_bound)
+    else:  # no loading bound: what this interval can reach
+        zm = zabs + p[S_A] * dt * v_free
+    vr = v_free + (abs(alpha) * zm + abs(p[S_K0]) * xy) * ai
+    vr_turn = abs(dv) + (2.0 * abs(alpha) * zm + abs(p[S_K0]) * dt * vr) * ai
+    if n == 2.0:
+        zm1, z1 = zm, zabs
+    elif n == 1.0:
+        zm1, z1 = 1.0, 1.0
+    else:
+        zm1, z1 = zm ** (n - 1.0), zabs ** (n - 1.0)
+    unload = g_unload * zm1 * vr_turn
+    if unloading:
+        unload = max(unload, g_unload * z1 * vr)
+    dvr = p[S_A] + max(g_load, g_unload) * zm1 * zm
+    return dvr * ak + n * max(g_load * zm1 * vr, unload) + ak
+
+
 @njit(cache=True, fastmath=_FAST, nogil=True)
-def spencer_element(p, y0, z0, x, v, cur, eta, n_out, substeps, dt, out_f, out_y, out_z, out_u):
-    """Spencer's model by classical RK4 with ``substeps`` steps per sample interval, on the stage grid of
-    the imposed motion (x and v linear between samples). The current ``cur`` is held on [t_k, t_k+1);
-    with ``eta > 0`` the effective current follows u' = -eta (u - i), solved exactly at every stage (so a
-    step of the command never falls inside a stage). Writes the force, y, z and u at the samples."""
-    two_s = 2 * substeps
-    h_step = dt / substeps
-    hh = 0.5 * h_step
+def spencer_element(p, y0, z0, x, v, cur, eta, n_out, min_substeps, max_substeps, step_rate, dt, out_f, out_y,
+                    out_z, out_u, info):
+    """Spencer's model by classical RK4 on the stage grid of the imposed motion (x and v linear between
+    samples). The current ``cur`` is held on [t_k, t_k+1); with ``eta > 0`` the effective current follows
+    u' = -eta (u - i), solved exactly at every stage (so a step of the command never falls inside a stage).
+    Writes the force, y, z and u at the samples.
+
+    Substeps: with ``step_rate > 0`` each sample interval takes the fewest substeps, at least
+    ``min_substeps``, that keep h times :func:`_spencer_rate_bound` (from the interval's peak speed, its
+    current at both ends and the state at its start) at or below ``step_rate``; an interval that would need
+    more than ``max_substeps`` stops the run as too stiff. With ``step_rate <= 0`` every interval takes
+    ``min_substeps`` (the fixed-step integrator).
+
+    Returns -1, or the first sample index left NaN. ``info`` (4,) receives the status (SPENCER_OK,
+    SPENCER_DIVERGED, SPENCER_TOO_STIFF), the most substeps of an interval (for a too-stiff stop: the
+    number the interval needed), the rate bound there (1/s) and the substeps taken in all.
+    """
     lag = eta > 0.0
     p = _unpack_spencer(p)
-    decay = np.ones(two_s + 1)
-    if lag:
-        for j in range(two_s + 1):
-            decay[j] = np.exp(-eta * j * 0.5 * h_step)
     y, z = y0, z0
     u_k = cur[0]
+    most, total, rate_most = 0, 0, 0.0
+    z_bound = (p[S_A] / (p[S_GAMMA] + p[S_BETA])) ** (1.0 / p[S_N]) if p[S_GAMMA] + p[S_BETA] > 0.0 else 0.0
+    info[0], info[1], info[2], info[3] = SPENCER_OK, 0.0, 0.0, 0.0
     for k in range(n_out - 1):
         i_k = cur[k]
         if not lag:
             u_k = i_k
+        du = u_k - i_k
+        u_end = i_k + du * np.exp(-eta * dt) if lag else i_k
         a1_, c01, c11, inv1 = _spencer_coef(p, u_k)
+        substeps = min_substeps
+        if step_rate > 0.0:
+            vmax = max(abs(v[k]), abs(v[k + 1]))
+            xy = max(abs(x[k] - y), abs(x[k + 1] - y))
+            yd0 = _spencer_rates(p, x[k], v[k], y, z, a1_, c01, c11, inv1)[0]
+            unloading = (v[k] - yd0) * z < 0.0
+            dv = v[k + 1] - v[k]
+            rate = _spencer_rate_bound(p, z_bound, vmax, dv, xy, z, unloading, dt, a1_, c01, c11, inv1)
+            if lag:
+                ae, c0e, c1e, inve = _spencer_coef(p, u_end)
+                rate = max(rate, _spencer_rate_bound(p, z_bound, vmax, dv, xy, z, unloading, dt, ae, c0e, c1e, inve))
+            need = rate * dt / step_rate
+            if not need <= max_substeps:  # also NaN
+                info[0], info[1], info[2] = SPENCER_TOO_STIFF, need, rate
+                for m in range(k + 1, n_out):
+                    out_f[m] = np.nan
+                    out_y[m] = np.nan
+                    out_z[m] = np.nan
+                    out_u[m] = np.nan
+                out_f[k], out_y[k], out_z[k], out_u[k] = _spencer_rates(p, x[k], v[k], y, z, a1_, c01, c11,
+                                                                       inv1)[2], y, z, u_k
+                return k + 1
+            if need > substeps:
+                substeps = int(math.ceil(need))
+            if substeps > most:
+                rate_most = rate
+        if substeps > most:
+            most = substeps
+        total += substeps
+        two_s = 2 * substeps
+        h_step = dt / substeps
+        hh = 0.5 * h_step
+        e_half = np.exp(-eta * hh) if lag else 1.0
+        dec = 1.0
         a2_, c02, c12, inv2 = a1_, c01, c11, inv1
         a3_, c03, c13, inv3 = a1_, c01, c11, inv1
         xa, dx = x[k], x[k + 1] - x[k]
         va, dv = v[k], v[k + 1] - v[k]
-        du = u_k - i_k
         for s in range(substeps):
             j = 2 * s
             f1 = j / two_s
             f2 = (j + 1) / two_s
             f3 = (j + 2) / two_s
             if lag:
-                a1_, c01, c11, inv1 = _spencer_coef(p, i_k + du * decay[j])
-                a2_, c02, c12, inv2 = _spencer_coef(p, i_k + du * decay[j + 1])
-                a3_, c03, c13, inv3 = _spencer_coef(p, i_k + du * decay[j + 2])
+                a1_, c01, c11, inv1 = _spencer_coef(p, i_k + du * dec)
+                a2_, c02, c12, inv2 = _spencer_coef(p, i_k + du * dec * e_half)
+                dec = dec * e_half * e_half
+                a3_, c03, c13, inv3 = _spencer_coef(p, i_k + du * dec)
             x1, v1 = xa + f1 * dx, va + f1 * dv
             x2, v2 = xa + f2 * dx, va + f2 * dv
             x3, v3 = xa + f3 * dx, va + f3 * dv
@@ -393,14 +490,16 @@ def spencer_element(p, y0, z0, x, v, cur, eta, n_out, substeps, dt, out_f, out_y
             r3y, r3z, _ = _spencer_rates(p, x3, v3, y + h_step * r2y, z + h_step * r2z, a3_, c03, c13, inv3)
             y = y + h_step / 6.0 * (r0y + 2.0 * r1y + 2.0 * r2y + r3y)
             z = z + h_step / 6.0 * (r0z + 2.0 * r1z + 2.0 * r2z + r3z)
-        u_k = i_k + du * decay[two_s]
+        u_k = u_end
         if not (abs(y) < _H_LIMIT and abs(z) < _H_LIMIT):
+            info[0], info[1], info[2], info[3] = SPENCER_DIVERGED, most, rate_most, total
             for m in range(k + 1, n_out):
                 out_f[m] = np.nan
                 out_y[m] = np.nan
                 out_z[m] = np.nan
                 out_u[m] = np.nan
             return k + 1
+    info[1], info[2], info[3] = most, rate_most, total
     k = n_out - 1
     u_end = u_k if lag else cur[k]
     a_, c0_, c1_, inv_ = _spencer_coef(p, u_end)

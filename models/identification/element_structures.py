@@ -29,7 +29,7 @@ import numpy as np
 from models import kernel
 from models.elements import BoucWenDamper, DahlDamper, LuGreDamper
 from models.elements.spencer import SpencerDamper
-from models.errors import InputDataError, ParameterError
+from models.errors import InputDataError, ParameterError, StiffnessError
 from models.friction import BinghamDamper
 from models.identification.element_inputs import BenchInputs, bent_affine, bent_quadratic, sheared
 from models.identification.params import ParamSpec
@@ -38,9 +38,17 @@ from models.identification.params import ParamSpec
 BOUC_WEN_DELTA = 1e4
 #: LuGre's static friction as a multiple of its Coulomb level (fixed: the data rarely pin both).
 LUGRE_STATIC_RATIO = 1.2
-#: Largest RK4 step of the Spencer integrator, s: on the UTFSM fits it is within 1e-4 of the force's
-#: spread of a 1e-5 s step (checked against solve_ivp in the tests).
+#: Largest RK4 step of the Spencer integrator, s (accuracy where the model is not stiff): on the UTFSM fits
+#: it is within 1e-4 of the force's spread of a 1e-5 s step (checked against solve_ivp in the tests). Where
+#: the model is stiffer, each sample interval takes more substeps, chosen from a bound of the Jacobian's
+#: spectral radius (``kernel.spencer_element``, ``kernel.SPENCER_STEP_RATE``).
 SPENCER_MAX_STEP_S = 5e-4
+#: Most substeps of one sample interval. At 1 kHz that is a 50 ns step, stable for rate bounds up to 4e7 1/s:
+#: 400 times the stiff models of tests/models/test_spencer_stiff.py (1e5 1/s, gamma - beta at its bound of
+#: 1e9 on a 1.4 m/s white-noise test). An interval at the cap costs about 1 ms (45 ns a substep here), so a
+#: model that needs it throughout a test is one no fit can afford and no bench shows: it is reported as too
+#: stiff for the test (:class:`~models.errors.StiffnessError`) rather than run for minutes.
+SPENCER_MAX_SUBSTEPS = 20_000
 #: LuGre's exponential-midpoint substep, s.
 LUGRE_MAX_STEP_S = 5e-4
 
@@ -315,12 +323,37 @@ def _spencer_force(values, inputs: BenchInputs, mods) -> np.ndarray:
     _, c1b, c1q = bent_quadratic(d.c1a, d.c1b, c_bend)
     d = dataclasses.replace(d, alpha_b=ab, c0b=c0b, c1b=c1b)
     p = d.kernel_vector(alpha_q=aq, c0q=c0q, c1q=c1q, v_shear=mods.get("v_shear", 0.0))
+    return spencer_run(p, inputs)[0]
+
+
+def spencer_run(p: np.ndarray, inputs: BenchInputs, step_rate: float = kernel.SPENCER_STEP_RATE,
+                max_substeps: int = SPENCER_MAX_SUBSTEPS) -> tuple[np.ndarray, np.ndarray]:
+    """Spencer's force for the kernel vector ``p`` (``SpencerDamper.kernel_vector``) under ``inputs``.
+
+    Returns (force [N], info) with ``info`` as written by ``kernel.spencer_element`` (status, most
+    substeps of an interval, its rate bound in 1/s, substeps in all). ``step_rate = 0`` is the fixed-step
+    integrator (``SPENCER_MAX_STEP_S``), kept for comparisons. NaN from where the state diverged.
+
+    Raises
+    ------
+    StiffnessError
+        An interval needs more than ``max_substeps`` substeps: the model is too stiff for this test.
+    """
     n = inputs.n
     f, y, z, u = (np.empty(n) for _ in range(4))
+    info = np.zeros(4)
     substeps = max(1, int(math.ceil(inputs.dt_s / SPENCER_MAX_STEP_S - 1e-9)))
-    kernel.spencer_element(p, float(inputs.x[0]), 0.0, inputs.x, inputs.v, inputs.current_a, inputs.lag_eta, n,
-                           substeps, inputs.dt_s, f, y, z, u)
-    return f
+    stop = kernel.spencer_element(p, float(inputs.x[0]), 0.0, inputs.x, inputs.v, inputs.current_a, inputs.lag_eta,
+                                  n, substeps, int(max_substeps), float(step_rate), inputs.dt_s, f, y, z, u, info)
+    if info[0] == kernel.SPENCER_TOO_STIFF:
+        k = stop - 1
+        raise StiffnessError(
+            f"spencer model too stiff at {k * inputs.dt_s:.6g} s into the test (sample {k}, speed "
+            f"{max(abs(inputs.v[k]), abs(inputs.v[k + 1])):.3g} m/s): the bound of its rate is {info[2]:.3g} 1/s, "
+            f"which needs {info[1]:.3g} RK4 substeps per {inputs.dt_s:.3g} s sample, more than the cap of "
+            f"{max_substeps}; a shape_unloading (gamma - beta) or shape_loading this large is not a damper's",
+            time_s=k * inputs.dt_s, rate_per_s=float(info[2]), substeps=float(info[1]), cap=int(max_substeps))
+    return f, info
 
 
 def spencer_damper(values) -> SpencerDamper:
@@ -344,8 +377,8 @@ SPENCER = Structure(
      ParamSpec("shape_loading", "1/m^2", 1.0, 1e13, "log",
                description="gamma + beta: 1 / (travel over which the Bouc-Wen element yields)^2"),
      # at most 1e9: after a reversal z' ~ (x' - y') (gamma - beta) z^2, whose rate 2 |x' - y'| (gamma - beta) z_max
-     # leaves the fixed RK4 substep's stable range near 7e10 (z_max ~ 0.5 mm, 80 mm/s); a fit on UTFSM with
-     # cycle_average walked there and the 5 Hz held-out tests diverged. At 1e9 z still turns within ~50 um.
+     # left the old fixed RK4 substep's stable range (a UTFSM fit with cycle_average walked to 7e10 and the 5 Hz
+     # held-out tests diverged); the step now adapts, but at 1e9 z already turns within ~50 um.
      ParamSpec("shape_unloading", "1/m^2", 1.0, 1e9, "log",
                description="gamma - beta: how fast the element turns after a reversal")),
     {"A": 1.0, "n": 2.0}, _spencer_starts, _spencer_force, spencer_damper)

@@ -98,7 +98,8 @@ def test_kernel_matches_solve_ivp(case):
     errs = {}
     for substeps in (8, 16):
         out = [np.empty(t.size) for _ in range(4)]
-        assert kernel.spencer_element(pv, x[0], 0.0, x, v, cur, eta, t.size, substeps, dt, *out) == -1
+        assert kernel.spencer_element(pv, x[0], 0.0, x, v, cur, eta, t.size, substeps, substeps, 0.0, dt, *out,
+                                      np.zeros(4)) == -1
         errs[substeps] = np.sqrt(np.mean((out[0] - ref) ** 2)) / np.std(ref)
     # a few parts per million of the force's spread, and shrinking with the step: what is left is the
     # integrator's (lower than fourth order where |x' - y'| has its kink at each reversal)
@@ -118,7 +119,8 @@ def test_kernel_reports_divergence_and_fills_nan():
     t = 1e-3 * np.arange(n)
     x, v = 0.01 * np.sin(10 * t), 0.1 * np.cos(10 * t)
     out = [np.empty(n) for _ in range(4)]
-    status = kernel.spencer_element(d.kernel_vector(), 0.0, 0.0, x, v, np.zeros(n), 0.0, n, 1, 1e-3, *out)
+    status = kernel.spencer_element(d.kernel_vector(), 0.0, 0.0, x, v, np.zeros(n), 0.0, n, 1, 1, 0.0, 1e-3, *out,
+                                    np.zeros(4))
     assert 0 < status < n
     assert np.all(np.isnan(out[0][status:])) and np.all(np.isfinite(out[0][:status]))
 
