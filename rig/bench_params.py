@@ -5,12 +5,22 @@ from __future__ import annotations
 
 from control.errors import ConfigError
 
-def bench_payload(model) -> dict:
-    """The parameter-file form of a bench model: its structure, every value and the mechanisms found."""
+def bench_payload(model, command_unit: str = "A") -> dict:
+    """The parameter-file form of a bench model: its structure, every value, the mechanisms found and the
+    command's unit (a model fitted on volts reads per volt and takes volts)."""
     import dataclasses
 
     return {"bench_model": {"structure": model.structure, "values": dict(model.values), "active": list(model.active)},
-            "damper": dataclasses.asdict(model.damper())}
+            "damper": dataclasses.asdict(model.damper()), "command_unit": command_unit}
+
+
+def check_command_unit(data: dict, given: str, source: str) -> None:
+    """Refuse to drive a bench model with a command in another unit than it was fitted on (files without
+    ``command_unit`` were fitted on amperes)."""
+    fitted = data.get("command_unit", "A")
+    if fitted != given:
+        raise ConfigError(f"parameter file {source!r}: fitted on a command in {fitted}, and the input's command is in "
+                          f"{given}; map the input's command in {fitted} (--columns current=COLUMN:{fitted})")
 
 
 #: Element-level extension fields of the first file format (a damper table plus these).

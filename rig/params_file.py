@@ -97,6 +97,8 @@ def read_params(path: Path) -> dict:
         for k, v in damper.items():
             if not _finite(v):
                 raise ConfigError(f"{where}: damper.{k} = {str(v)[:40]}: expected a finite number")
+        if data.get("command_unit", "A") not in ("A", "V"):
+            raise ConfigError(f"{where}: command_unit = {str(data['command_unit'])[:40]!r}: expected 'A' or 'V'")
     return data
 
 

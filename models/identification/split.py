@@ -158,7 +158,8 @@ def _repeats(v: np.ndarray) -> bool:
 
 
 def _describe(test) -> str:
-    return f"{test.name} ({command_profile(test).describe()}; {motion_kind(test)})"
+    unit = getattr(test, "meta", {}).get("command_unit", "A")  # a bench driven by a voltage says V
+    return f"{test.name} ({command_profile(test).describe(unit)}; {motion_kind(test)})"
 
 
 @dataclass

@@ -49,26 +49,30 @@ def run_element(args, data, split) -> int:
     from rig.progress import ProgressLine
     from rig.params_file import write_params
 
+    from rig.importing.command_unit import in_command_unit, prose_text, shared_command_unit
+
     _require_held(split)
     train, held = split.train, split.held
+    command = shared_command_unit(train + held)
     with ProgressLine(not args.json) as line:
         d = diagnose_element(args.model, train, held, progress=line.say)
-    out = {"level": "element", **d.to_dict(), "force_floor": force_floor(data, train + held),
+    out = {"level": "element", **in_command_unit(d.to_dict(), command), "command_unit": command,
+           "force_floor": force_floor(data, train + held),
            "split": split.to_dict(), "train": [t.name for t in train], "held_out": [t.name for t in held]}
     if args.report:
         from rig.reports.element_diagnosis import write_element_report
 
         out["report"] = str(write_element_report(args.report, args.model, d, train, held, force=args.force))
     if args.output:
-        write_params(args.output, level="element", model=args.model, payload=bench_payload(d.extended_model),
-                     report=out, force=args.force)
+        write_params(args.output, level="element", model=args.model,
+                     payload=bench_payload(d.extended_model, command), report=out, force=args.force)
         out["output"] = str(args.output)
     if args.json:
         print(json.dumps(out, default=float))
         return 0
     print(f"rig diagnose: {args.model} element, {len(train)} training and {len(held)} held-out bench tests")
     print(f"  baseline held-out NRMSE {d.baseline['nrmse_held_out_rms']:.4f}")
-    for f in d.findings:
+    for f in out["findings"]:  # units in the command's own (per volt for a voltage)
         params = ", ".join(f"{r['name']} = {r['value']:.4g} {r['unit']}" for r in f["table"])
         print(f"  FOUND {f['effect']} ({f['form']}): {params}; held-out NRMSE {f['nrmse_before']:.4f} -> "
               f"{f['nrmse_after']:.4f}")
@@ -76,7 +80,7 @@ def run_element(args, data, split) -> int:
         print("  nothing found: no candidate lowers the held-out error significantly")
     print(f"  extended model: held-out NRMSE {d.extended['nrmse_held_out_rms']:.4f}")
     for u in d.untestable:
-        print(f"  cannot test {u['effect']}: {u['reason']}")
+        print(f"  cannot test {u['effect']}: {prose_text(u['reason'], command)}")
     for w in d.warnings:
         print(f"  WARNING: {w}")
     for k in ("report", "output"):

@@ -7,6 +7,7 @@ import json
 def run_element(args, data, split) -> int:
     from models.identification.element_fit import ElementFit
     from rig.bench_params import bench_payload
+    from rig.importing.command_unit import rows_in, shared_command_unit
     from rig.params_file import write_params
 
     from rig.commands.measured_args import force_floor
@@ -17,19 +18,24 @@ def run_element(args, data, split) -> int:
         fit = ElementFit(args.model, progress=line.say).fit(train)
     held_scores = {t.name: fit.score(t) for t in held}
     floor = force_floor(data, train + held)
-    result = {"level": "element", "model": args.model, "params": fit.params(), "nrmse_train": fit.nrmse_train_,
+    command = shared_command_unit(train + held)
+    table = rows_in(fit.model_.rows(), command)  # per volt when the command was a voltage
+    result = {"level": "element", "model": args.model, "params": fit.params(), "table": table,
+              "command_unit": command, "nrmse_train": fit.nrmse_train_,
               "nrmse_held_out": held_scores, "split": split.to_dict(), "force_floor": floor,
               "note": "NRMSE = RMSE of the force over its standard deviation, after a 15 % burn-in per test"}
     if args.output:
-        write_params(args.output, level="element", model=args.model, payload=bench_payload(fit.model_), report=result,
-                     force=args.force)
+        write_params(args.output, level="element", model=args.model, payload=bench_payload(fit.model_, command),
+                     report=result, force=args.force)
         result["output"] = str(args.output)
     if args.json:
         print(json.dumps(result, default=float))
         return 0
-    print(f"rig fit: {args.model} element, {len(train)} training and {len(held)} held-out bench tests")
+    print(f"rig fit: {args.model} element, {len(train)} training and {len(held)} held-out bench tests "
+          f"(command in {command})")
+    units = {r["name"]: r["unit"] for r in table}
     for k, v in fit.params().items():
-        print(f"  {k:20s} {v:12.5g}" if isinstance(v, float) else f"  {k:20s} {v}")
+        print(f"  {k:20s} {v:12.5g}  {units.get(k, '')}" if isinstance(v, float) else f"  {k:20s} {v}")
     for name, scores in (("training", fit.nrmse_train_), ("held out", held_scores)):
         for k, v in scores.items():
             print(f"  NRMSE {name:9s} {k:18s} {v:.4f}")

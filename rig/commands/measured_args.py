@@ -13,8 +13,11 @@ UTFSM_SPLIT_HELD = ("10mm1Hz0x5A", "25mm0x5Hz", "2mm5Hz")
 
 
 def add_data_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("files", nargs="+", type=Path, help="tests, one file each: MCAP run logs, CSV or text tables, "
-                                                      ".mat files, UTFSM bench files")
+    p.add_argument("files", nargs="*", type=Path, help="tests, one file each: MCAP run logs, CSV or text tables, "
+                                                      ".mat files, UTFSM bench files (or give --tests)")
+    p.add_argument("--tests", type=Path, default=None, metavar="TESTS.TOML",
+                   help="a test manifest instead of FILES: each test's file, columns, rate, constant command and "
+                        "role (train or held_out); see the README's bench-data section")
     p.add_argument("--held-out", nargs="*", type=Path, default=None,
                    help="tests kept out of the fit to judge it (default: the split policy printed with the result)")
     p.add_argument("--level", choices=("auto", "system", "element"), default="auto",
@@ -26,6 +29,9 @@ def add_data_arguments(p: argparse.ArgumentParser) -> None:
                    help="sample rate of files without a time column (a .mat with only the signals)")
     p.add_argument("--current-a", type=float, default=None, metavar="A",
                    help="the coil current of files without a current column (never assumed to be 0 A)")
+    p.add_argument("--command", dest="command_value", default=None, metavar="VALUE:UNIT",  # "command" is the subcommand
+                   help="the constant command of files without a command column, with its unit: 0.5:A, 500:mA, "
+                        "24:V or 800:mV (a voltage stays a voltage: parameters read per volt)")
     p.add_argument("--noise-deg", type=float, default=None,
                    help="system level: angle noise [deg] (default: measured from the data)")
     p.add_argument("--encoder-counts", type=int, default=None,
@@ -44,6 +50,8 @@ class MeasuredRequest:
     value, naming its flag), so that the helpers below take this and not an argparse namespace."""
 
     files: tuple[Path, ...]
+    tests: Path | None = None
+    command: str | None = None
     held_out: tuple[Path, ...] | None = None
     level: str = "auto"
     columns: str | None = None
@@ -68,7 +76,8 @@ class MeasuredRequest:
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> MeasuredRequest:
-        return cls(files=tuple(args.files), held_out=None if args.held_out is None else tuple(args.held_out),
+        return cls(files=tuple(args.files), tests=getattr(args, "tests", None), command=getattr(args, "command_value", None),
+                   held_out=None if args.held_out is None else tuple(args.held_out),
                    level=args.level, columns=args.columns, rate_hz=args.rate, current_a=args.current_a,
                    noise_deg=args.noise_deg, encoder_counts=args.encoder_counts, force_noise_n=args.force_noise_n,
                    scheduler=args.scheduler, output=getattr(args, "output", None),
@@ -79,7 +88,7 @@ def check_outputs(req: MeasuredRequest, report_files=()) -> None:
     """Refuse existing outputs before any work starts (a long fit is not wasted on a name clash)."""
     from rig.outputs import check_new_file, check_new_files
 
-    inputs = list(req.files) + list(req.held_out or [])
+    inputs = list(req.files) + list(req.held_out or []) + ([req.tests] if req.tests else [])
     if req.output:
         check_new_file(req.output, force=req.force, inputs=inputs, what="parameter file", create_folder=True)
     if req.report:
@@ -87,11 +96,17 @@ def check_outputs(req: MeasuredRequest, report_files=()) -> None:
 
 
 def import_options(req: MeasuredRequest):
+    from control.errors import ConfigError
     from rig.importing.columns import parse_column_map
+    from rig.importing.manifest import parse_command
     from rig.importing.measured import ImportOptions
 
-    return ImportOptions(columns=parse_column_map(req.columns), level=req.level, rate_hz=req.rate_hz,
-                         current_a=req.current_a)
+    command = {"current_a": req.current_a} if req.current_a is not None else {}
+    if req.command is not None:
+        if command:
+            raise ConfigError("--current-a and --command both give the command; give one")
+        command = parse_command(req.command, "--command")
+    return ImportOptions(columns=parse_column_map(req.columns), level=req.level, rate_hz=req.rate_hz, **command)
 
 
 def known_layouts():
@@ -107,8 +122,15 @@ def load_split(req: MeasuredRequest):
     """(level, Split) of the request's files: all loaded, one level, split by the shared policy."""
     from models.errors import InputDataError
     from models.identification.split import choose_split
+    from rig.importing.command_unit import shared_command_unit
     from rig.importing.measured import level_of, load_tests
 
+    if req.tests is not None:
+        return _load_manifest_split(req)
+    if not req.files:
+        from control.errors import ConfigError
+
+        raise ConfigError("no tests: give the files, or a manifest with --tests TESTS.TOML")
     opts = import_options(req)
     held_files = list(req.held_out) if req.held_out is not None else []
     overlap = {str(f) for f in req.files} & {str(f) for f in held_files}
@@ -120,9 +142,45 @@ def load_split(req: MeasuredRequest):
         tests = load_tests_on(req.scheduler, list(req.files) + held_files, opts)
     else:
         tests = load_tests(list(req.files) + held_files, opts)
+    shared_command_unit(tests)
     train, held = tests[: len(req.files)], tests[len(req.files):]
     split = choose_split(train, held if req.held_out is not None else None, known_layouts())
     return level_of(tests[0]), split
+
+
+def _load_manifest_split(req: MeasuredRequest):
+    """(level, Split) of a manifest's tests: roles given in it decide the split, else the shared policy."""
+    from control.errors import ConfigError
+    from models.errors import InputDataError
+    from models.identification.split import choose_split
+    from rig.importing.command_unit import shared_command_unit
+    from rig.importing.manifest import read_manifest
+    from rig.importing.measured import check_one_level, level_of
+
+    if req.files:
+        raise ConfigError(f"--tests {req.tests} and files on the command line ({req.files[0]}): give the tests "
+                          f"one way (list every file in the manifest)")
+    for flag, value in (("--held-out", req.held_out), ("--columns", req.columns), ("--rate", req.rate_hz),
+                        ("--current-a", req.current_a), ("--command", req.command), ("--scheduler", req.scheduler)):
+        if value is not None:
+            raise ConfigError(f"{flag} does not apply with --tests: say it in {req.tests} (per test, or columns, "
+                              f"rate_hz and command at its top; roles instead of --held-out)"
+                              if flag != "--scheduler" else "--scheduler does not take --tests yet; give the files")
+    manifest = read_manifest(req.tests, req.level)
+    tests = check_one_level([e.path for e in manifest.entries], [e.load() for e in manifest.entries])
+    shared_command_unit(tests)
+    if manifest.roles_given:
+        train = [t for t, e in zip(tests, manifest.entries) if e.role == "train"]
+        held = [t for t, e in zip(tests, manifest.entries) if e.role == "held_out"]
+        if not train:
+            raise InputDataError(f"{req.tests}: every test has role = \"held_out\"; a fit needs training tests")
+        split = choose_split(train, held)
+        split.policy = f"held-out tests as given by {req.tests.name}" if held else \
+            f"no held-out tests (as given by {req.tests.name})"
+    else:
+        split = choose_split(tests, None, known_layouts())
+    return level_of(tests[0]), split
+
 
 
 def system_floor(req: MeasuredRequest, tests):

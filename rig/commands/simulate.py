@@ -133,9 +133,10 @@ def _element(req: SimulateRequest, data, cols, t):
 
     from models.identification.element_fit import force_on_grid
     from models.time_grid import TimeGrid
-    from rig.bench_params import bench_model_from_params
+    from rig.bench_params import bench_model_from_params, check_command_unit
 
     model = bench_model_from_params(data, req.plant)
+    check_command_unit(data, cols.options.command_unit, req.plant)
     x, v = cols.get("x"), cols.get("v")
     if x is None and v is None:
         cols.require("x", "a bench prediction (or give v)")

@@ -122,6 +122,8 @@ def check_magnitude(path, signal: str, values: np.ndarray, source: str, command_
         return
     k = int(np.argmax(np.abs(values)))
     if abs(values[k]) > limit:
+        voltage = signal == "current" and unit == "A" and abs(values[k]) <= VOLTAGE_LIMIT[0]
         raise InputDataError(
             f"{path}: column {source!r} ({signal}), row {k + 1}: {values[k]:.6g} {unit} is beyond the plausible "
-            f"{limit:.3g} {unit}; is it in {likely}? (map it with --columns {signal}={source}:{likely})")
+            f"{limit:.3g} {unit}; is it in {likely}? (map it with --columns {signal}={source}:{likely}"
+            + (f", or, for a command voltage, {signal}={source}:V)" if voltage else ")"))

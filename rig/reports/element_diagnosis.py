@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 
 from models.identification.element_fit import BURN_IN, simulate_on_test  # noqa: E402
 from rig.figures.saving import save_figure  # noqa: E402
+from rig.importing.command_unit import prose_text, rows_in, shared_command_unit  # noqa: E402
 
 
 def _fmt(v) -> str:
@@ -35,8 +36,8 @@ def param_table(rows) -> list[str]:
     return out
 
 
-def markdown(model: str, d, train_names, held_names) -> str:
-    """The report's text."""
+def markdown(model: str, d, train_names, held_names, command: str = "A") -> str:
+    """The report's text; units per ``command`` (the tests' command unit: A, or V for a voltage)."""
     b, e = d.baseline, d.extended
     md = [f"# Element diagnosis: {model}", "",
           f"NRMSE = force RMSE over its standard deviation after a {100 * BURN_IN:.0f} % burn-in per test; "
@@ -54,9 +55,10 @@ def markdown(model: str, d, train_names, held_names) -> str:
                f"{f['verdict']}", ""]
         if f.get("replaces"):
             md += [f"Replaces the earlier finding {', '.join(f['replaces'])} (it contains it).", ""]
-        md += param_table(f["table"]) + [""]
+        md += param_table(rows_in(f["table"], command)) + [""]
     md += ["## Not testable on these tests", ""]
-    md += [f"- **{u['effect']}**: {u['reason']}" for u in d.untestable] or ["- every mechanism was testable"]
+    md += [f"- **{u['effect']}**: {prose_text(u['reason'], command)}" for u in d.untestable] or \
+        ["- every mechanism was testable"]
     md += [f"- **{a['effect']}**: {a['reason']}" for a in d.absorbed]
     md += ["", "## What the residual still follows", "",
            "Correlation of the final model's residual (each test over its force spread) with candidate "
@@ -72,7 +74,7 @@ def markdown(model: str, d, train_names, held_names) -> str:
     for c in d.candidates:
         md.append(f"| {c['round']} | {c['key']} | {_fmt(c.get('score'))} | {_fmt(c.get('nrmse_held_out'))} | "
                   f"{c.get('verdict', c.get('note', ''))} |")
-    md += ["", "## The extended model", ""] + param_table(e["table"])
+    md += ["", "## The extended model", ""] + param_table(rows_in(e["table"], command))
     md += ["", "![loops and residuals](element_residuals.png)", "", "![residual leads](element_leads.png)", ""]
     return "\n".join(md)
 
@@ -125,5 +127,6 @@ def write_element_report(folder: Path, model: str, d, train, held, *, force: boo
     _figure_loops(folder / "element_residuals.png", d, train, held)
     _figure_leads(folder / "element_leads.png", d)
     path = folder / "diagnosis.md"
-    path.write_text(markdown(model, d, [t.name for t in train], [t.name for t in held]))
+    path.write_text(markdown(model, d, [t.name for t in train], [t.name for t in held],
+                             shared_command_unit(list(train) + list(held))))
     return path
