@@ -35,8 +35,11 @@ from models.identification.element_fit import BURN_IN, ElementFit, simulate_on_t
 from models.identification.element_library import CANDIDATES, MECHANISMS, Candidate, structure
 from models.identification.element_model import BenchModel
 from models.identification.element_screen import fit_own, place, screen, simplest_good
+from models.identification.forked_map import forked_map
+from models.identification.reversals import reversal_share
 from models.identification.score_test import basis
 from models.identification.search import Screened, Trial, greedy_search
+from models.identification.split import command_profile
 
 #: Optimiser budget (cost evaluations, Jacobians not counted) of the nested fits.
 NESTED_NFEV = 40
@@ -80,13 +83,16 @@ class ElementDiagnosis:
     residual_correlations: list[dict]
     warnings: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    #: Where the held-out error lives: its share near velocity reversals, ``baseline`` and ``extended``
+    #: (:func:`~models.identification.reversals.reversal_share`).
+    reversals: dict = field(default_factory=dict)
     baseline_model: BenchModel | None = None
     extended_model: BenchModel | None = None
 
     def to_dict(self) -> dict:
         return {k: getattr(self, k) for k in ("model", "baseline", "findings", "candidates", "extended",
                                               "untestable", "absorbed", "residual_correlations", "warnings",
-                                              "seconds")}
+                                              "seconds", "reversals")}
 
 
 def _summary(fit: ElementFit, held) -> dict:
@@ -130,8 +136,9 @@ class _Search:
     """The state of a diagnosis between rounds (the current fit, its held-out figures, what was found), and
     the bench level of the shared search loop."""
 
-    def __init__(self, model: str, base: ElementFit, train, held, min_gain: float, progress):
+    def __init__(self, model: str, base: ElementFit, train, held, min_gain: float, progress, workers=None):
         self.model, self.train, self.held, self.min_gain, self.progress = model, train, held, min_gain, progress
+        self.workers = workers
         self.say = progress or (lambda s: None)
         self.dts = {t.name: float(t.dt_s) for t in held}
         self.blocks = {t.name: block_length(t) for t in held}
@@ -211,6 +218,27 @@ class _Search:
                        params={p.name: f.model_.values[p.name] for p in c.params})
         return Trial(s, rms(h.values()), f, held_residuals(f.model_, self.held), per_test=h)
 
+    def refit_many(self, screened: Sequence[Screened]) -> list[Trial]:
+        """:meth:`refit` of each, on every core (forked workers; the same trials as one after another)."""
+        if len(screened) < 2 or (self.workers is not None and self.workers <= 1):
+            return [self.refit(s) for s in screened]
+        self.say(f"{self.model}, round {screened[0].entry['round']}: fitting "
+                 f"{', '.join(s.candidate.key for s in screened)} in parallel")
+        results = forked_map([lambda s=s: self._refit_in_worker(s) for s in screened], self.workers)
+        trials = []
+        for s, (entry, held, fit, residuals, per_test) in zip(screened, results):
+            s.entry.update(entry)
+            fit.tests_, fit.progress = self.train, self.progress
+            trials.append(Trial(s, held, fit, residuals, per_test=per_test))
+        return trials
+
+    def _refit_in_worker(self, s: Screened):
+        """:meth:`refit` in a worker: what goes back to the parent, without the tests it already has."""
+        self.progress, self.say = None, (lambda text: None)  # the parent reports progress
+        t = self.refit(s)
+        t.fit.tests_, t.fit.progress = None, None
+        return s.entry, t.held, t.fit, t.residuals, t.per_test
+
     @staticmethod
     def pick(trials: Sequence[Trial]) -> Trial:
         return simplest_good(trials)
@@ -234,7 +262,8 @@ class _Search:
 
 def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates: Sequence[Candidate] = CANDIDATES,
                      max_effects: int = 3, shortlist: int = SHORTLIST, min_gain: float = MIN_GAIN,
-                     progress: Callable[[str], None] | None = None) -> ElementDiagnosis:
+                     progress: Callable[[str], None] | None = None, workers: int | None = None
+                     ) -> ElementDiagnosis:
     """Fit ``model`` to ``train``, then find which mechanisms it misses, judged on ``held``.
 
     Parameters
@@ -252,6 +281,8 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     min_gain : float
         Relative held-out NRMSE gain a candidate needs (see
         :func:`~models.identification.acceptance.judge`).
+    workers : int, optional
+        Processes for the shortlist's refits (default: every core; 1: one after another, the same result).
     progress : callable, optional
         Called with a short text at each step.
 
@@ -269,7 +300,7 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     base = ElementFit(model, progress=progress).fit(train)
     baseline = _summary(base, held)
     pool, untestable, absorbed = sort_library(model, candidates, train, held)
-    search = _Search(model, base, train, held, min_gain, progress)
+    search = _Search(model, base, train, held, min_gain, progress, workers)
     for c in pool:
         if c.form.estimate is not None:
             search.apply_measured(c)
@@ -279,6 +310,9 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     final = search.current
     say(f"{model}: residual evidence")
     corr = residual_correlations(train + held, lambda t: simulate_on_test(final.model_, t), BURN_IN)
+    reversals = {name: reversal_share(held, lambda t, m=m: simulate_on_test(m, t), burn_in=BURN_IN,
+                                      level_of=lambda t: command_profile(t).describe())
+                 for name, m in (("baseline", base.model_), ("extended", final.model_))}
     warnings = []
     if not findings and corr:
         top = corr[0]
@@ -288,4 +322,5 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     return ElementDiagnosis(model=st.name, baseline=baseline, findings=findings, candidates=search.log,
                             extended=_summary(final, held), untestable=untestable, absorbed=absorbed,
                             residual_correlations=corr, warnings=warnings, seconds=time.perf_counter() - t_start,
-                            baseline_model=base.model_, extended_model=final.model_)
+                            baseline_model=base.model_, extended_model=final.model_,
+                            reversals=reversals)

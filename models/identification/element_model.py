@@ -77,6 +77,10 @@ class BenchModel:
         object.__setattr__(self, "values", values)
         object.__setattr__(self, "_candidates", cands)
 
+    def __reduce__(self):
+        # the mechanisms' forms hold functions: a copy (to a worker process and back) names them by key
+        return (BenchModel, (self.structure, dict(self.values), self.active))
+
     # ---------------------------------------------------------------- tables
     @property
     def candidates(self) -> tuple[Candidate, ...]:

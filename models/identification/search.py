@@ -62,6 +62,8 @@ class Level(Protocol):
 
     def refit(self, screened: Screened) -> Trial: ...
 
+    # optional: ``refit_many(screened) -> [Trial]``, the same as refit of each (a level may run them at once)
+
     def pick(self, trials: Sequence[Trial]) -> Trial: ...
 
     def accept(self, trial: Trial) -> None: ...
@@ -72,14 +74,13 @@ def search_round(level: Level, pool: Sequence, round_no: int, *, shortlist: int,
     """One round; returns the accepted trial, or None when nothing was accepted."""
     screened = [s for c in pool if (s := level.screen(c, round_no)) is not None]
     screened.sort(key=lambda s: s.rank)
-    trials = []
-    for rank, s in enumerate(screened):
-        if rank < shortlist or s.must_refit:
-            t = level.refit(s)
-            t.verdict = judge(level.residuals, t.residuals, level.dts, level.blocks, min_gain=min_gain)
-            s.entry["paired_test"] = t.verdict.to_dict()
-            trials.append(t)
-        log.append(s.entry)
+    chosen = [s for rank, s in enumerate(screened) if rank < shortlist or s.must_refit]
+    many = getattr(level, "refit_many", None)
+    trials = many(chosen) if many is not None else [level.refit(s) for s in chosen]
+    for t in trials:
+        t.verdict = judge(level.residuals, t.residuals, level.dts, level.blocks, min_gain=min_gain)
+        t.screened.entry["paired_test"] = t.verdict.to_dict()
+    log.extend(s.entry for s in screened)
     if not trials:
         return None
     best = level.pick(trials)

@@ -17,7 +17,7 @@ _NAMES = {"A": ("ampere", "amperes"), "V": ("volt", "volts")}
 #: "A" as a unit symbol in a unit string: "N/A", "N s/(m A)", "1/A^2" (never inside a word).
 _UNIT_SYMBOL = re.compile(r"(?<![A-Za-z])A(?![A-Za-z])")
 #: "A" after a number or a list of levels in prose: "at 0 A", "0, 0.5, 1 A", "[0.0, 1.0] A".
-_PROSE_SYMBOL = re.compile(r"(?<=[\d\])])(\s*)A\b")
+_PROSE_SYMBOL = re.compile(r"(?<=[\d\]])(\s*)A\b")
 _PROSE_NAME = re.compile(r"\bamperes?\b")
 
 

@@ -76,7 +76,7 @@ def markdown(model: str, d, train_names, held_names, command: str = "A") -> str:
                   f"{c.get('verdict', c.get('note', ''))} |")
     md += ["", "## The extended model", ""] + param_table(rows_in(e["table"], command))
     md += ["", "![loops and residuals](element_residuals.png)", "", "![residual leads](element_leads.png)", ""]
-    return "\n".join(md)
+    return prose_text("\n".join(md), command)  # every level and "per ampere" in the command's unit
 
 
 def _figure_loops(path: Path, d, train, held) -> None:

@@ -239,3 +239,34 @@ def test_utfsm_files_are_manifest_entries_made_from_their_names(tmp_path, capsys
     # positional, with flags its format fixes: refused as before
     assert main(["fit", str(path), "--current-a", "1"]) == 4
     assert "a UTFSM file's columns and current are fixed" in capsys.readouterr().err
+
+
+def test_diagnose_takes_the_manifest_and_reports_per_volt(voltage_bench, tmp_path, capsys):
+    report = tmp_path / "report"
+    assert main(["diagnose", "--tests", str(voltage_bench / "tests.toml"), "--model", "bingham", "--json",
+                 "--report", str(report)]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["command_unit"] == "V" and d["held_out"] == ["b_24V"]
+    assert d["split"]["policy"] == "held-out tests as given by tests.toml"
+    units = {row["name"]: row["unit"] for row in d["extended"]["table"]}
+    assert units["f_c1"] == "N/V" and units["c1"] == "N s/(m V)"
+    md = (report / "diagnosis.md").read_text()
+    assert "| N/V | Coulomb force per volt |" in md and "viscous coefficient at 0 V" in md
+    assert "ampere" not in md and "N/A" not in md
+
+
+def test_a_run_log_is_a_manifest_entry_too(tmp_path, capsys):
+    from rig.importing.manifest import read_manifest
+
+    assert main(["run", "--backend", "sim", "--duration", "0.5", "--name", "drop", "--log-dir", str(tmp_path),
+                 "--json"]) == 0
+    capsys.readouterr()
+    log = next(tmp_path.glob("*.mcap"))
+    manifest = _write_manifest(tmp_path, f"[[test]]\nfile = '{log.name}'\nname = 'drop_0A'\nrole = 'train'\n"
+                                         f"ambient_c = 21\n")
+    test = read_manifest(manifest).entries[0].load()
+    assert test.name == "drop_0A" and test.meta["constants"] == {"ambient_c": 21}
+    assert test.t_s.size > 400 and test.meta["role"] == "train"
+    bad = _write_manifest(tmp_path, f"[[test]]\nfile = '{log.name}'\nrate_hz = 100\n")
+    assert main(["fit", "--tests", str(bad)]) == 4
+    assert "--rate does not apply (a run log has its own time" in capsys.readouterr().err

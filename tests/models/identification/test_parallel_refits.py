@@ -1,0 +1,45 @@
+"""The shortlist's refits on every core give the diagnosis one after another gives, to the last digit."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from models.identification.element_diagnose import diagnose_element
+from models.identification.element_library import CANDIDATES
+from models.identification.element_synthetic import bench_programme, synthesize_all, utfsm_like_bouc_wen
+from models.identification.forked_map import forked_map
+
+
+def _pid_and(x):
+    return os.getpid(), x
+
+
+def test_jobs_run_in_other_processes_and_come_back_in_order():
+    out = forked_map([lambda k=k: _pid_and(k * k) for k in range(5)], workers=2)
+    assert [x for _, x in out] == [0, 1, 4, 9, 16]
+    assert os.getpid() not in {pid for pid, _ in out}
+    assert forked_map([lambda: _pid_and(1)], workers=2) == [(os.getpid(), 1)]  # one job: no fork
+
+
+def test_an_error_in_a_worker_reaches_the_caller():
+    def boom():
+        raise ValueError("bad job 2")
+
+    with pytest.raises(ValueError, match="bad job 2"):
+        forked_map([lambda: 1, boom], workers=2)
+
+
+def test_the_parallel_diagnosis_equals_the_serial_one():
+    truth = utfsm_like_bouc_wen().with_candidate("current_lag", {"lag_eta": 100.0})
+    train_m, held_m = bench_programme()
+    train = synthesize_all(truth, train_m, seed=100, dt_s=2e-3, refine=5)
+    held = synthesize_all(truth, held_m, seed=200, dt_s=2e-3, refine=5)
+    library = [c for c in CANDIDATES if c.mechanism.name in ("current_lag", "stiffness", "inertia", "force_offset")]
+    runs = [diagnose_element("bouc-wen", train, held, candidates=library, workers=w, shortlist=3) for w in (1, 2)]
+    serial, parallel = ({k: v for k, v in d.to_dict().items() if k != "seconds"} for d in runs)
+    assert [f["key"] for f in serial["findings"]] == ["current_lag"]
+    assert json.dumps(serial, default=float, sort_keys=True) == json.dumps(parallel, default=float, sort_keys=True)
+    assert runs[0].extended_model == runs[1].extended_model
