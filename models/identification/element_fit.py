@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
-from models.errors import InputDataError, ParameterError
+from models.errors import FitError, InputDataError, ParameterError, StiffnessError
 from models.identification.element_inputs import BenchInputs
 from models.identification.element_library import candidate, structure
 from models.identification.element_model import BenchModel
@@ -33,15 +33,73 @@ DIVERGED = 10.0
 #: runs on the whole grid and scores use every sample): its linear algebra grows with the rows, while a
 #: smooth force sampled at 1 kHz gains nothing from more than a few thousand of them.
 MAX_ROWS_PER_TEST = 3000
+#: A simulated force further than this many force spreads from the measured one (an NRMSE no model that
+#: runs could have) counts as diverged, like NaN or inf.
+DIVERGED_SPREADS = 1e3
+#: A free parameter this close to a bound in the optimiser's coordinate (log-scaled ones on the log scale:
+#: within 1 % of the bound; linear ones within 1 % of their ``lin_scale``) is reported as at that bound.
+AT_BOUND_DISTANCE = 0.01
 
 
 def simulate_on_test(model: BenchModel, test) -> np.ndarray:
     """The model's force [N] at the test's samples: the one place where a test meets a simulation.
 
     The test is simulated on its uniform grid (``test.grid``: missed samples filled, rounded stamps
-    undone), the motion linear and the current held between samples, and read back at the samples.
+    undone), the motion linear and the current held between samples, and read back at the samples. A model
+    too stiff for the integrator on this test gives NaN throughout (:func:`simulate_checked` says why).
     """
-    return force_on_grid(model, test.grid, test.x, test.velocity, test.current_a)
+    return simulate_checked(model, test)[0]
+
+
+def simulate_checked(model: BenchModel, test) -> tuple[np.ndarray, StiffnessError | None]:
+    """(force [N] at the test's samples, None) or, for a model too stiff for this test, (NaN, the error)."""
+    try:
+        return force_on_grid(model, test.grid, test.x, test.velocity, test.current_a), None
+    except StiffnessError as exc:
+        return np.full(np.asarray(test.t_s).size, np.nan), exc
+
+
+def divergence(model: BenchModel, test, burn_in: float = BURN_IN) -> tuple[float, str] | None:
+    """None, or (time [s, the test's clock], why) of the first sample where the model's force on ``test``
+    is not finite or further than :data:`DIVERGED_SPREADS` force spreads from the measured force.
+
+    Examples
+    --------
+    >>> from models.identification.data import ElementTest
+    >>> t = np.linspace(0.0, 1.0, 501)
+    >>> ramp = ElementTest("ramp", t, 0.01 * t**2, 20.0 * t, np.zeros_like(t), v=0.02 * t)
+    >>> m = BenchModel("bingham", {"f_c0": 1e-3, "f_c1": 0.0, "c0": 1000.0, "c1": 0.0, "f0": 0.0})
+    >>> divergence(m, ramp) is None, divergence(m.with_values({"f0": 1e5}), ramp)[0]
+    (True, 0.0)
+    """
+    pred, stiff = simulate_checked(model, test)
+    t = np.asarray(test.t_s, dtype=float)
+    if stiff is not None:
+        return float(test.grid.t0_s + stiff.time_s), str(stiff)
+    f = np.asarray(test.force, dtype=float)
+    spread = float(np.std(f[kept(test, burn_in)]))
+    bad = ~np.isfinite(pred)
+    if bad.any():
+        k = int(np.argmax(bad))
+        return float(t[k]), f"the simulated force is {pred[k]} from {t[k]:.6g} s on"
+    far = np.abs(pred - f) > DIVERGED_SPREADS * spread
+    if far.any():
+        k = int(np.argmax(far))
+        return float(t[k]), (f"the simulated force is {pred[k]:.3g} N against {f[k]:.3g} N measured, more than "
+                             f"{DIVERGED_SPREADS:g} force spreads ({spread:.3g} N) off, from {t[k]:.6g} s on")
+    return None
+
+
+def at_bounds(model: BenchModel, names, distance: float = AT_BOUND_DISTANCE) -> list[dict]:
+    """The parameters among ``names`` whose value lies within ``distance`` of a bound in the optimiser's
+    coordinate (:meth:`ParamSpec.at_bound`): ``{name, value, bound, side}``."""
+    table, out = model.table, []
+    for name in names:
+        spec, value = table[name], float(model.values[name])
+        side = spec.at_bound(value, distance)
+        if side is not None:
+            out.append({"name": name, "value": value, "bound": float(getattr(spec, side)), "side": side})
+    return out
 
 
 def force_on_grid(model: BenchModel, grid, x, v, current_a) -> np.ndarray:
@@ -139,6 +197,14 @@ class ElementFit:
         Weighted residual vector at the solution (what the cost sums the squares of).
     jac_ : ndarray or None
         Its Jacobian with respect to the free parameters' optimiser coordinates (None when none is free).
+    nrmse_start_ : dict
+        Per-test NRMSE of the starting model the optimiser began from.
+    diverged_ : dict
+        Test name -> time [s] of the first sample where the fitted model's force diverged (not finite,
+        too stiff to integrate, or more than :data:`DIVERGED_SPREADS` force spreads off), for the training
+        tests and every test scored since; ``divergence_reasons_`` says why. :meth:`check` raises on it.
+    at_bounds_ : list of dict
+        Free parameters that ended within :data:`AT_BOUND_DISTANCE` of a bound (:func:`at_bounds`).
 
     Examples
     --------
@@ -203,9 +269,42 @@ class ElementFit:
         return simulate_on_test(self.model_, test)
 
     def score(self, test) -> float:
-        """NRMSE of the fitted model on ``test`` after the burn-in."""
+        """NRMSE of the fitted model on ``test`` after the burn-in (where it diverges, also recorded in
+        ``diverged_``)."""
         keep = kept(test, self.burn_in)
-        return nrmse(self.predict(test)[keep], np.asarray(test.force)[keep])
+        pred = self.predict(test)
+        self._note_divergence(test, pred)
+        return nrmse(pred[keep], np.asarray(test.force)[keep])
+
+    def _note_divergence(self, test, pred) -> None:
+        f = np.asarray(test.force, dtype=float)
+        if np.all(np.isfinite(pred)) and not np.any(np.abs(pred - f) > DIVERGED_SPREADS * np.std(f[kept(test, self.burn_in)])):
+            return
+        found = divergence(self.model_, test, self.burn_in)
+        if found is not None:
+            self.diverged_[test.name], self.divergence_reasons_[test.name] = found
+
+    def check(self, held: Sequence = ()) -> dict[str, float]:
+        """Held-out NRMSE by test, after making sure the fit is usable.
+
+        Raises
+        ------
+        FitError
+            The model diverges (or is too stiff to simulate) on a training or held-out test (the first one
+            named, with the time), or the fit ended worse than its start on the training tests.
+        """
+        scores = {t.name: self.score(t) for t in held}
+        if self.diverged_:
+            name = next(iter(self.diverged_))
+            raise FitError(f"{self.model} fit diverges on test {name} at t = {self.diverged_[name]:.6g} s: "
+                           f"{self.divergence_reasons_[name]}; no parameter file written")
+        before, after = rms(self.nrmse_start_.values()), rms(self.nrmse_train_.values())
+        if after > before * (1.0 + 1e-3):
+            worst = max(self.nrmse_train_, key=lambda k: self.nrmse_train_[k] - self.nrmse_start_[k])
+            raise FitError(f"{self.model} fit ended worse than its start: training NRMSE {after:.4g} against "
+                           f"{before:.4g} at the start (test {worst}: {self.nrmse_start_[worst]:.4g} -> "
+                           f"{self.nrmse_train_[worst]:.4g}); no parameter file written")
+        return scores
 
     # ---------------------------------------------------------------- fitting
     def fit(self, tests: Sequence) -> ElementFit:
@@ -253,6 +352,10 @@ class ElementFit:
         self.nfev_ = count[0] + len(starts)
         self.tests_ = tests
         self._weights = weights
+        self.diverged_, self.divergence_reasons_ = {}, {}
+        self.at_bounds_ = at_bounds(self.model_, [s.name for s in specs])
+        self.nrmse_start_ = {t.name: nrmse(simulate_on_test(base, t)[kept(t, self.burn_in)],
+                                           np.asarray(t.force)[kept(t, self.burn_in)]) for t in tests}
         self.nrmse_train_ = {t.name: self.score(t) for t in tests}
         return self
 

@@ -143,6 +143,10 @@ class SystemFit:
         self.rmse_train_ = float(np.sqrt(np.mean(r**2)))
         self.nfev_ = int(res.nfev)
         self.success_ = bool(res.success) and np.all(np.isfinite(r))
+        # within 0.01 of a bound in the optimiser's coordinate (1 % for log-scaled ones): not pinned inside
+        self.at_bounds_ = [{"name": n, "value": float(self.model_.get(n)), "bound": float(getattr(sp, side)),
+                            "side": side}
+                           for n, sp in zip(self.free, self.specs) if (side := sp.at_bound(self.model_.get(n)))]
         self._covariance(res)
         return self
 

@@ -100,6 +100,19 @@ class ParamSpec:
         """Bounds in the optimiser's coordinate."""
         return self.to_z(self.lower), self.to_z(self.upper)
 
+    def at_bound(self, value: float, distance: float = 0.01) -> str | None:
+        """``"lower"`` or ``"upper"`` when ``value`` lies within ``distance`` of that bound in the optimiser's
+        coordinate (0.01: within 1 % of the bound for a log-scaled parameter, within 1 % of ``lin_scale`` for a
+        linear one), else None.
+
+        >>> ParamSpec("c2", "N s/m", 1e-3, 1e7, "log").at_bound(1.005e-3)
+        'lower'
+        >>> ParamSpec("k0", "N/m", 0.0, 1e8, "lin", 1e3).at_bound(60.0) is None
+        True
+        """
+        z, (lo, hi) = self.to_z(value), self.bounds_z()
+        return "lower" if z - lo <= distance else "upper" if hi - z <= distance else None
+
     def row(self, value: float) -> dict:
         """A report row: name, value, unit, description."""
         return {"name": self.name, "value": float(value), "unit": self.unit, "description": self.description}

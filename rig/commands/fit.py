@@ -29,11 +29,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     add_data_arguments(p)
     p.add_argument("--model", choices=MODELS, default="bouc-wen", help="damper model (default bouc-wen)")
-    p.add_argument("--plant", default=None, help="system level: the starting plant, a preset or a parameter file "
-                                                 "(default: a start found from the data)")
+    p.add_argument("--plant", default=None, help="the starting model: a plant preset or parameter file (system "
+                                                 "level), an element parameter file (bench) (default: a start "
+                                                 "found from the data)")
     add_renamed(p, "--start", "--plant")
-    p.add_argument("--free", default=None, help="system level: comma-separated parameters to fit (default: the "
-                                                "model's usual set; delta and gamma stay fixed)")
+    p.add_argument("--free", default=None, help="comma-separated parameters to fit, the others stay at the start "
+                                                "(default: the model's usual set; delta and gamma stay fixed)")
     p.add_argument("--interp", choices=("linear", "bandlimited", "hold"), default="linear",
                    help="system level: how a torque_in column is read between samples")
     p.add_argument("--substeps", type=int, default=None,
@@ -95,7 +96,7 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
         "rmse_held_out_rad": held_rmse, "sensor_floor_rad": floor.floor, "sensor_floor": floor.to_dict(),
         "rmse_train_over_floor": rep.rmse_train_rad / floor.floor,
         "rmse_held_out_over_floor": {k: v / floor.floor for k, v in held_rmse.items()},
-        "theta0_rad": rep.theta0_rad, "evaluations": rep.nfev, "success": rep.success,
+        "theta0_rad": rep.theta0_rad, "evaluations": rep.nfev, "success": rep.success, "at_bounds": fit.at_bounds_,
         "split": split.to_dict(), "time_grids": {t.name: t.grid.describe() for t in train + held},
     }
     if args.output:
@@ -107,6 +108,10 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
         print(json.dumps(result, default=float))
     else:
         _print_system(result)
+        from rig.commands.fit_element import bound_warning
+
+        for row in fit.at_bounds_:
+            print(f"rig fit: {bound_warning(row)}", file=sys.stderr)
     return 0
 
 

@@ -1,28 +1,61 @@
-"""The element-level branch of ``rig fit``: a damper model fitted to bench tests (force from motion)."""
+"""The element-level branch of ``rig fit``: a damper model fitted to bench tests (force from motion).
+
+A fit that diverges on a training or held-out test, or ends worse than its start, is an error
+(:class:`~models.errors.FitError`, one line naming the model, the test and the time) and writes no file.
+Parameters that end at a bound are listed as warnings (``at_bounds`` in the JSON).
+"""
 
 from __future__ import annotations
 
 import json
+import sys
+from pathlib import Path
+
+
+def bound_warning(row: dict) -> str:
+    """One line for a parameter that ended at a bound (a row of ``ElementFit.at_bounds_``)."""
+    return (f"WARNING: {row['name']} = {row['value']:.6g} ended at its {row['side']} bound {row['bound']:.6g}: "
+            f"the data do not pin it inside its range (a mechanism the model lacks, or a term it does not need)")
+
+
+def _start(args):
+    """The starting bench model of ``--plant FILE`` (an element-level parameter file), or None."""
+    if not args.plant:
+        return None
+    from control.errors import ConfigError
+    from rig.bench_params import bench_model_from_params
+    from rig.params_file import read_params
+
+    data = read_params(Path(args.plant))
+    if data.get("level") != "element":
+        raise ConfigError(f"--plant {args.plant}: a {data.get('level', 'system')}-level file, the tests are bench "
+                          f"tests (element level)")
+    start = bench_model_from_params(data, args.plant)
+    if start.structure != args.model:
+        raise ConfigError(f"--plant {args.plant} holds a {start.structure} model; give --model {start.structure}")
+    return start
+
 
 def run_element(args, data, split) -> int:
     from models.identification.element_fit import ElementFit
     from rig.bench_params import bench_payload
+    from rig.commands.measured_args import force_floor
     from rig.importing.command_unit import rows_in, shared_command_unit
     from rig.params_file import write_params
-
-    from rig.commands.measured_args import force_floor
     from rig.progress import ProgressLine
 
     train, held = split.train, split.held
+    free = [f.strip() for f in args.free.split(",")] if args.free else None
     with ProgressLine(not args.json) as line:
-        fit = ElementFit(args.model, progress=line.say).fit(train)
-    held_scores = {t.name: fit.score(t) for t in held}
+        fit = ElementFit(args.model, start=_start(args), free=free, progress=line.say).fit(train)
+        held_scores = fit.check(held)  # raises FitError: nothing below runs, no file is written
     floor = force_floor(data, train + held)
     command = shared_command_unit(train + held)
     table = rows_in(fit.model_.rows(), command)  # per volt when the command was a voltage
     result = {"level": "element", "model": args.model, "params": fit.params(), "table": table,
               "command_unit": command, "nrmse_train": fit.nrmse_train_,
-              "nrmse_held_out": held_scores, "split": split.to_dict(), "force_floor": floor,
+              "nrmse_held_out": held_scores, "nrmse_start": fit.nrmse_start_, "at_bounds": fit.at_bounds_,
+              "split": split.to_dict(), "force_floor": floor,
               "note": "NRMSE = RMSE of the force over its standard deviation, after a 15 % burn-in per test"}
     if args.output:
         write_params(args.output, level="element", model=args.model, payload=bench_payload(fit.model_, command),
@@ -41,6 +74,8 @@ def run_element(args, data, split) -> int:
             print(f"  NRMSE {name:9s} {k:18s} {v:.4f}")
     print(f"  force sensor floor {floor['floor']:.3g} N ({floor['method']}): NRMSE {floor['nrmse_floor']:.4f} is the "
           f"best a perfect model could reach (a lower bound if the force was filtered before it was saved)")
+    for row in fit.at_bounds_:
+        print(f"rig fit: {bound_warning(row)}", file=sys.stderr)
     if "output" in result:
         print(f"  parameters written to {result['output']}")
     return 0
