@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.io
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from rig.cli import main
 
@@ -270,3 +272,26 @@ def test_a_run_log_is_a_manifest_entry_too(tmp_path, capsys):
     bad = _write_manifest(tmp_path, f"[[test]]\nfile = '{log.name}'\nrate_hz = 100\n")
     assert main(["fit", "--tests", str(bad)]) == 4
     assert "--rate does not apply (a run log has its own time" in capsys.readouterr().err
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(keys=st.lists(st.tuples(st.sampled_from(["file", "name", "columns", "rate_hz", "command", "role", "level",
+                                                "temp", "current_a", "test", ""]),
+                               st.one_of(st.integers(-5, 5000).map(str), st.floats().map(repr),
+                                         st.sampled_from(["'run0.csv'", "'nothere.csv'", "'12 V'", "'0.5 A'",
+                                                          "'train'", "'held_out'", "'t=time,x=pos,force=F'",
+                                                          "'x=pos:lbf'", "[1, 2]", "{a = 1}", "true", "'", ""]))),
+                     max_size=6),
+       tables=st.integers(0, 3))
+def test_any_manifest_loads_or_is_one_project_error(two_csvs, keys, tables):
+    from models.errors import RigError
+    from rig.importing.manifest import read_manifest
+
+    body = "\n".join(f"{k} = {v}" for k, v in keys)
+    text = body + "".join(f"\n[[test]]\n{body}\n" for _ in range(tables))
+    path = _write_manifest(two_csvs, text)
+    try:
+        for entry in read_manifest(path).entries:
+            entry.load()
+    except RigError:
+        pass
