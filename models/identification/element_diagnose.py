@@ -22,6 +22,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -99,7 +100,7 @@ def _summary(fit: ElementFit, held) -> dict:
     h = {t.name: fit.score(t) for t in held}
     return {"params": fit.params(), "table": fit.model_.rows(), "nrmse_train": dict(fit.nrmse_train_),
             "nrmse_held_out": h, "nrmse_train_rms": rms(fit.nrmse_train_.values()),
-            "nrmse_held_out_rms": rms(h.values())}
+            "nrmse_held_out_rms": rms(h.values()), "at_bounds": list(fit.at_bounds_)}
 
 
 def held_residuals(model: BenchModel, held) -> dict[str, np.ndarray]:
@@ -216,7 +217,10 @@ class _Search:
         s.entry.update(params_screened={p.name: own.model_.values[p.name] for p in c.params},
                        nrmse_train=rms(f.nrmse_train_.values()), nrmse_held_out=rms(h.values()),
                        params={p.name: f.model_.values[p.name] for p in c.params})
-        return Trial(s, rms(h.values()), f, held_residuals(f.model_, self.held), per_test=h)
+        if f.diverged_:  # never accepted: its simulation diverges on a test (ElementFit.diverged_)
+            s.entry["diverged"] = dict(f.diverged_)
+        held_figure = math.inf if f.diverged_ else rms(h.values())
+        return Trial(s, held_figure, f, held_residuals(f.model_, self.held), per_test=h)
 
     def refit_many(self, screened: Sequence[Screened]) -> list[Trial]:
         """:meth:`refit` of each, on every core (forked workers; the same trials as one after another)."""
@@ -299,6 +303,7 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     say(f"{model}: fitting the baseline")
     base = ElementFit(model, progress=progress).fit(train)
     baseline = _summary(base, held)
+    base.check(held)  # a baseline that diverges, or ends worse than its start, is an error (FitError)
     pool, untestable, absorbed = sort_library(model, candidates, train, held)
     search = _Search(model, base, train, held, min_gain, progress, workers)
     for c in pool:
@@ -308,12 +313,14 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     greedy_search(search, searched, rounds=max_effects, shortlist=shortlist, min_gain=min_gain, log=search.log)
     findings = search.final_findings()
     final = search.current
+    final.check(held)  # the extended model too: one that diverges on a test is an error, not a report
     say(f"{model}: residual evidence")
     corr = residual_correlations(train + held, lambda t: simulate_on_test(final.model_, t), BURN_IN)
     reversals = {name: reversal_share(held, lambda t, m=m: simulate_on_test(m, t), burn_in=BURN_IN,
                                       level_of=lambda t: command_profile(t).describe())
                  for name, m in (("baseline", base.model_), ("extended", final.model_))}
-    warnings = []
+    warnings = [f"{label} model: {r['name']} = {r['value']:.6g} ended at its {r['side']} bound {r['bound']:.6g}"
+                for label, fit in (("baseline", base), ("extended", final)) for r in fit.at_bounds_]
     if not findings and corr:
         top = corr[0]
         lag = f" at a lag of {1e3 * top['lag_s']:+.0f} ms" if top["lag_s"] else ""
