@@ -174,17 +174,22 @@ def _entry(where: _Where, table: dict, defaults: dict, level: str) -> Entry:
     if not path.is_file():
         raise where.error("file", file, f"no such file ({path})")
     options: dict = {"level": level}
-    columns = table.get("columns", defaults["columns"])
+    if path.suffix.lower() == ".mcap":
+        for key in ("columns", "rate_hz", "command"):
+            if key in table:
+                raise where.error(key, table[key], "does not apply: a run log has its own time, current and names")
+        defaults = {}  # the shared ones are for the tables
+    columns = table.get("columns", defaults.get("columns"))
     if columns is not None:
         if not isinstance(columns, str):
             raise where.error("columns", columns, "expected text like \"t=time,x=pos:mm,force=F:kN\"")
         options["columns"] = parse_column_map(columns, where=f"{where.manifest}: {where.entry}: columns")
-    rate = table.get("rate_hz", defaults["rate_hz"])
+    rate = table.get("rate_hz", defaults.get("rate_hz"))
     if rate is not None:
         if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (math.isfinite(rate) and 0 < rate <= 1e7):
             raise where.error("rate_hz", rate, "expected a sample rate above 0 Hz")
         options["rate_hz"] = float(rate)
-    command = table.get("command", defaults["command"])
+    command = table.get("command", defaults.get("command"))
     if command is not None:
         options.update(parse_command(command, f"{where.manifest}: {where.entry}: command ="))
     role = table.get("role")

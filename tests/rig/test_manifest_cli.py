@@ -208,6 +208,8 @@ def test_files_and_a_manifest_together_are_refused(two_csvs, capsys):
         assert "--held-out does not apply with --tests" in capsys.readouterr().err
         assert main([cmd, "--tests", str(manifest), "--command", "1:A"]) == 3
         assert "--command does not apply with --tests" in capsys.readouterr().err
+        assert main([cmd, "--tests", str(manifest), "--scheduler", "tcp://127.0.0.1:1"]) == 3
+        assert "--scheduler does not take --tests yet" in capsys.readouterr().err
     assert main(["fit"]) == 3
     assert "no tests: give the files, or a manifest with --tests" in capsys.readouterr().err
 
@@ -271,7 +273,10 @@ def test_a_run_log_is_a_manifest_entry_too(tmp_path, capsys):
     assert test.t_s.size > 400 and test.meta["role"] == "train"
     bad = _write_manifest(tmp_path, f"[[test]]\nfile = '{log.name}'\nrate_hz = 100\n")
     assert main(["fit", "--tests", str(bad)]) == 4
-    assert "--rate does not apply (a run log has its own time" in capsys.readouterr().err
+    assert f"tests.toml: test 1 ({log.name}): rate_hz = '100': does not apply: a run log has its own time" in \
+        capsys.readouterr().err
+    shared = _write_manifest(tmp_path, f"rate_hz = 100\n[[test]]\nfile = '{log.name}'\n")  # shared: for tables only
+    assert read_manifest(shared).entries[0].load().name == log.stem
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
