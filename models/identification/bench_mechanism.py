@@ -80,6 +80,10 @@ class BenchMechanism:
         candidate for them.
     overlaps : frozenset of str
         Mechanisms it makes redundant once accepted (a spring k0 (x - x0) contains a force offset).
+    plausible : callable, optional
+        ``plausible(values, tests) -> None | reason``, checked where a fitted candidate would be accepted:
+        a reason (what the fitted values stand in for) refuses it however much it lowers the error. A
+        speed scale fitted far below the tests' speeds is no property of the fluid (``shear_thinning``).
     """
 
     name: str
@@ -91,6 +95,7 @@ class BenchMechanism:
     forms: tuple[Form, ...] = ()
     absorbed_by: frozenset[str] = field(default_factory=frozenset)
     overlaps: frozenset[str] = field(default_factory=frozenset)
+    plausible: Callable[[dict, Sequence], str | None] | None = None
 
     def __post_init__(self) -> None:
         where = f"mechanism {self.name!r}"
@@ -111,6 +116,8 @@ class BenchMechanism:
         for label in ("apply", "testable"):
             if not callable(getattr(self, label)):
                 raise ParameterError(f"{where}: {label} is not callable")
+        if self.plausible is not None and not callable(self.plausible):
+            raise ParameterError(f"{where}: plausible is not callable")
         forms = self.forms or (Form(self.name, tuple(names), self.name),)
         forms = tuple(Form(f.name, tuple(f.params), f.channel, f.role or self.role, f.apply or self.apply,
                            f.estimate) for f in forms)
@@ -192,3 +199,39 @@ def needs_three_currents(tests) -> str | None:
 
 def always(tests) -> str | None:
     return None
+
+
+# ------------------------------------------------------------------------------------------ plausibility
+#: A speed scale below this fraction of the tests' median peak speed is refused (:func:`speed_scale_within`).
+#: With v_s = V / 3 on a sine of peak speed V, |v| > v_s for 78 % of each cycle and there a term
+#: v / (1 + |v| / v_s) stays between 1/2 and 3/4 of its limit v_s: it is a constant force of the sign of
+#: v, which any friction level can be, and the data hold next to nothing of the curve that makes it a rate.
+SPEED_SCALE_FRACTION = 1.0 / 3.0
+
+
+def speed_scale_within(param: str, stands_for: str, fraction: float = SPEED_SCALE_FRACTION) -> Callable:
+    """A ``plausible`` rule for a mechanism whose parameter ``param`` is a speed scale [m/s]: refused when
+    fitted below ``fraction`` of the tests' median peak speed, with what it then stands in for.
+
+    >>> import numpy as np
+    >>> from models.identification.data import ElementTest
+    >>> t = np.arange(1000) * 1e-3
+    >>> test = ElementTest("s", t, 0.01 * np.sin(2 * np.pi * t), 0 * t, 0 * t)   # peak speed 0.063 m/s
+    >>> rule = speed_scale_within("v_s", "a friction")
+    >>> rule({"v_s": 0.05}, [test]) is None
+    True
+    >>> rule({"v_s": 0.01}, [test]).startswith("v_s fitted at 0.01 m/s, 0.16 of the tests' median peak speed")
+    True
+    """
+
+    def plausible(values, tests) -> str | None:
+        speeds = peak_speeds(tests)
+        if not speeds:
+            return None
+        v_s, v_peak = float(values[param]), float(np.median(speeds))
+        if v_s >= fraction * v_peak:
+            return None
+        return (f"{param} fitted at {v_s:.3g} m/s, {v_s / v_peak:.2g} of the tests' median peak speed "
+                f"{v_peak:.3g} m/s (below {fraction:.2g} of it): it acts as {stands_for}; not accepted")
+
+    return plausible

@@ -18,11 +18,17 @@
    (:func:`~models.identification.search.greedy_search`); the library is the bench side of the one
    registry (:mod:`models.identification.mechanisms`).
 6. Report what the final residual still correlates with: the leads when the library is not enough.
+7. Judge repeatability: tests at equal inputs whose force level differs beyond the noise are a finding of
+   their own kind (:mod:`~models.identification.repeatability`), stated, not fitted.
+
+A fitted candidate is accepted only if its mechanism finds its values plausible (``plausible``, e.g. a speed
+scale within the tests' speeds); a refused one is logged with what it stands in for.
 """
 
 from __future__ import annotations
 
 import math
+import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -36,6 +42,7 @@ from models.identification.element_fit import BURN_IN, ElementFit, simulate_on_t
 from models.identification.element_library import CANDIDATES, MECHANISMS, Candidate, structure
 from models.identification.element_model import BenchModel
 from models.identification.element_screen import fit_own, place, screen, simplest_good
+from models.identification.repeatability import repeatability
 from models.identification.forked_map import forked_map
 from models.identification.reversals import reversal_share
 from models.identification.score_test import basis
@@ -72,6 +79,9 @@ class ElementDiagnosis:
         What the final residual correlates with, strongest first.
     warnings : list of str
     seconds : float
+    repeatability : dict
+        Whether tests at equal inputs reach the same force level
+        (:func:`~models.identification.repeatability.repeatability`).
     """
 
     model: str
@@ -89,11 +99,12 @@ class ElementDiagnosis:
     reversals: dict = field(default_factory=dict)
     baseline_model: BenchModel | None = None
     extended_model: BenchModel | None = None
+    repeatability: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {k: getattr(self, k) for k in ("model", "baseline", "findings", "candidates", "extended",
                                               "untestable", "absorbed", "residual_correlations", "warnings",
-                                              "seconds", "reversals")}
+                                              "seconds", "reversals", "repeatability")}
 
 
 def _summary(fit: ElementFit, held) -> dict:
@@ -145,6 +156,7 @@ class _Search:
         self.blocks = {t.name: block_length(t) for t in held}
         self.pinned: set[str] = set()
         self.findings: list[dict] = []
+        self.refused: list[str] = []
         self.log: list[dict] = []
         self._basis = (None, None)
         self._set(base, {t.name: base.score(t) for t in held})
@@ -179,9 +191,10 @@ class _Search:
         self.pinned |= set(est)
         f, h = self._nested(self.current.model_.with_candidate(c.key, est))
         before, after = rms(self.held_scores.values()), rms(h.values())
-        ok = after < before
+        why = self.implausible(c, est)
+        ok = after < before and why is None
         text = (f"measured from the data; held-out NRMSE {before:.4f} -> {after:.4f}: "
-                f"{'applied' if ok else 'not applied (no better)'}")
+                f"{'applied' if ok else why or 'not applied (no better)'}")
         self.log.append({**entry, "nrmse_train": rms(f.nrmse_train_.values()), "nrmse_held_out": after,
                          "params": dict(est), "verdict": text})
         if not ok:
@@ -243,9 +256,27 @@ class _Search:
         t.fit.tests_, t.fit.progress = None, None
         return s.entry, t.held, t.fit, t.residuals, t.per_test
 
-    @staticmethod
-    def pick(trials: Sequence[Trial]) -> Trial:
-        return simplest_good(trials)
+    def implausible(self, c: Candidate, values) -> str | None:
+        """The mechanism's reason to refuse these values on these tests (its ``plausible`` hook), or None."""
+        rule = c.mechanism.plausible
+        why = rule({p.name: values[p.name] for p in c.params}, self.train + self.held) if rule else None
+        if why is None:
+            return None
+        self.refused.append(f"{c.key}: {why}")
+        return self.refused[-1]
+
+    def pick(self, trials: Sequence[Trial]) -> Trial:
+        """The simplest good trial among those whose values are plausible; a refused one keeps a rejected
+        verdict that says what it stands in for (it is picked only when every trial is refused)."""
+        plausible = []
+        for t in trials:
+            why = self.implausible(t.screened.candidate, t.fit.model_.values)
+            if why is None:
+                plausible.append(t)
+                continue
+            t.verdict = dataclasses.replace(t.verdict, accepted=False, text=why)
+            t.screened.entry.update(decision="refused", verdict=why, paired_test=t.verdict.to_dict())
+        return simplest_good(plausible or list(trials))
 
     def accept(self, t: Trial) -> None:
         c, replaced = t.screened.candidate, t.screened.state[2]
@@ -319,7 +350,10 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     reversals = {name: reversal_share(held, lambda t, m=m: simulate_on_test(m, t), burn_in=BURN_IN,
                                       level_of=lambda t: command_profile(t).describe())
                  for name, m in (("baseline", base.model_), ("extended", final.model_))}
-    warnings = [f"{label} model: {r['name']} = {r['value']:.6g} ended at its {r['side']} bound {r['bound']:.6g}"
+    say(f"{model}: repeatability")
+    rep = repeatability(train + held, lambda t: simulate_on_test(final.model_, t), BURN_IN)
+    warnings = list(dict.fromkeys(search.refused))
+    warnings += [f"{label} model: {r['name']} = {r['value']:.6g} ended at its {r['side']} bound {r['bound']:.6g}"
                 for label, fit in (("baseline", base), ("extended", final)) for r in fit.at_bounds_]
     if not findings and corr:
         top = corr[0]
@@ -329,5 +363,5 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     return ElementDiagnosis(model=st.name, baseline=baseline, findings=findings, candidates=search.log,
                             extended=_summary(final, held), untestable=untestable, absorbed=absorbed,
                             residual_correlations=corr, warnings=warnings, seconds=time.perf_counter() - t_start,
-                            baseline_model=base.model_, extended_model=final.model_,
+                            baseline_model=base.model_, extended_model=final.model_, repeatability=rep,
                             reversals=reversals)

@@ -36,6 +36,29 @@ def param_table(rows) -> list[str]:
     return out
 
 
+def repeatability_section(rep: dict) -> list[str]:
+    """Markdown: whether tests at equal inputs reach the same force level (stated, never fitted)."""
+    if not rep:
+        return []
+    md = ["## Repeatability", ""]
+    if not rep.get("judged"):
+        return md + [f"Not judged: {rep.get('reason')}.", ""]
+    md += ["Each test's force level is the least-squares scale of its measured force against the final model's "
+           "(both centred), over its group of tests at equal inputs; the spread is max - min over the group's "
+           "mean, beside the spread's sd that the force noise explains.", "",
+           "| tests at equal inputs | levels | spread | noise sd | beyond noise |", "|---|---|---|---|---|"]
+    for g in rep["groups"]:
+        levels = ", ".join(f"{n} {100 * (v - 1):+.1f} %" for n, v in g["levels"].items()) or g.get("note", "")
+        spread = "" if g["spread"] is None else f"{100 * g['spread']:.1f} %"
+        noise = "" if g["noise_sd"] is None else f"{100 * g['noise_sd']:.2g} %"
+        md.append(f"| {', '.join(g['tests'])} | {levels} | {spread} | {noise} | {'yes' if g['significant'] else 'no'} |")
+    md += [""] + [f"- {c['text']}" for c in rep.get("constants", [])]
+    f = rep.get("finding")
+    md += ["", f"> **{f['effect']}**: {f['text']}" if f else "The force level repeats within the noise.", ""]
+    return md
+
+
+
 def markdown(model: str, d, train_names, held_names, command: str = "A") -> str:
     """The report's text; units per ``command`` (the tests' command unit: A, or V for a voltage)."""
     b, e = d.baseline, d.extended
@@ -56,6 +79,7 @@ def markdown(model: str, d, train_names, held_names, command: str = "A") -> str:
         if f.get("replaces"):
             md += [f"Replaces the earlier finding {', '.join(f['replaces'])} (it contains it).", ""]
         md += param_table(rows_in(f["table"], command)) + [""]
+    md += repeatability_section(d.repeatability)
     md += ["## Not testable on these tests", ""]
     md += [f"- **{u['effect']}**: {prose_text(u['reason'], command)}" for u in d.untestable] or \
         ["- every mechanism was testable"]

@@ -16,7 +16,8 @@ from models.errors import ParameterError
 from models.identification.bench_mechanism import BenchMechanism
 from models.identification.element_structures import STRUCTURES, Structure
 from models.identification.mechanism import Mechanism
-from models.identification.mechanisms import (actuator_delay, coulomb_friction, cubic_stiffness, current_lag,
+from models.identification.mechanisms import (actuator_delay, command_dependent_mass,
+                                              coulomb_friction, cubic_stiffness, current_lag,
                                               current_nonlinearity, cycle_average, force_offset, free_play,
                                               inertia, measurement_filter, sensor_delay, shear_thinning,
                                               stiffness, stribeck_friction, torque_offset)
@@ -27,6 +28,7 @@ REGISTRY: tuple[Mechanism, ...] = (
     coulomb_friction.MECHANISM, stribeck_friction.MECHANISM, torque_offset.MECHANISM, cubic_stiffness.MECHANISM,
     current_lag.MECHANISM, actuator_delay.MECHANISM, sensor_delay.MECHANISM, measurement_filter.MECHANISM,
     stiffness.MECHANISM, current_nonlinearity.MECHANISM, shear_thinning.MECHANISM, inertia.MECHANISM,
+    command_dependent_mass.MECHANISM,
     force_offset.MECHANISM, free_play.MECHANISM, cycle_average.MECHANISM,
 )
 

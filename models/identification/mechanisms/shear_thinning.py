@@ -1,6 +1,11 @@
-"""A viscous force growing less than linearly with velocity (shear thinning of the MR fluid)."""
+"""A viscous force growing less than linearly with velocity (shear thinning of the MR fluid).
 
-from models.identification.bench_mechanism import needs_speed_range
+Its speed scale must lie within the tests' speeds: fitted far below them the thinned term is a nearly
+constant force of the sign of v, a second yield level (a friction), and is refused as a fluid property
+(:func:`~models.identification.bench_mechanism.speed_scale_within`).
+"""
+
+from models.identification.bench_mechanism import needs_speed_range, speed_scale_within
 from models.identification.mechanism import AtBench, Mechanism
 from models.identification.params import ParamSpec
 
@@ -15,4 +20,6 @@ MECHANISM = Mechanism(
     "Herschel-Bulkley fluid): c v becomes c v / (1 + |v| / v_s)",
     at_bench=AtBench((ParamSpec("shear_velocity", "m/s", 1e-3, 10.0, "log", starts=(0.1, 0.03),
                                 description="velocity at which the viscous force is half of c v"),),
-                     "coefficients", _apply_shear, needs_speed_range))
+                     "coefficients", _apply_shear, needs_speed_range,
+                     plausible=speed_scale_within("shear_velocity", "a second yield level (a friction that does "
+                                                  "not grow with speed), not a fluid property")))

@@ -1,0 +1,62 @@
+"""A moving mass that grows with the command: (m0 + m1 u) x'', u the field's current.
+
+With the field on, the fluid in the valve gap locks into a plug that moves with the piston, so the mass the
+load cell accelerates grows with the command; the model then undershoots the force peaks of fast motions
+at the highest command and leaves a residual that follows the acceleration there. One form: a force that
+saturates at high command is already ``current_nonlinearity``'s bend of the friction gain, and it does
+not follow the acceleration. It contains the plain ``inertia`` (m1 = 0), which it replaces when found
+after it; on a constant mass the search keeps ``inertia``, the simpler of two equal fits.
+"""
+
+import numpy as np
+
+from models.identification.bench_mechanism import current_levels
+from models.identification.element_inputs import BenchInputs
+from models.identification.mechanism import AtBench, Mechanism
+from models.identification.params import ParamSpec
+
+#: A command level counts for the testability rule when the piston's peak acceleration while it is held
+#: is at least this fraction of the largest one in the tests: the mass is compared at like accelerations.
+MIN_ACCELERATION_FRACTION = 0.25
+
+
+def _apply_mass(values, inputs: BenchInputs) -> np.ndarray:
+    m = values["mass_at_zero"] + values["mass_per_ampere"] * inputs.effective_current()
+    return m * inputs.acceleration()
+
+
+def peak_acceleration_by_level(tests) -> dict[float, float]:
+    """The largest peak acceleration (99th percentile of |dv/dt|, m/s^2) at each command level held for 5 %
+    of some test (levels on the 0.01 A grid of :func:`current_levels`)."""
+    out: dict[float, float] = {}
+    levels = current_levels(tests)
+    for t in tests:
+        i = np.round(np.asarray(t.current_a, dtype=float), 2)
+        a = np.abs(np.gradient(np.asarray(t.velocity, dtype=float), np.asarray(t.t_s, dtype=float)))
+        for level in levels:
+            held = i == level
+            if held.sum() >= 0.05 * i.size:
+                out[level] = max(out.get(level, 0.0), float(np.percentile(a[held], 99)))
+    return out
+
+
+def needs_two_accelerated_levels(tests) -> str | None:
+    peaks = peak_acceleration_by_level(tests)
+    top = max(peaks.values(), default=0.0)
+    good = sorted(k for k, a in peaks.items() if top > 0 and a >= MIN_ACCELERATION_FRACTION * top)
+    if len(good) >= 2:
+        return None
+    return (f"the piston accelerates (to at least {MIN_ACCELERATION_FRACTION:.0%} of the tests' largest peak "
+            f"acceleration, {top:.3g} m/s^2) at {len(good)} command level(s) {good} A; a mass that grows with the "
+            "command needs two")
+
+
+MECHANISM = Mechanism(
+    "command_dependent_mass",
+    "a moving mass that grows with the command, (m0 + m1 u) x'': fluid locked to the piston by the field "
+    "moves with it, so the force overshoots a constant-mass model at the highest command",
+    at_bench=AtBench((ParamSpec("mass_at_zero", "kg", -1e3, 1e4, "lin", 1.0, starts=(1.0,),
+                                description="moving mass at 0 A"),
+                      ParamSpec("mass_per_ampere", "kg/A", -1e4, 1e4, "lin", 1.0, starts=(5.0, -5.0),
+                                description="growth of the moving mass with the field's current")),
+                     "force", _apply_mass, needs_two_accelerated_levels, overlaps=frozenset({"inertia"})))
