@@ -27,8 +27,8 @@ scale within the tests' speeds); a refused one is logged with what it stands in 
 
 from __future__ import annotations
 
-import math
 import dataclasses
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -43,8 +43,8 @@ from models.identification.element_library import CANDIDATES, MECHANISMS, Candid
 from models.identification.element_model import BenchModel
 from models.identification.element_screen import fit_own, place, screen, simplest_good
 from models.identification.repeatability import repeatability
-from models.identification.forked_map import forked_map
 from models.identification.reversals import reversal_share
+from models.identification.parallel import forked_map
 from models.identification.score_test import basis
 from models.identification.search import Screened, Trial, greedy_search
 from models.identification.split import command_profile
@@ -94,17 +94,17 @@ class ElementDiagnosis:
     residual_correlations: list[dict]
     warnings: list[str] = field(default_factory=list)
     seconds: float = 0.0
-    #: Where the held-out error lives: its share near velocity reversals, ``baseline`` and ``extended``
-    #: (:func:`~models.identification.reversals.reversal_share`).
-    reversals: dict = field(default_factory=dict)
     baseline_model: BenchModel | None = None
     extended_model: BenchModel | None = None
     repeatability: dict = field(default_factory=dict)
+    #: Where the held-out error lives: its share near velocity reversals, ``baseline`` and ``extended``
+    #: (:func:`~models.identification.reversals.reversal_share`).
+    reversals: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {k: getattr(self, k) for k in ("model", "baseline", "findings", "candidates", "extended",
                                               "untestable", "absorbed", "residual_correlations", "warnings",
-                                              "seconds", "reversals", "repeatability")}
+                                              "seconds", "repeatability", "reversals")}
 
 
 def _summary(fit: ElementFit, held) -> dict:
@@ -347,14 +347,14 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     final.check(held)  # the extended model too: one that diverges on a test is an error, not a report
     say(f"{model}: residual evidence")
     corr = residual_correlations(train + held, lambda t: simulate_on_test(final.model_, t), BURN_IN)
+    say(f"{model}: repeatability")
+    rep = repeatability(train + held, lambda t: simulate_on_test(final.model_, t), BURN_IN)
     reversals = {name: reversal_share(held, lambda t, m=m: simulate_on_test(m, t), burn_in=BURN_IN,
                                       level_of=lambda t: command_profile(t).describe())
                  for name, m in (("baseline", base.model_), ("extended", final.model_))}
-    say(f"{model}: repeatability")
-    rep = repeatability(train + held, lambda t: simulate_on_test(final.model_, t), BURN_IN)
     warnings = list(dict.fromkeys(search.refused))
     warnings += [f"{label} model: {r['name']} = {r['value']:.6g} ended at its {r['side']} bound {r['bound']:.6g}"
-                for label, fit in (("baseline", base), ("extended", final)) for r in fit.at_bounds_]
+                 for label, fit in (("baseline", base), ("extended", final)) for r in fit.at_bounds_]
     if not findings and corr:
         top = corr[0]
         lag = f" at a lag of {1e3 * top['lag_s']:+.0f} ms" if top["lag_s"] else ""

@@ -24,6 +24,7 @@ from models.identification.element_inputs import BenchInputs
 from models.identification.element_library import candidate, structure
 from models.identification.element_model import BenchModel
 from models.identification.element_structures import data_levels
+from models.identification.parallel import thread_map
 
 #: Fraction of each test left out of costs and scores while the hysteresis state forgets its start.
 BURN_IN = 0.15
@@ -254,9 +255,10 @@ class ElementFit:
 
     def _residuals(self, model: BenchModel, tests, weights) -> np.ndarray:
         parts = []
-        for t, w in zip(tests, weights):
+        forces = thread_map(lambda t: simulate_on_test(model, t), tests)  # one test per core at a time
+        for t, w, f in zip(tests, weights, forces):
             keep = _rows(t, self.burn_in)
-            r = (simulate_on_test(model, t)[keep] - np.asarray(t.force)[keep]) * w
+            r = (f[keep] - np.asarray(t.force)[keep]) * w
             parts.append(np.where(np.isfinite(r), r, DIVERGED * w))
         return np.concatenate(parts)
 
@@ -278,7 +280,8 @@ class ElementFit:
 
     def _note_divergence(self, test, pred) -> None:
         f = np.asarray(test.force, dtype=float)
-        if np.all(np.isfinite(pred)) and not np.any(np.abs(pred - f) > DIVERGED_SPREADS * np.std(f[kept(test, self.burn_in)])):
+        far = np.abs(pred - f) > DIVERGED_SPREADS * np.std(f[kept(test, self.burn_in)])
+        if np.all(np.isfinite(pred)) and not np.any(far):
             return
         found = divergence(self.model_, test, self.burn_in)
         if found is not None:

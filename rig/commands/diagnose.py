@@ -79,6 +79,14 @@ def run_element(args, data, split) -> int:
     if not d.findings:
         print("  nothing found: no candidate lowers the held-out error significantly")
     print(f"  extended model: held-out NRMSE {d.extended['nrmse_held_out_rms']:.4f}")
+    rev = d.reversals.get("extended")
+    if rev and rev["worst"]:
+        base, ext = d.reversals["baseline"]["overall"], rev["overall"]
+        w = rev["worst"]
+        print(f"  near velocity reversals ({1e3 * rev['window_s']:.0f} ms): {100 * ext['sample_share']:.0f} % of the "
+              f"held-out samples carry {100 * base['error_share']:.0f} % of the baseline's squared error, "
+              f"{100 * ext['error_share']:.0f} % of the extended model's; worst window {w['test']} at "
+              f"{w['t_s']:.3f} s (NRMSE {w['nrmse']:.3f} there)")
     for u in d.untestable:
         print(f"  cannot test {u['effect']}: {prose_text(u['reason'], command)}")
     for w in d.warnings:

@@ -58,7 +58,6 @@ def repeatability_section(rep: dict) -> list[str]:
     return md
 
 
-
 def markdown(model: str, d, train_names, held_names, command: str = "A") -> str:
     """The report's text; units per ``command`` (the tests' command unit: A, or V for a voltage)."""
     b, e = d.baseline, d.extended
@@ -90,6 +89,7 @@ def markdown(model: str, d, train_names, held_names, command: str = "A") -> str:
            "| signal | correlation | lag |", "|---|---|---|"]
     md += [f"| {c['signal']} | {c['correlation']:+.3f} | {_lag(c['lag_s'])} |" for c in d.residual_correlations]
     md += [""] + [f"> {w}" for w in d.warnings] + [""]
+    md += reversal_section(d.reversals)
     md += ["## Per test", "", "| test | role | baseline NRMSE | after |", "|---|---|---|---|"]
     for role, key, names in (("training", "nrmse_train", train_names), ("held out", "nrmse_held_out", held_names)):
         md += [f"| {n} | {role} | {b[key][n]:.4f} | {e[key][n]:.4f} |" for n in names]
@@ -100,7 +100,64 @@ def markdown(model: str, d, train_names, held_names, command: str = "A") -> str:
                   f"{c.get('verdict', c.get('note', ''))} |")
     md += ["", "## The extended model", ""] + param_table(rows_in(e["table"], command))
     md += ["", "![loops and residuals](element_residuals.png)", "", "![residual leads](element_leads.png)", ""]
+    if (d.reversals.get("extended") or {}).get("worst"):
+        md += ["![the worst window at a velocity reversal](element_reversal.png)", ""]
     return prose_text("\n".join(md), command)  # every level and "per ampere" in the command's unit
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f} %"
+
+
+def reversal_section(rev: dict) -> list[str]:
+    """Markdown: the held-out squared error's share near velocity reversals, overall, by level and by test."""
+    if not rev or not rev.get("extended"):
+        return []
+    b, e = rev["baseline"], rev["extended"]
+    md = ["## Near velocity reversals", "",
+          f"Share of the held-out samples within {1e3 * e['window_s']:.0f} ms of a velocity reversal (at most a "
+          "quarter of the time between reversals) and share of the squared error there (each test over its force "
+          "variance). An error share well above the sample share says the model misses what the damper does "
+          "where the motion turns: a force that reverses before the motion (series compliance), a spike after "
+          "free play, a shoulder.", "",
+          "| | samples near a reversal | baseline error there | extended error there |", "|---|---|---|---|",
+          f"| all held-out tests | {_pct(e['overall']['sample_share'])} | {_pct(b['overall']['error_share'])} | "
+          f"{_pct(e['overall']['error_share'])} |"]
+    md += [f"| level {k} | {_pct(v['sample_share'])} | {_pct(b['by_level'][k]['error_share'])} | "
+           f"{_pct(v['error_share'])} |" for k, v in e["by_level"].items()]
+    md += [f"| {k} | {_pct(v['sample_share'])} | {_pct(b['by_test'][k]['error_share'])} | {_pct(v['error_share'])} |"
+           for k, v in e["by_test"].items()]
+    w = e.get("worst")
+    if w:
+        md += ["", f"The worst window is in {w['test']}, {w['from_s']:.3f} to {w['to_s']:.3f} s (reversal at "
+                   f"{w['t_s']:.3f} s): the extended model's NRMSE there is {w['nrmse']:.3f}, "
+                   f"{_pct(w['error_share'])} of that test's squared error."]
+    return md + [""]
+
+
+def _figure_reversal(path: Path, d, tests) -> None:
+    """Measured, baseline and extended force around the worst reversal of the extended model."""
+    w = d.reversals["extended"]["worst"]
+    t = next(x for x in tests if x.name == w["test"])
+    span = 3.0 * (w["to_s"] - w["from_s"])
+    sel = (t.t_s >= w["t_s"] - span) & (t.t_s <= w["t_s"] + span)
+    fig, (a_f, a_x) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    a_f.plot(t.t_s[sel], t.force[sel], ".", ms=2, color="k", label="measured")
+    a_f.plot(t.t_s[sel], simulate_on_test(d.baseline_model, t)[sel], lw=1.0, label="baseline")
+    a_f.plot(t.t_s[sel], simulate_on_test(d.extended_model, t)[sel], lw=1.0, label="extended")
+    for a in (a_f, a_x):
+        a.axvspan(w["from_s"], w["to_s"], color="0.9", zorder=0)
+        a.axvline(w["t_s"], color="0.5", lw=0.6, ls="--")
+    a_f.set_ylabel("force [N]", fontsize=8)
+    a_f.set_title(f"{t.name}: the worst window at a velocity reversal (shaded; dashed: v = 0)", fontsize=9)
+    a_f.legend(fontsize=7)
+    a_x.plot(t.t_s[sel], 1e3 * np.asarray(t.x)[sel], color="tab:gray", label="displacement [mm]")
+    a_v = a_x.twinx()
+    a_v.plot(t.t_s[sel], 1e3 * np.asarray(t.velocity)[sel], color="tab:green", lw=0.8)
+    a_x.set_ylabel("displacement [mm]", fontsize=8)
+    a_v.set_ylabel("velocity [mm/s] (green)", fontsize=8)
+    a_x.set_xlabel("time [s]", fontsize=8)
+    save_figure(fig, path, dpi=90)
 
 
 def _figure_loops(path: Path, d, train, held) -> None:
@@ -138,18 +195,20 @@ def _figure_leads(path: Path, d) -> None:
 
 
 #: The files an element report consists of.
-REPORT_FILES = ("diagnosis.md", "element_residuals.png", "element_leads.png")
+REPORT_FILES = ("diagnosis.md", "element_residuals.png", "element_leads.png", "element_reversal.png")
 
 
 def write_element_report(folder: Path, model: str, d, train, held, *, force: bool = False) -> Path:
-    """Write ``diagnosis.md``, ``element_residuals.png`` and ``element_leads.png`` into ``folder``; returns
-    the markdown file's path. A folder that holds a report already is refused unless ``force``."""
+    """Write ``diagnosis.md`` and its figures (:data:`REPORT_FILES`; the reversal figure when the held-out
+    tests have reversals) into ``folder``; returns the markdown file's path. A folder that holds a report already is refused unless ``force``."""
     from rig.outputs import check_new_files
 
     folder = Path(folder)
     check_new_files(folder, REPORT_FILES, force=force, what="report file")
     _figure_loops(folder / "element_residuals.png", d, train, held)
     _figure_leads(folder / "element_leads.png", d)
+    if (d.reversals.get("extended") or {}).get("worst"):
+        _figure_reversal(folder / "element_reversal.png", d, held)
     path = folder / "diagnosis.md"
     path.write_text(markdown(model, d, [t.name for t in train], [t.name for t in held],
                              shared_command_unit(list(train) + list(held))))

@@ -10,7 +10,7 @@ import pytest
 from models.identification.element_diagnose import diagnose_element
 from models.identification.element_library import CANDIDATES
 from models.identification.element_synthetic import bench_programme, synthesize_all, utfsm_like_bouc_wen
-from models.identification.forked_map import forked_map
+from models.identification.parallel import forked_map, thread_map
 
 
 def _pid_and(x):
@@ -22,6 +22,12 @@ def test_jobs_run_in_other_processes_and_come_back_in_order():
     assert [x for _, x in out] == [0, 1, 4, 9, 16]
     assert os.getpid() not in {pid for pid, _ in out}
     assert forked_map([lambda: _pid_and(1)], workers=2) == [(os.getpid(), 1)]  # one job: no fork
+
+
+def test_threads_work_in_a_forked_worker_after_the_parent_used_them():
+    assert thread_map(lambda k: k + 1, range(4)) == [1, 2, 3, 4]  # the parent's pool now has its threads
+    out = forked_map([lambda: thread_map(lambda k: 2 * k, range(4)), lambda: 0], workers=2)
+    assert out == [[0, 2, 4, 6], 0]
 
 
 def test_an_error_in_a_worker_reaches_the_caller():
