@@ -14,7 +14,12 @@ the model, its *role*:
 ``force``
     adds a force beside the element (a spring, the moving mass, an offset);
 ``output``
-    filters the force the way the acquisition chain filtered the recorded one.
+    filters the force the way the acquisition chain filtered the recorded one;
+``element``
+    couples the structure's element to the motion through dynamics of its own (a spring in series, a mass
+    behind a gap): it computes the force in place of the structure, from the structure's parts
+    (:mod:`models.identification.element_coupling`). At most one is active, and it is no candidate for
+    a structure that cannot be coupled.
 
 A mechanism with several *forms* (``measurement_filter``: a low-pass or a moving average on the force, or a
 delay on the motion) is fitted one form at a time; forms on the same channel exclude each other.
@@ -32,7 +37,7 @@ import numpy as np
 from models.errors import ParameterError
 from models.identification.params import ParamSpec
 
-ROLES = ("inputs", "coefficients", "force", "output")
+ROLES = ("inputs", "coefficients", "force", "output", "element")
 
 
 @dataclass(frozen=True)
@@ -67,7 +72,8 @@ class BenchMechanism:
     role : str
         One of :data:`ROLES` (a form may have its own); fixes the signature of ``apply``: ``inputs``: (values, BenchInputs) ->
         BenchInputs; ``coefficients``: (values) -> {"alpha": bend, "c": bend, "v_shear": velocity}; ``force``: (values,
-        BenchInputs) -> force [N]; ``output``: (values, force [N], dt_s) -> force [N]. ``values`` holds the
+        BenchInputs) -> force [N]; ``output``: (values, force [N], dt_s) -> force [N]; ``element``: (values,
+        structure name, the structure's values, BenchInputs, mods) -> force [N]. ``values`` holds the
         active form's parameters only.
     apply : callable
         How it changes the model.

@@ -2,8 +2,9 @@
 
 :class:`BenchModel` is immutable; ``with_candidate`` and ``with_values`` return new models. ``force`` maps
 :class:`~models.identification.element_inputs.BenchInputs` to force in four steps, each mechanism acting
-in its role: inputs (lag, motion delay), coefficients (current bends, shear thinning), the structure's force plus the
-forces beside it (spring, mass, offset), then the output filters.
+in its role: inputs (lag, motion delay), coefficients (current bends, shear thinning), the structure's force (or,
+with an ``element`` mechanism, the force of the structure's element driven through a series spring or across
+a gap) plus the forces beside it (spring, mass, offset), then the output filters.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 
 from models.errors import ParameterError
 from models.identification.element_inputs import BenchInputs
+from models.identification.element_coupling import COUPLABLE
 from models.identification.element_library import Candidate, candidate, structure
 from models.identification.params import ParamTable
 
@@ -57,6 +59,12 @@ class BenchModel:
         channels = [(c.mechanism.name, c.form.channel) for c in cands]
         if len(set(channels)) != len(channels):
             raise ParameterError(f"{self.structure}: two forms of one mechanism on one channel ({', '.join(self.active)})")
+        coupled = [c.key for c in cands if c.form.role == "element"]
+        if len(coupled) > 1:
+            raise ParameterError(f"{self.structure}: {' and '.join(coupled)} both drive the element; one at a time")
+        if coupled and self.structure not in COUPLABLE:
+            raise ParameterError(f"{coupled[0]} cannot drive the {self.structure} element; only "
+                                 f"{', '.join(COUPLABLE)}")
         names = {c.mechanism.name for c in cands}
         for c in cands:
             clash = c.mechanism.overlaps & names
@@ -129,7 +137,7 @@ class BenchModel:
     def force(self, inputs: BenchInputs) -> np.ndarray:
         """Force [N] at the samples of ``inputs`` (NaN from where a simulation diverged)."""
         vals = self.all_values()
-        by_role: dict[str, list] = {"inputs": [], "coefficients": [], "force": [], "output": []}
+        by_role: dict[str, list] = {"inputs": [], "coefficients": [], "force": [], "output": [], "element": []}
         for c in self._candidates:
             by_role[c.form.role].append((c, {p: vals[p] for p in c.form.params}))
         for c, v in by_role["inputs"]:
@@ -137,7 +145,11 @@ class BenchModel:
         mods: dict[str, float] = {}
         for c, v in by_role["coefficients"]:
             mods.update(c.form.apply(v))
-        f = structure(self.structure).force(vals, inputs, mods)
+        if by_role["element"]:
+            c, v = by_role["element"][0]
+            f = c.form.apply(v, self.structure, vals, inputs, mods)
+        else:
+            f = structure(self.structure).force(vals, inputs, mods)
         for c, v in by_role["force"]:
             f = f + c.form.apply(v, inputs)
         for c, v in by_role["output"]:

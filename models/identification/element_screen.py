@@ -10,6 +10,7 @@ move with it is not ranked low.
 
 from __future__ import annotations
 
+from models.identification.element_coupling import COUPLABLE
 from models.identification.element_fit import ElementFit
 from models.identification.element_library import Candidate
 from models.identification.element_model import BenchModel
@@ -30,11 +31,12 @@ def start_points(c: Candidate) -> list[dict]:
 
 def place(c: Candidate, model: BenchModel) -> tuple[BenchModel, tuple[str, ...]] | None:
     """The model a candidate is added to and the active forms it replaces; None when it cannot be added
-    (already there, a form on a channel that is taken, or contained in an accepted mechanism).
+    (already there, a form on a channel that is taken, contained in an accepted mechanism, or a coupling
+    the structure does not allow).
 
     A candidate that contains an accepted mechanism (a spring k0 (x - x0) contains an offset) replaces it,
     so an early, simpler explanation does not block the fuller one."""
-    if c.key in model.active:
+    if c.key in model.active or (c.form.role == "element" and model.structure not in COUPLABLE):
         return None
     replaced = []
     for a in model.candidates:

@@ -16,11 +16,11 @@ from models.errors import ParameterError
 from models.identification.bench_mechanism import BenchMechanism
 from models.identification.element_structures import STRUCTURES, Structure
 from models.identification.mechanism import Mechanism
-from models.identification.mechanisms import (actuator_delay, command_dependent_mass,
+from models.identification.mechanisms import (actuator_delay, backlash_impact, command_dependent_mass,
                                               coulomb_friction, cubic_stiffness, current_lag,
                                               current_nonlinearity, cycle_average, force_offset, free_play,
                                               inertia, measurement_filter, sensor_delay, shear_thinning,
-                                              stiffness, stribeck_friction, torque_offset)
+                                              series_compliance, stiffness, stribeck_friction, torque_offset)
 from models.identification.rig_mechanism import RigMechanism
 
 #: Every mechanism; each level's diagnosis tries its own in this order.
@@ -30,6 +30,7 @@ REGISTRY: tuple[Mechanism, ...] = (
     stiffness.MECHANISM, current_nonlinearity.MECHANISM, shear_thinning.MECHANISM, inertia.MECHANISM,
     command_dependent_mass.MECHANISM,
     force_offset.MECHANISM, free_play.MECHANISM, cycle_average.MECHANISM,
+    series_compliance.MECHANISM, backlash_impact.MECHANISM,
 )
 
 

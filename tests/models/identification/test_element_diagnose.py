@@ -53,7 +53,9 @@ EXPECTED_KEY = {"force_lowpass": "measurement_filter/force_lowpass",
 
 
 #: Mechanisms whose hidden-effect case lives in another file (data from another integrator), with that file.
-COVERED_ELSEWHERE: dict[str, str] = {"command_dependent_mass": "test_command_mechanisms.py"}
+COVERED_ELSEWHERE: dict[str, str] = {"command_dependent_mass": "test_command_mechanisms.py",
+                                      "series_compliance": "test_reversal_mechanisms.py",
+                                      "backlash_impact": "test_reversal_mechanisms.py"}
 
 
 def test_every_fitted_bench_mechanism_of_the_registry_has_a_hidden_effect_case():

@@ -1,0 +1,247 @@
+"""What real dampers do at velocity reversal: a compliance in series with the damper and a backlash with
+impact, each checked against scipy's solve_ivp of its own equations (written here, not the project's
+kernels) and hidden in bench data that solve_ivp generates.
+
+The data: a Bouc-Wen damper of the UTFSM damper's size (forces 100 N to 1.5 kN) under the standard
+programme's sines and random motions at 0, 0.5 and 1 A, integrated by solve_ivp (Radau or LSODA, dense
+output read at the samples), recorded at 100 Hz (the shaking table's rate) or 3 kHz, with white force
+noise, a force quantum and a load-cell offset the diagnosis is not told. The offset is a real effect of
+the record: ``force_offset`` may be named beside the hidden mechanism, nothing else may.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from models.errors import ParameterError
+from models.identification.data import ElementTest
+from models.identification.element_diagnose import diagnose_element
+from models.identification.element_inputs import BenchInputs
+from models.identification.element_model import BenchModel
+from models.identification.element_structures import gamma_beta
+from models.identification.element_synthetic import bench_programme, sine, utfsm_like_bouc_wen
+from models.identification.mechanisms.series_compliance import needs_resolved_reversals, needs_reversals
+
+TRUTH = utfsm_like_bouc_wen()
+SERIES = {"series_stiffness": 2e6}
+BACKLASH = {"backlash_gap": 3e-4, "backlash_mass": 3.0, "contact_stiffness": 2e7, "contact_damping": 500.0}
+
+
+# ------------------------------------------------------------------------------------------ the reference
+def _parts(current: float):
+    v = TRUTH.all_values()
+    gamma, beta = gamma_beta(v)
+    return v["c1"] + v["c2"] * current, v["alpha1"] + v["alpha2"] * current, v["delta"], gamma, beta
+
+
+def _z_rate(v, z, delta, gamma, beta):
+    """Bouc-Wen (n = 1) in the project's convention: gamma with |v| z, beta with v |z|."""
+    return delta * v - gamma * abs(v) * z - beta * v * abs(z)
+
+
+def _contact(xa, va, xp, vp, p):
+    r, half = xa - xp, 0.5 * p["backlash_gap"]
+    pen = abs(r) - half
+    if pen <= 0:
+        return 0.0
+    s = 1.0 if r > 0 else -1.0
+    return s * max(p["contact_stiffness"] * pen + p["contact_damping"] * s * (va - vp), 0.0)
+
+
+def reference_force(motion, current: float, t: np.ndarray, effect: str | None) -> np.ndarray:
+    """The load cell's force at ``t`` by solve_ivp: the plain element, behind a series spring (the DAE
+    written as an ODE in the damper's displacement), or behind a gap with a mass and a contact."""
+    c, a, delta, gamma, beta = _parts(current)
+
+    def motion_at(tt):
+        arr = np.array([tt])
+        return float(motion.x(arr)[0]), float(motion.v(arr)[0])
+
+    if effect is None:
+        def rhs(tt, y):
+            return [_z_rate(motion_at(tt)[1], y[0], delta, gamma, beta)]
+        sol = solve_ivp(rhs, (0.0, t[-1]), [0.0], method="LSODA", dense_output=True, rtol=1e-9, atol=1e-9,
+                        max_step=2e-4)
+        return c * motion.v(t) + a * sol.sol(t)[0]
+    if effect == "series":
+        k_s = SERIES["series_stiffness"]
+
+        def rhs(tt, y):
+            v_d = (k_s * (motion_at(tt)[0] - y[0]) - a * y[1]) / c
+            return [v_d, _z_rate(v_d, y[1], delta, gamma, beta)]
+        sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0], method="Radau", dense_output=True, rtol=1e-9,
+                        atol=[1e-12, 1e-9], max_step=2e-4)
+        return k_s * (motion.x(t) - sol.sol(t)[0])
+    p, m = BACKLASH, BACKLASH["backlash_mass"]
+
+    def rhs(tt, y):
+        xa, va = motion_at(tt)
+        return [y[1], (_contact(xa, va, y[0], y[1], p) - c * y[1] - a * y[2]) / m,
+                _z_rate(y[1], y[2], delta, gamma, beta)]
+    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0, 0.0], method="LSODA", dense_output=True, rtol=1e-9,
+                    atol=[1e-12, 1e-9, 1e-9], max_step=2e-5)
+    y = sol.sol(t)
+    return np.array([_contact(xa, va, xp, vp, p) for xa, va, xp, vp in zip(motion.x(t), motion.v(t), y[0], y[1])])
+
+
+def recorded(motion, current: float, dt_s: float, effect: str | None, *, noise_n: float, quantum_n: float,
+             offset_n: float, seed: int) -> ElementTest:
+    t = dt_s * np.arange(int(round(motion.duration_s / dt_s)) + 1)
+    f = reference_force(motion, current, t, effect) + offset_n
+    f = f + np.random.default_rng(seed).normal(0.0, noise_n, t.size)
+    f = quantum_n * np.round(f / quantum_n)
+    return ElementTest(motion.name, t, motion.x(t), f, np.full(t.size, current), v=motion.v(t))
+
+
+def _current(motion) -> float:
+    """The programme without current steps holds each test at one current (the reference integrates each
+    as one smooth problem)."""
+    return float(motion.current(np.zeros(1))[0])
+
+
+#: (sample period, noise sd, quantum, load-cell offset) of each rate's records, N.
+RECORDS = {100: (1e-2, 2.0, 1.0, -8.0), 3000: (1.0 / 3000, 3.0, 0.5, 12.0)}
+
+
+@functools.lru_cache(maxsize=None)
+def programme(effect: str | None, rate_hz: int):
+    dt, noise, quantum, offset = RECORDS[rate_hz]
+    train_m, held_m = bench_programme(switching=False)
+    make = functools.partial(recorded, dt_s=dt, effect=effect, noise_n=noise, quantum_n=quantum, offset_n=offset)
+    return ([make(m, _current(m), seed=10 + k) for k, m in enumerate(train_m)],
+            [make(m, _current(m), seed=50 + k) for k, m in enumerate(held_m)])
+
+
+# ------------------------------------------------------------------------------------------ the kernels
+def _model_force(model: BenchModel, motion, current: float, dt_s: float) -> np.ndarray:
+    t = dt_s * np.arange(int(round(motion.duration_s / dt_s)) + 1)
+    return model.force(BenchInputs(motion.x(t), motion.v(t), np.full(t.size, current), dt_s))
+
+
+def _errors(model, motion, current, dt_s, effect):
+    t = dt_s * np.arange(int(round(motion.duration_s / dt_s)) + 1)
+    ref = reference_force(motion, current, t, effect)
+    got, plain = _model_force(model, motion, current, dt_s), _model_force(TRUTH, motion, current, dt_s)
+    spread = float(np.std(ref))
+    return (float(np.max(np.abs(got - ref))) / spread, float(np.std(got - ref)) / spread,
+            float(np.std(plain - ref)) / spread)
+
+
+#: (effect, mechanism values, motion, rate [Hz], the effect's least size, worst sample, RMS error), the
+#: last three as fractions of the reference force's spread. The series spring's effect is 10 to 30 % of
+#: the spread: within a few per mille of the tight reference at 1 kHz, within 3 % at 100 Hz, where the
+#: reversal's swing spans a few samples. The gap and the impacts are 19 to 25 %: the trapezoidal steps
+#: (25 per ringing period) keep the worst sample within 5 % (the ringing's phase at 0 A, lightly damped).
+AGAINST_SOLVE_IVP = {
+    "series-100Hz": ("series", ("series_compliance", SERIES), (0.01, 1.0, 3), 100, 0.08, 0.03, 0.004),
+    "series-1kHz": ("series", ("series_compliance", SERIES), (0.01, 1.0, 3), 1000, 0.08, 0.005, 0.004),
+    "backlash-1kHz": ("backlash", ("backlash_impact", BACKLASH), (0.002, 5.0, 4), 1000, 0.15, 0.05, 0.01),
+    "backlash-3kHz": ("backlash", ("backlash_impact", BACKLASH), (0.002, 5.0, 4), 3000, 0.15, 0.05, 0.01),
+}
+
+
+@pytest.mark.parametrize("current", [0.0, 1.0])
+@pytest.mark.parametrize("case", list(AGAINST_SOLVE_IVP))
+def test_the_kernels_match_solve_ivp(case, current):
+    effect, (key, values), (amp, freq, cycles), rate_hz, size, worst_tol, rms_tol = AGAINST_SOLVE_IVP[case]
+    model = TRUTH.with_candidate(key, values)
+    worst, rms_err, plain = _errors(model, sine(amp, freq, current, cycles), current, 1.0 / rate_hz, effect)
+    assert plain > size
+    assert worst < worst_tol
+    assert rms_err < rms_tol
+
+
+def test_a_stiff_series_spring_is_the_plain_element():
+    m = sine(0.01, 1.0, 0.5, 3)
+    plain = _model_force(TRUTH, m, 0.5, 1e-3)
+    stiff = _model_force(TRUTH.with_candidate("series_compliance", {"series_stiffness": 1e10}), m, 0.5, 1e-3)
+    # the swing's travel 2 F / k_s is 0.1 um: the force differs from the plain one by what that travel
+    # changes, under 0.5 % of the spread; at 1e5 times softer it is a different force
+    assert np.max(np.abs(stiff - plain)) < 5e-3 * np.std(plain)
+    soft = _model_force(TRUTH.with_candidate("series_compliance", {"series_stiffness": 1e5}), m, 0.5, 1e-3)
+    assert np.std(soft - plain) > 0.3 * np.std(plain)
+
+
+def test_the_impact_is_a_spike_and_ringing_the_plain_element_has_not():
+    model = TRUTH.with_candidate("backlash_impact", BACKLASH)
+    m = sine(0.002, 5.0, 0.0, 4)
+    f, plain = _model_force(model, m, 0.0, 1.0 / 3000), _model_force(TRUTH, m, 0.0, 1.0 / 3000)
+    late = slice(f.size // 2, None)
+    # the contact rings at sqrt(k_c / m) / (2 pi) = 411 Hz: the force's spectrum holds power there that the
+    # plain element's has not
+    freq = np.fft.rfftfreq(f[late].size, 1.0 / 3000)
+    band = (freq > 300) & (freq < 550)
+    ring, ring_plain = (np.sum(np.abs(np.fft.rfft(y[late] - y[late].mean()))[band] ** 2) for y in (f, plain))
+    assert ring > 20 * ring_plain
+    assert np.max(f[late]) > np.max(plain[late]) + 20.0  # the spike over the plateau
+
+
+def test_a_coupling_needs_a_structure_that_can_be_coupled():
+    spencer = {"alpha_a": 3e5, "alpha_b": 1.9e6, "c0a": 825.0, "c0b": 8200.0, "c1a": 1.39e4, "c1b": 1.1e5,
+               "k0": 60.0, "k1": 466.0, "x0": 0.0, "shape_loading": 4.4e6, "shape_unloading": 3.46e8}
+    with pytest.raises(ParameterError, match="cannot drive the spencer element"):
+        BenchModel("spencer", {**spencer, **SERIES}, ("series_compliance",))
+    both = TRUTH.with_candidate("series_compliance", SERIES)
+    with pytest.raises(ParameterError, match="contains series_compliance|both drive"):
+        both.with_candidate("backlash_impact", BACKLASH)
+
+
+def test_reversal_rules():
+    m = sine(0.01, 1.0, 0.5, 3)
+    t = 1e-2 * np.arange(301)
+    test = ElementTest("s", t, m.x(t), 0 * t, 0 * t + 0.5, v=m.v(t))
+    assert needs_reversals([test]) is None and needs_resolved_reversals([test]) is None
+    one_way = ElementTest("ramp", t, 0.01 * t, 0 * t, 0 * t, v=0.01 + 0 * t)
+    assert "reverses" in needs_reversals([one_way])
+    # a 10 mm 1 Hz sine sampled at 4 Hz: each reversal is a sample or two of the stroke's travel
+    tc = 0.25 * np.arange(13) + 0.1
+    coarse = ElementTest("coarse", tc, m.x(tc), 0 * tc, 0 * tc, v=m.v(tc))
+    assert "between samples" in needs_resolved_reversals([coarse])
+
+
+# ------------------------------------------------------------------------------------------ diagnoses
+def _named(d):
+    return [f["key"] for f in d.findings]
+
+
+def _check_found(d, key, expected):
+    assert key in _named(d), _named(d)
+    assert set(_named(d)) <= {key, "force_offset"}, _named(d)
+    found = next(f for f in d.findings if f["key"] == key)
+    for name, (value, rel) in expected.items():
+        assert abs(found["params"][name] / value - 1.0) <= rel, (name, found["params"][name])
+    assert d.extended["nrmse_held_out_rms"] < 0.5 * d.baseline["nrmse_held_out_rms"]
+
+
+@pytest.mark.slow
+def test_a_hidden_series_compliance_is_named_at_100_hz():
+    train, held = programme("series", 100)
+    d = diagnose_element("bouc-wen", train, held)
+    # k_s sets the swing's travel 2 F / k_s (0.2 to 1.3 mm here, 20 to 130 samples' worth of the 10 mm
+    # sines' travel near a reversal): 15 % on k_s is 15 % on a travel the data resolve to a few per cent
+    _check_found(d, "series_compliance", {"series_stiffness": (SERIES["series_stiffness"], 0.15)})
+
+
+@pytest.mark.slow
+def test_a_hidden_backlash_with_impact_is_named_at_3_khz():
+    train, held = programme("backlash", 3000)
+    d = diagnose_element("bouc-wen", train, held)
+    # the gap is the force's dead travel after each reversal, the ringing's frequency is sqrt(k_c / m) and
+    # the spike's height ~ v sqrt(k_c m): the gap and k_c within 20 %, the mass within 30 % (it trades
+    # with the damper's own viscous term in the gap), the contact damping only its order
+    _check_found(d, "backlash_impact", {"backlash_gap": (BACKLASH["backlash_gap"], 0.2),
+                                        "contact_stiffness": (BACKLASH["contact_stiffness"], 0.2),
+                                        "backlash_mass": (BACKLASH["backlash_mass"], 0.3),
+                                        "contact_damping": (BACKLASH["contact_damping"], 1.0)})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rate_hz", [100, 3000])
+def test_neither_is_named_on_the_same_data_without_them(rate_hz):
+    train, held = programme(None, rate_hz)
+    d = diagnose_element("bouc-wen", train, held)
+    assert not {"series_compliance", "backlash_impact"} & set(_named(d)), _named(d)
