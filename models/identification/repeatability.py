@@ -43,18 +43,21 @@ def _resampled(test, dt_s: float) -> np.ndarray:
 
 
 def motion_correlation(a, b) -> float:
-    """Largest normalised cross-correlation of two tests' velocity traces over shifts of the shorter one
-    (both on the coarser of their sample steps)."""
+    """Largest normalised correlation of two tests' velocity traces over shifts that keep at least half of
+    the shorter one overlapping (both on the coarser of their sample steps), each shift normalised by the
+    energies of the overlapping parts: recordings of one programme cut at other instants still match."""
     dt = max(float(a.dt_s), float(b.dt_s))
     va, vb = _resampled(a, dt), _resampled(b, dt)
     n = min(va.size, vb.size)
     va, vb = va[:n] - va[:n].mean(), vb[:n] - vb[:n].mean()
-    denom = float(np.sqrt(np.sum(va**2) * np.sum(vb**2)))
-    if denom <= 0:
-        return 0.0
     size = 1 << int(np.ceil(np.log2(2 * n)))
     xc = np.fft.irfft(np.fft.rfft(va, size) * np.conj(np.fft.rfft(vb, size)), size)
-    return float(np.max(xc) / denom)
+    ea, eb = np.concatenate([[0.0], np.cumsum(va**2)]), np.concatenate([[0.0], np.cumsum(vb**2)])
+    k = np.arange(n - n // 2)  # shifts with at least half of the samples overlapping
+    # xc[k] pairs a[k:] with b[:n - k]; xc[-k] pairs a[:n - k] with b[k:]
+    ahead = xc[k] / np.sqrt((ea[n] - ea[k]) * eb[n - k] + 1e-300)
+    behind = xc[-k] / np.sqrt(ea[n - k] * (eb[n] - eb[k]) + 1e-300)
+    return float(max(ahead.max(), behind.max()))
 
 
 def _signature(test) -> tuple:

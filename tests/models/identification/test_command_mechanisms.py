@@ -10,6 +10,8 @@ axis that starts at 5 s, none of which the diagnosis is told. Sines at 10 mm 1 H
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -177,6 +179,7 @@ def test_repeated_tests_whose_level_differs_are_reported_and_no_mechanism_is_acc
     assert f["effect"] == "force_level_repeatability"
     assert "differs by 5.0-10.0 %" in f["text"] and "record the damper temperature" in f["text"]
     assert "2mm5Hz0.5A_again" in f["text"]
+    assert json.loads(json.dumps(d.to_dict()))["repeatability"]["finding"]["spreads"] == f["spreads"]
     assert "Repeatability" in _report(d, train, held) and "force_level_repeatability" in _report(d, train, held)
 
 
@@ -268,3 +271,18 @@ def _report(d, train, held):
     from rig.reports.element_diagnosis import markdown
 
     return markdown("bouc-wen", d, [t.name for t in train], [t.name for t in held])
+
+
+def test_equal_inputs_are_found_across_sample_rates_and_start_instants_and_nothing_else():
+    from models.identification.repeatability import MIN_MOTION_CORRELATION, equal_inputs, motion_correlation
+
+    sine = Sines(0.010, 1.0)
+    first = record("a", sine, 0.5, 3.0, 1000)
+    later = record("b", Sines(0.010, 1.0, [2 * np.pi * 0.4]), 0.5, 3.0, 3000)  # cut 0.4 s later, at 3 kHz
+    assert equal_inputs(first, later)
+    assert not equal_inputs(first, record("c", Sines(0.011, 1.0), 0.5, 3.0, 1000))   # 10 % larger
+    assert not equal_inputs(first, record("d", Sines(0.010, 1.1), 0.5, 3.0, 1000))   # 10 % faster
+    assert not equal_inputs(first, record("e", sine, 1.0, 3.0, 1000))                # another current
+    assert motion_correlation(first, later) > 0.999
+    other = record("f", random_motion(0.007, 1.5, 3.0, seed=5), 0.5, 3.0, 1000)  # the same speeds, another path
+    assert motion_correlation(first, other) < MIN_MOTION_CORRELATION and not equal_inputs(first, other)
