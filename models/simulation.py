@@ -41,6 +41,48 @@ _INTERP = {"hold": kernel.HOLD, "linear": kernel.LINEAR}
 InputLike = float | np.ndarray | Sequence[float] | Callable[[np.ndarray], np.ndarray]
 
 
+#: The step is chosen so that h times a bound of the stiffest rate stays at or below this: RK4 is stable on
+#: the negative real axis down to h lambda = -2.785. On the paper's drop (5 deg, 1 ms, n = 1) the bound
+#: (gamma + |beta|) |theta'| is 3400 1/s where beta = 4000 still runs and 5100 1/s where beta = 6000 blows up.
+STABLE_STEP_RATE = 2.0
+
+
+def hysteresis_rate(damper, speed_rad_s: float) -> float:
+    """A bound of the rate [1/s] of the damper's internal state equation at angular speed ``speed_rad_s``.
+
+    Bouc-Wen: n (gamma + |beta|) |theta'| z_max^(n-1), z_max = (delta / (gamma + beta))^(1/n) (Dahl: rho
+    |theta'|); LuGre: sigma0 |theta'| / min(f_c, f_s).
+
+    >>> from models.elements import BoucWenDamper
+    >>> hysteresis_rate(BoucWenDamper.paper(), 1.0)
+    874.0
+    """
+    from models.elements import BoucWenDamper, DahlDamper, LuGreDamper
+
+    w = abs(float(speed_rad_s))
+    if isinstance(damper, DahlDamper):
+        return damper.rho * w
+    if isinstance(damper, LuGreDamper):
+        return damper.sigma0 * w / max(min(damper.f_coulomb, damper.f_static), 1e-300)
+    if isinstance(damper, BoucWenDamper):
+        g, n = damper.gamma + abs(damper.beta), damper.n
+        s = damper.gamma + damper.beta
+        z_max = (damper.delta / s) ** (1.0 / n) if s > 0 else 1.0
+        return n * g * w * z_max ** (n - 1.0)
+    raise ParameterError(f"no rate bound for a {type(damper).__name__}")
+
+
+def stable_substeps(plant: SASPlant, dt_s: float, speed_rad_s: float) -> int:
+    """Substeps per sample that keep h times :func:`hysteresis_rate` at ``speed_rad_s`` within
+    :data:`STABLE_STEP_RATE` (and the step within :data:`MAX_INTERNAL_STEP_S`).
+
+    >>> stable_substeps(SASPlant.paper_bouc_wen(), 1e-3, 5.0)
+    3
+    """
+    need = dt_s * hysteresis_rate(plant.damper, speed_rad_s) / STABLE_STEP_RATE
+    return max(default_substeps(dt_s), int(np.ceil(need - 1e-9)))
+
+
 def output_times(n_samples: int, dt_s: float, t0_s: float = 0.0) -> np.ndarray:
     """Output instants t0 + k dt for k = 0 .. n_samples-1."""
     return t0_s + dt_s * np.arange(n_samples)

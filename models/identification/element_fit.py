@@ -75,8 +75,9 @@ def divergence(model: BenchModel, test, burn_in: float = BURN_IN) -> tuple[float
     """
     pred, stiff = simulate_checked(model, test)
     t = np.asarray(test.t_s, dtype=float)
-    if stiff is not None:
-        return float(test.grid.t0_s + stiff.time_s), str(stiff)
+    if stiff is not None:  # the test's sample at (or just after) the grid instant where it stopped
+        k = int(np.searchsorted(t, test.grid.t0_s + stiff.time_s - 0.5 * test.grid.dt_s))
+        return float(t[min(k, t.size - 1)]), str(stiff)
     f = np.asarray(test.force, dtype=float)
     spread = float(np.std(f[kept(test, burn_in)]))
     bad = ~np.isfinite(pred)

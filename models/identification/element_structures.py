@@ -351,7 +351,7 @@ def spencer_run(p: np.ndarray, inputs: BenchInputs, step_rate: float = kernel.SP
             f"spencer model too stiff at {k * inputs.dt_s:.6g} s into the test (sample {k}, speed "
             f"{max(abs(inputs.v[k]), abs(inputs.v[k + 1])):.3g} m/s): the bound of its rate is {info[2]:.3g} 1/s, "
             f"which needs {info[1]:.3g} RK4 substeps per {inputs.dt_s:.3g} s sample, more than the cap of "
-            f"{max_substeps}; a shape_unloading (gamma - beta) or shape_loading this large is not a damper's",
+            f"{max_substeps} (the rate grows with the speed, with gamma + beta, gamma - beta and alpha / (c0 + c1))",
             time_s=k * inputs.dt_s, rate_per_s=float(info[2]), substeps=float(info[1]), cap=int(max_substeps))
     return f, info
 

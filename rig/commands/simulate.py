@@ -91,9 +91,8 @@ def simulate(req: SimulateRequest) -> int:
     else:
         out = {"t": t, "theta": _system(req, data, cols, t)}
     bad = np.flatnonzero(~np.isfinite(out[list(out)[1]]))
-    if bad.size:
-        raise SimulationError(f"the simulation diverged at t = {t[bad[0]]:.6g} s (row {bad[0] + 1}); try more "
-                              f"--substeps; nothing written")
+    if bad.size:  # a model that went NaN without saying why
+        raise SimulationError(f"the simulation diverged at t = {t[bad[0]]:.6g} s (row {bad[0] + 1}); nothing written")
     _write_csv_atomically(req.output, out)
     print(f"rig simulate: {t.size} samples -> {req.output} ({', '.join(list(out)[1:])})", file=sys.stderr)
     return 0
@@ -125,12 +124,61 @@ def _system(req: SimulateRequest, data, cols, t):
     fitted = (data or {}).get("fit", {}).get("substeps")
     substeps = req.substeps or (int(fitted) if fitted else default_substeps(drive.grid.dt_s))
     theta0 = float((data or {}).get("theta0_rad", 0.0))
-    return simulate_rows([(model, drive, theta0)], substeps, req.interp)[0]
+    def run(n):
+        return simulate_rows([(model, drive, theta0)], n, req.interp)[0]
+
+    theta = run(substeps)
+    _explain_divergence(plant, t, theta, drive.grid.dt_s, substeps, run)
+    return theta
+
+
+#: Most substeps ``rig simulate`` tries when it looks for a count that works (the flag's own limit).
+MAX_SUBSTEPS = 1000
+
+
+def _explain_divergence(plant, t, theta, dt_s: float, substeps: int, run) -> None:
+    """A diverged rig simulation as one error with the row, the damper's rate at the speed reached before,
+    and a substep count that works: from ``models.simulation.stable_substeps`` up, doubled until the run
+    is finite and agrees with one at twice the substeps (RK4 near its stability limit can chatter boundedly;
+    the speed before the blow-up can be below the input's later peak)."""
+    import numpy as np
+
+    from models.errors import SimulationError
+    from models.simulation import STABLE_STEP_RATE, hysteresis_rate, stable_substeps
+
+    bad = ~np.isfinite(theta)
+    if not bad.any():
+        return
+    k = int(np.argmax(bad))
+    before = theta[:max(k - 5, 2)]  # RK4 blows up within a few samples: the speed before that is the model's
+    speed = float(np.max(np.abs(np.diff(before)))) / dt_s if before.size > 1 and np.all(np.isfinite(before)) else 0.0
+    rate = hysteresis_rate(plant.damper, speed)
+    where = f"the simulation diverged at t = {t[k]:.6g} s (row {k + 1}) with {substeps} RK4 substep(s) per sample"
+    h = dt_s / substeps
+    need = max(stable_substeps(plant, dt_s, speed), substeps + 1)
+    while need <= MAX_SUBSTEPS:
+        a = run(need)
+        if np.all(np.isfinite(a)):
+            b = run(min(2 * need, 10 * MAX_SUBSTEPS))
+            if np.all(np.isfinite(b)) and np.max(np.abs(a - b)) <= 1e-4 * max(float(np.max(np.abs(b))), 1e-9):
+                break
+        need *= 2
+    if rate * h > STABLE_STEP_RATE and need <= MAX_SUBSTEPS:
+        raise SimulationError(
+            f"{where}: the damper's hysteresis equation runs at about {rate:.3g} 1/s at the {speed:.3g} rad/s "
+            f"reached before, and a step of {h:.3g} s is stable only below {STABLE_STEP_RATE / h:.3g} 1/s; "
+            f"--substeps {need} runs (within 1e-4 of twice as many); nothing written")
+    hint = (f"--substeps {need} runs" if need <= MAX_SUBSTEPS else
+            f"it diverges with up to {MAX_SUBSTEPS} substeps too: the model itself is unstable for this input "
+            f"(check its parameters)")
+    raise SimulationError(f"{where}; its hysteresis rate was about {rate:.3g} 1/s at the {speed:.3g} rad/s reached "
+                          f"before; {hint}; nothing written")
 
 
 def _element(req: SimulateRequest, data, cols, t):
     import numpy as np
 
+    from models.errors import SimulationError, StiffnessError
     from models.identification.element_fit import force_on_grid
     from models.time_grid import TimeGrid
     from rig.bench_params import bench_model_from_params, check_command_unit
@@ -146,8 +194,14 @@ def _element(req: SimulateRequest, data, cols, t):
         v = np.gradient(x, t)
     current = cols.current(t.size)
     cols.same_length({"t": t, "x": x, "v": v, "current": current})
-    # the motion on its own grid, as a fit simulates it
-    return force_on_grid(model, TimeGrid.from_times(t, str(req.input)), x, v, current)
+    grid = TimeGrid.from_times(t, str(req.input))
+    try:  # the motion on its own grid, as a fit simulates it
+        return force_on_grid(model, grid, x, v, current)
+    except StiffnessError as exc:
+        row = int(np.searchsorted(t, grid.t0_s + exc.time_s - 0.5 * grid.dt_s)) + 1
+        raise SimulationError(f"row {row} of {req.input}: {exc}; the bench integrators choose their own substeps "
+                              f"(--substeps does not apply): refit on tests that reach this speed; nothing "
+                              f"written") from None
 
 
 def _write_csv_atomically(path: Path, columns: dict) -> None:

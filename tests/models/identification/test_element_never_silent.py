@@ -86,7 +86,15 @@ def test_a_fit_that_diverges_on_a_held_out_test_exits_non_zero_and_writes_nothin
         t, x_of, v_of = _sine(0.005, 2.0, 2.0, 1e-3)  # 63 mm/s
         train.append(_write(tmp_path / f"slow{k}.csv", t, x_of(t), v_of(t),
                             _spencer_scipy(SPENCER, t, x_of, v_of, current), current, seed=k))
-    t, x_of, v_of = _sine(0.035, 5.0, 1.0, 1e-2)  # a fast test recorded at 100 Hz: 1.1 m/s
+    t = np.arange(101) * 1e-2  # a fast test recorded at 100 Hz, from rest to 1.1 m/s
+    w = 2 * np.pi * 5.0
+
+    def x_of(s):
+        return 0.035 * (1.0 - np.cos(w * s))
+
+    def v_of(s):
+        return 0.035 * w * np.sin(w * s)
+
     fast = _write(tmp_path / "fast100Hz.csv", t, x_of(t), v_of(t), _spencer_scipy(SPENCER, t, x_of, v_of, 0.5), 0.5,
                   seed=7)
     # a start whose Bouc-Wen element yields over 0.3 um: a rate bound near 6e6 1/s per m/s of piston speed, fine at
@@ -104,8 +112,8 @@ def test_a_fit_that_diverges_on_a_held_out_test_exits_non_zero_and_writes_nothin
     assert captured.out == "" and not out.exists()
     assert "spencer" in line and "fast100Hz" in line and "too stiff" in line and f"{SPENCER_MAX_SUBSTEPS}" in line
     when = float(re.search(r"at t = ([0-9.e+-]+) s", line).group(1))
-    assert 0.0 <= when <= t[-1]
-    assert abs(v_of(when)) > 0.5  # it stopped where the piston was fast, not anywhere
+    assert 0.0 < when <= t[-1]
+    assert abs(v_of(when)) > 0.5 and np.all(np.abs(v_of(t[t < when - 0.015])) < 0.75)  # when it got fast
 
 
 @pytest.fixture(scope="module")
@@ -153,5 +161,5 @@ def test_a_fit_that_ends_worse_than_its_start_fails():
     start = BenchModel("bingham", {"f_c0": 300.0, "f_c1": 0.0, "c0": 2000.0, "c1": 0.0, "f0": best_on_all})
     fit = ElementFit("bingham", start=start, free=["f0"]).fit([test])
     assert abs(fit.model_.values["f0"]) < 2.0  # it did walk away from the start
-    with pytest.raises(FitError, match=r"bingham fit ended worse than its start: training NRMSE .* \(test interleaved: "):
+    with pytest.raises(FitError, match=r"bingham fit ended worse than its start: .* \(test interleaved: "):
         fit.check()
