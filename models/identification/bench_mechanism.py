@@ -215,6 +215,38 @@ def always(tests) -> str | None:
 SPEED_SCALE_FRACTION = 1.0 / 3.0
 
 
+#: A fitted delay shorter than this share of a sample period is no delay the data can show.
+DELAY_RESOLUTION = 0.05
+
+
+def delay_resolvable(param: str, share: float = DELAY_RESOLUTION) -> Callable:
+    """A ``plausible`` rule for a delay ``param`` [s]: refused when shorter than ``share`` of the tests'
+    shortest sample period (its gain then comes from something else: a velocity exactly zero at a sample
+    flips the sign of a memoryless friction, and a nanosecond's shift moves it).
+
+    >>> import numpy as np
+    >>> from models.identification.data import ElementTest
+    >>> t = np.arange(1000) * 1e-3
+    >>> test = ElementTest("s", t, 0.01 * np.sin(2 * np.pi * t), 0 * t, 0 * t)
+    >>> delay_resolvable("d")({"d": -2e-4}, [test]) is None
+    True
+    >>> delay_resolvable("d")({"d": -1.6e-9}, [test]).startswith("d fitted at -1.6e-09 s, 1.6e-06 of a sample")
+    True
+    """
+
+    def plausible(values, tests) -> str | None:
+        if param not in values or not tests:
+            return None
+        d, dt = float(values[param]), min(float(t.dt_s) for t in tests)
+        if abs(d) >= share * dt:
+            return None
+        return (f"{param} fitted at {d:.2g} s, {abs(d) / dt:.2g} of a sample period (below {share:g}): no delay "
+                f"the data can show; its gain comes from elsewhere (a velocity that is exactly zero at a sample "
+                f"flips the sign of a memoryless friction); not accepted")
+
+    return plausible
+
+
 def speed_scale_within(param: str, stands_for: str, fraction: float = SPEED_SCALE_FRACTION) -> Callable:
     """A ``plausible`` rule for a mechanism whose parameter ``param`` is a speed scale [m/s]: refused when
     fitted below ``fraction`` of the tests' median peak speed, with what it then stands in for.

@@ -9,7 +9,7 @@ At the rig level the same kind of cause is ``sensor_delay``.
 
 import numpy as np
 
-from models.identification.bench_mechanism import Form, always
+from models.identification.bench_mechanism import Form, always, delay_resolvable
 from models.identification.channel_filters import advance, first_order_lowpass, moving_average
 from models.identification.element_inputs import BenchInputs
 from models.identification.mechanism import AtBench, Mechanism
@@ -87,4 +87,5 @@ MECHANISM = Mechanism(
                Form("force_average", ("force_average",), "force", apply=_apply_average),
                Form("motion_delay", ("motion_delay",), "motion", role="inputs", apply=_apply_motion_delay),
                Form("velocity_lag", ("velocity_lag",), "velocity", role="inputs", apply=_apply_velocity_lag,
-                    estimate=_estimate_velocity_lag))))
+                    estimate=_estimate_velocity_lag)),
+        plausible=delay_resolvable("motion_delay")))
