@@ -13,7 +13,7 @@ own kind, stated and not fitted: no recorded input predicts it, so no mechanism 
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from scipy.stats import chi2
@@ -113,7 +113,11 @@ def force_level(measured: np.ndarray, model: np.ndarray) -> tuple[float, float]:
 def _constants(tests, idx) -> dict[str, np.ndarray]:
     """Numeric constants every test of ``idx`` carries in ``meta["constants"]``."""
     out = {}
-    dicts = [(tests[k].meta or {}).get("constants", {}) or {} for k in idx]
+    dicts = []
+    for k in idx:
+        meta = tests[k].meta if isinstance(tests[k].meta, Mapping) else {}
+        c = meta.get("constants", {})
+        dicts.append(c if isinstance(c, Mapping) else {})
     for name in sorted(set.intersection(*(set(d) for d in dicts))) if dicts else []:
         try:
             vals = np.array([float(d[name]) for d in dicts])
@@ -134,8 +138,8 @@ def _constant_leads(tests, groups, levels) -> list[dict]:
         dc = np.concatenate([vals[[pos[k] for k in g]] - vals[[pos[k] for k in g]].mean() for g in groups])
         dl = np.concatenate([np.array([levels[k] for k in g]) - 1.0 for g in groups])
         if np.ptp(dc) == 0 or np.ptp(dl) == 0:
-            out.append({"name": name, "correlation": None, "n_tests": len(idx),
-                        "text": f"{name} is the same in every repeated test"})
+            out.append({"name": name, "correlation": None, "n_tests": len(idx), "follows": False,
+                        "text": f"{name} is the same within each group of repeated tests: it cannot tell"})
             continue
         r = float(np.corrcoef(dc, dl)[0, 1])
         follows = abs(r) >= MIN_CONSTANT_CORRELATION and len(idx) >= 3
