@@ -1,4 +1,8 @@
-"""``rig log info FILE``: what a run log holds: duration, ticks, topics, faults, timing."""
+"""``rig log info FILE``: what a run log holds: duration, ticks, topics, faults, timing.
+
+A truncated log (cut short: a killed recorder) is summarised up to the cut and the command exits with
+:class:`models.errors.InputDataError`'s code (4), in text and in JSON alike.
+"""
 
 from __future__ import annotations
 
@@ -78,9 +82,13 @@ def _device_clock(device_time_s) -> dict:
 def run(args: argparse.Namespace) -> int:
     from rig.recording.reader import read_log
 
+    from models.errors import InputDataError
+
     status = 0
     for path in args.files:
         s = summarize(read_log(path))
+        if s["truncated"]:  # readable up to the cut, but a defect of the input: the same code in text and JSON
+            status = InputDataError.exit_code
         if args.json:
             print(json.dumps(s))
             continue
@@ -105,7 +113,6 @@ def run(args: argparse.Namespace) -> int:
         for f in s["faults"]:
             print(f"  fault at {f['t_s']:.3f} s: {f['detail']}")
         if s["truncated"]:
-            status = 1
             print(f"  TRUNCATED ({s['problem'] or 'no summary'}): everything up to the cut was read; "
                   f"rebuild an indexed file with: rig recover {s['file']}")
     return status

@@ -209,8 +209,26 @@ def run(args: argparse.Namespace) -> int:
     req, ident = resolve(args)
     if ident:
         return _run_ident(req, args)
+    if not args.json:  # opening the backend (an emulator, a compiled plant) takes seconds: say so
+        what = f"{req.backend} backend" + (" and its emulated rig" if req.emulate else "")
+        print(f"rig run: starting the {what}; {req.duration_s:g} s at {req.rate_hz:g} Hz, {req.clock} clock",
+              file=sys.stderr, flush=True)
     with run_progress(args) as progress:
         outcome = run_session(req, on_row=progress)
+    try:
+        _report(req, args, outcome)
+    except Exception as exc:  # noqa: BLE001 - a bug in the summary must not hide the run's log and exit code
+        import os
+
+        if os.environ.get("RIG_TRACEBACK"):
+            raise
+        print(f"rig run: internal error in the summary: {type(exc).__name__}: {exc} (set RIG_TRACEBACK=1 to see "
+              f"where); the run ended {outcome.result.reason.name.lower()}, log: {outcome.log}", file=sys.stderr)
+    return outcome.exit_code
+
+
+def _report(req, args, outcome) -> None:
+    """The run's summary (text or JSON) and, for a run that did not simply complete, one line on stderr."""
     backend_name, clock_name, controller_spec = req.backend, req.clock, req.controller_spec
     result = outcome.result
     summary = {
@@ -239,7 +257,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         _print_summary(summary)
     _print_ending(result, outcome.log_problem)
-    return outcome.exit_code
 
 
 class RunProgress:
@@ -378,8 +395,9 @@ def _print_summary(s: dict) -> None:
           f"max {t['lateness_max_us']:.1f} us; compute p99 {t['compute_p99_us']:.1f} us")
     print(f"  overruns {t['overruns']}, missed deadlines {t['missed_deadlines']}, clamped ticks {s['clamped_ticks']}")
     if t.get("phase_locked"):
-        print(f"  phase-locked to the bridge's samples: sample age p50 {t['sample_age_p50_us']:.0f} us, p99 "
-              f"{t['sample_age_p99_us']:.0f} us when the loop had them; deadlines moved {t['phase_offset_us']:.0f} us")
+        ages = (f"sample age p50 {_us(t['sample_age_p50_us'])}, p99 {_us(t['sample_age_p99_us'])} when the loop had "
+                f"them" if t["sample_age_p50_us"] is not None else "no sample age measured (too few samples)")
+        print(f"  phase-locked to the bridge's samples: {ages}; deadlines moved {_us(t['phase_offset_us'])}")
     rt = s["realtime"]
     if rt["requested"]:
         got = [k for k in ("sched_fifo", "memory_locked", "gc_frozen") if rt[k]]
@@ -402,3 +420,8 @@ def _print_summary(s: dict) -> None:
         elif s["rows_not_viewed"]:
             print(f"  view: {s['rows_not_viewed']} rows not shown (the viewer was too slow)")
     print(f"  log: {s['log']}" + (f" (FAILED: {s['log_problem']})" if s["log_problem"] else ""))
+
+
+def _us(x) -> str:
+    """A time in microseconds for the summary; None (not measured: a run too short to tell) says so."""
+    return "unknown" if x is None else f"{x:.0f} us"

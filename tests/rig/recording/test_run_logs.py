@@ -194,7 +194,7 @@ def test_sigkill_of_loop_and_recorder_then_rig_recover(tmp_path, capsys):
     proc.wait(10)
     cut = read_log(log)
     assert cut.truncated
-    assert main(["log", "info", str(log)]) == 1
+    assert main(["log", "info", str(log)]) == 4  # truncated: the input-data code, as with --json
     assert "rig recover" in capsys.readouterr().out
     assert main(["recover", str(log), "--json"]) == 0
     r = json.loads(capsys.readouterr().out)

@@ -1,0 +1,120 @@
+"""Issue #20, the first hour on a new machine: no traceback after the work is done, and output that neither
+leaks nor stays silent. Real components throughout: the emulator on a pseudo-terminal, real MCAP logs, real
+subprocesses for Ctrl-C."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from control.pacing import TimingSummary
+from rig.cli import main
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _sim_log(tmp_path, capsys, duration="0.3") -> Path:
+    assert main(["run", "--json", "--duration", duration, "--log-dir", str(tmp_path / "logs")]) == 0
+    return Path(json.loads(capsys.readouterr().out)["log"])
+
+
+# --- the run summary ----------------------------------------------------------------------------------------
+
+
+def test_the_text_summary_of_a_phase_locked_run_without_sample_ages_prints_the_log(capsys):
+    # a 0.05 s emulated run locks its phase before any sample age is measured: the ages are None
+    from rig.commands.run import _print_summary
+
+    timing = TimingSummary(ticks=42, lateness_p50_s=0.0, lateness_p99_s=1e-5, lateness_max_s=2e-5, compute_p50_s=0.0,
+                           compute_p99_s=1e-5, compute_max_s=1e-5, overruns=0, missed=0, phase_locked=True,
+                           phase_offset_s=-1e-4).to_dict()
+    assert timing["sample_age_p50_us"] is None
+    _print_summary({"backend": "serial (emulated)", "clock": "wall", "rate_hz": 1000.0, "controller": "schedule",
+                    "stop_reason": "completed", "detail": "completed", "ticks": 42, "duration_s": 0.042,
+                    "clamped_ticks": 0, "timing": timing, "realtime": {"requested": False}, "link": {},
+                    "log": "logs/x.mcap", "log_problem": None, "view": None})
+    out = capsys.readouterr().out
+    assert "no sample age measured" in out and "deadlines moved -100 us" in out
+    assert out.splitlines()[-1] == "  log: logs/x.mcap"
+
+
+def test_a_short_emulated_run_in_text_mode_ends_with_its_log_and_exit_code_0(tmp_path, capsys):
+    code = main(["run", "--backend", "serial", "--emulate", "--duration", "0.05", "--log-dir", str(tmp_path)])
+    out = capsys.readouterr()
+    assert "internal error" not in out.err
+    assert code == 0, out.err
+    log = out.out.splitlines()[-1]
+    assert log.startswith("  log: ") and Path(log[len("  log: "):]).is_file()
+    # the seconds before the first tick are not silent
+    assert "rig run: starting the serial backend and its emulated rig" in out.err
+
+
+def test_a_bug_in_the_summary_still_reports_the_log_and_the_runs_exit_code(tmp_path, capsys, monkeypatch):
+    import rig.commands.run as run_cmd
+
+    def broken(summary):
+        raise TypeError("a summary bug")
+
+    monkeypatch.setattr(run_cmd, "_print_summary", broken)
+    monkeypatch.delenv("RIG_TRACEBACK", raising=False)
+    code = main(["run", "--duration", "0.1", "--log-dir", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 0
+    line = next(x for x in err.splitlines() if "a summary bug" in x)
+    assert "ended completed" in line and str(tmp_path) in line and line.endswith(".mcap")
+
+
+def _wait_for(proc, path: Path, what, timeout_s=120.0):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if proc.poll() is not None:
+            return False
+        if what(path):
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def test_ctrl_c_just_after_an_emulated_run_starts_stops_it_with_a_summary_and_130(tmp_path):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env.pop("RIG_TRACEBACK", None)
+    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "run", "--backend", "serial", "--emulate",
+                             "--duration", "60", "--log-dir", str(tmp_path)], cwd=tmp_path, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        # just after the start: the first rows reach the log (it exists, with its metadata, before the loop)
+        assert _wait_for(proc, tmp_path, lambda p: any(f.stat().st_size > 8000 for f in p.glob("*.mcap"))), \
+            "the run did not start"
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert "internal error" not in err and "Traceback" not in err
+    assert proc.returncode == 130, err
+    assert "ended: interrupted" in out and out.splitlines()[-1].startswith("  log: ")
+
+
+# --- rig log info -------------------------------------------------------------------------------------------
+
+
+def test_log_info_on_a_truncated_log_gives_the_input_data_code_in_text_and_json(tmp_path, capsys):
+    log = _sim_log(tmp_path, capsys, duration="2")
+    data = log.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) * 2 // 3])
+    text = main(["log", "info", str(cut)])
+    out = capsys.readouterr().out
+    assert "TRUNCATED" in out and "rig recover" in out
+    as_json = main(["log", "info", "--json", str(cut)])
+    s = json.loads(capsys.readouterr().out)
+    assert s["truncated"] and s["ticks"] > 10
+    assert text == as_json == 4  # InputDataError's code, never 1 (the internal-error code)
+    assert main(["log", "info", str(log)]) == 0
