@@ -14,6 +14,7 @@ EXAMPLES = """examples:
   rig diagnose logs/*_ident-*.mcap --report report/        # held-out tests chosen as the experiment says
   rig diagnose train/*.csv --held-out test/*.csv --json -o extended.json
   rig diagnose ../shared/data/mr-damper-utfsm/*.txt --model bouc-wen      # bench files: element level
+  rig diagnose --tests tests.toml --model spencer --report report/        # a manifest: files, commands, roles
 """
 
 

@@ -16,6 +16,8 @@ EXAMPLES = """examples:
   rig fit train/*.csv --held-out test/*.csv --columns theta=angle:deg --json
   rig fit ../shared/data/mr-damper-utfsm/25mm0x25Hz*.txt --model dahl -o dahl.json
   rig fit bench.csv more.csv --columns x=pos:mm,force=F --json           # a bench CSV: element level
+  rig fit run*.csv --columns x=Disp:in,force=Load:lbf,current=Cmd:V --model spencer   # a voltage command
+  rig fit --tests tests.toml --model bouc-wen -o bw.json                 # a manifest (.mat, CSV, MCAP)
   rig fit train.csv --current-a 0 --interp bandlimited -o p.json          # Noel-Schoukens benchmark
 """
 
