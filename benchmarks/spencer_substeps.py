@@ -4,12 +4,13 @@ The old path took ceil(dt / SPENCER_MAX_STEP_S) RK4 substeps in every sample int
 the new one takes, per interval, the fewest that keep h times a bound of the Jacobian's spectral radius
 within RK4's stable range (``kernel.SPENCER_STEP_RATE``). Cases: the UTFSM-like Spencer fit on the
 synthetic bench programme at 1 kHz (the case fits spend their time on), Spencer's own parameters, and a
-fitted-size model with a sharp turn after reversals (gamma - beta = 1e9) on a white-noise-like 3 kHz test.
+fitted-size model with a sharp turn after reversals (gamma - beta = 1e9) on a white-noise-like 3 kHz test,
+and (when the files are there) the Spencer fit of the UTFSM training files on all twelve measured tests.
 Each is timed both ways (best of several runs, compiled first) and scored against a reference: the new
 integrator at a tenth of its step (``step_rate`` / 10), which is checked against solve_ivp in
 tests/models/test_spencer_stiff.py.
 
-Run:  python benchmarks/spencer_substeps.py    (about 20 s)
+Run:  python benchmarks/spencer_substeps.py    (about 10 s)
 """
 
 from __future__ import annotations
@@ -28,6 +29,10 @@ from models.identification.element_model import BenchModel
 from models.identification.element_structures import spencer_damper, spencer_run
 from models.identification.element_synthetic import bench_programme
 
+#: ``rig fit --model spencer`` on the UTFSM training files (this machine, December 2026): simulated on the
+#: measured UTFSM tests when ../shared/data/mr-damper-utfsm is there.
+UTFSM_FIT = {"alpha_a": 316553.7, "alpha_b": 1960776.5, "c0a": 787.22, "c0b": 8169.1, "c1a": 13152.5, "c1b": 106617.0,
+             "k0": 0.1, "k1": 496.17, "x0": -3.1993e-4, "shape_loading": 4858498.0, "shape_unloading": 216832586.0}
 #: The UTFSM-like Spencer model of tests/models/identification/test_element_fit.py (a fit to UTFSM-sized data).
 UTFSM_LIKE = {"alpha_a": 3.0e5, "alpha_b": 1.9e6, "c0a": 825.0, "c0b": 8200.0, "c1a": 1.39e4, "c1b": 1.1e5,
               "k0": 60.0, "k1": 466.0, "x0": -4.6e-4, "shape_loading": 4.4e6, "shape_unloading": 3.46e8}
@@ -40,6 +45,18 @@ def _inputs_of_programme(dt_s: float = 1e-3) -> list[BenchInputs]:
     for m in train + held:
         t = dt_s * np.arange(int(round(m.duration_s / dt_s)) + 1)
         out.append(BenchInputs(m.x(t), m.v(t), m.current(t), dt_s))
+    return out
+
+
+def _utfsm_inputs() -> list[BenchInputs]:
+    """The measured UTFSM tests on their simulation grids, as a fit simulates them (empty without the data)."""
+    from bench_diagnosis import DEFAULT_DATA, load_utfsm
+
+    out = []
+    for f in sorted(DEFAULT_DATA.glob("*.txt")):
+        t = load_utfsm(f)
+        g = t.grid
+        out.append(BenchInputs(g.interp(t.x), g.interp(t.velocity), g.hold(t.current_a), g.dt_s))
     return out
 
 
@@ -80,6 +97,11 @@ def main() -> int:
     programme = _inputs_of_programme()
     cases = {"utfsm_like_1khz": (utfsm, programme), "paper_1khz": (SpencerDamper.paper().kernel_vector(), programme),
              "stiff_white_noise_3khz": (stiff, [_white_noise_3khz()])}
+    measured = _utfsm_inputs()
+    if measured:
+        cases["utfsm_fit_on_utfsm_files"] = (spencer_damper({**UTFSM_FIT, "A": 1.0, "n": 2.0}).kernel_vector(), measured)
+    else:
+        print("(the UTFSM files are not there: the measured case is left out)")
     spencer_run(utfsm, programme[0])  # compile
     out = {}
     print(f"{'case':24s} {'path':9s} {'time ms':>9s} {'substeps':>10s} {'error/spread':>13s}")
