@@ -51,7 +51,8 @@ def repeatability_section(rep: dict) -> list[str]:
         levels = ", ".join(f"{n} {100 * (v - 1):+.1f} %" for n, v in g["levels"].items()) or g.get("note", "")
         spread = "" if g["spread"] is None else f"{100 * g['spread']:.1f} %"
         noise = "" if g["noise_sd"] is None else f"{100 * g['noise_sd']:.2g} %"
-        md.append(f"| {', '.join(g['tests'])} | {levels} | {spread} | {noise} | {'yes' if g['significant'] else 'no'} |")
+        beyond = "yes" if g["significant"] else "no"
+        md.append(f"| {', '.join(g['tests'])} | {levels} | {spread} | {noise} | {beyond} |")
     md += [""] + [f"- {c['text']}" for c in rep.get("constants", [])]
     f = rep.get("finding")
     md += ["", f"> **{f['effect']}**: {f['text']}" if f else "The force level repeats within the noise.", ""]

@@ -97,18 +97,18 @@ def programme(seed=0, **kwargs):
     return train, held
 
 
-def repeated_programme(scales, seed=0, meta=None, again_rate_hz=None):
+def repeated_programme(scales, seed=0, again_rate_hz=None):
     """Every test of :func:`programme` and a second recording of the 10 mm 1 Hz, 2 mm 5 Hz and 5 mm 2.5 Hz
     sines at each current (at ``again_rate_hz`` if given), each test's force scaled by ``scales[name]``
-    (what no recorded input says) and carrying ``meta[name]``."""
+    (what no recorded input says)."""
     train_m = [(f"{n}{i:g}A", m, i, d, r) for (n, m, d, r) in TRAIN for i in CURRENTS]
     train_m += [(f"{n}{i:g}A_again", m, i, d, again_rate_hz or r) for (n, m, d, r) in TRAIN[:2] for i in CURRENTS]
     held_m = [(f"{n}{i:g}A", m, i, d, r) for (n, m, d, r) in HELD for i in CURRENTS]
     held_m += [(f"{n}{i:g}A_again", m, i, d, again_rate_hz or r) for (n, m, d, r) in HELD[:1] for i in CURRENTS]
 
     def rec(rows, base):
-        return [record(name, m, i, d, r, scale=scales.get(name, 1.0), seed=base + k,
-                       meta=(meta or {}).get(name)) for k, (name, m, i, d, r) in enumerate(rows)]
+        return [record(name, m, i, d, r, scale=scales.get(name, 1.0), seed=base + k)
+                for k, (name, m, i, d, r) in enumerate(rows)]
 
     train = rec(train_m, seed)
     train.append(record("random0.5A", random_motion(0.002, 12.0, 2.0, seed=1), 0.5, 2.0, 3000,
@@ -228,8 +228,9 @@ def test_a_level_that_no_recorded_constant_follows_asks_for_the_temperature():
 
 
 def test_without_repeated_tests_repeatability_is_not_judged():
-    tests = [record("2mm5Hz1A", Sines(0.002, 5.0), 1.0, 1.2, 1000), record("3mm5Hz1A", Sines(0.003, 5.0), 1.0, 1.2, 1000),
-             record("2mm5Hz0.5A", Sines(0.002, 5.0), 0.5, 1.2, 1000), record("2mm4Hz1A", Sines(0.002, 4.0), 1.0, 1.2, 1000)]
+    # another amplitude, another current, another frequency: no two alike
+    tests = [record(f"{a * 1e3:g}mm{f:g}Hz{i:g}A", Sines(a, f), i, 1.2, 1000)
+             for a, f, i in ((0.002, 5.0, 1.0), (0.003, 5.0, 1.0), (0.002, 5.0, 0.5), (0.002, 4.0, 1.0))]
     rep = _true_levels(tests)
     assert not rep["judged"] and "could not be judged" in rep["reason"] and rep["finding"] is None
 
