@@ -80,6 +80,11 @@ def run_element(args, data, split) -> int:
     if not d.findings:
         print("  nothing found: no candidate lowers the held-out error significantly")
     print(f"  extended model: held-out NRMSE {d.extended['nrmse_held_out_rms']:.4f}")
+    rep = d.repeatability or {}
+    if rep.get("finding"):
+        print(f"  REPEATABILITY: {prose_text(rep['finding']['text'], command)}")
+    elif rep and not rep.get("judged"):
+        print(f"  repeatability not judged: {prose_text(str(rep.get('reason')), command)}")
     rev = d.reversals.get("extended")
     if rev and rev["worst"]:
         base, ext = d.reversals["baseline"]["overall"], rev["overall"]
