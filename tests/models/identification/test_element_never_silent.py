@@ -28,6 +28,11 @@ SPENCER = {"alpha_a": 3.0e5, "alpha_b": 1.9e6, "c0a": 825.0, "c0b": 8200.0, "c1a
            "k1": 466.0, "x0": -4.6e-4, "shape_loading": 4.4e6, "shape_unloading": 3.46e8}
 
 
+#: The same damper with a sharp turn after each reversal (gamma - beta at its bound, the yield over 0.1 mm):
+#: RK4 at the old fixed step (one per 3 kHz sample) blows up on it at these speeds.
+SHARP = {**SPENCER, "shape_loading": 1e8, "shape_unloading": 1e9}
+
+
 def _sine(amp_m, freq_hz, duration_s, dt_s):
     w = 2 * np.pi * freq_hz
     t = dt_s * np.arange(int(round(duration_s / dt_s)) + 1)
@@ -114,6 +119,42 @@ def test_a_fit_that_diverges_on_a_held_out_test_exits_non_zero_and_writes_nothin
     when = float(re.search(r"at t = ([0-9.e+-]+) s", line).group(1))
     assert 0.0 < when <= t[-1]
     assert abs(v_of(when)) > 0.5 and np.all(np.abs(v_of(t[t < when - 0.015])) < 0.75)  # when it got fast
+
+
+def _multisine(seed, rms_m=0.003, top_hz=30):
+    """A random-phase multisine from 1 Hz to ``top_hz``: a white-noise-like bench motion (x, v as functions)."""
+    rng = np.random.default_rng(seed)
+    w = 2 * np.pi * np.arange(1, top_hz + 1)
+    ph = rng.uniform(0, 2 * np.pi, w.size)
+    a = rms_m / np.sqrt(w.size)
+
+    def x_of(s):
+        return (a * np.sin(np.multiply.outer(s, w) + ph)).sum(-1)
+
+    def v_of(s):
+        return (a * w * np.cos(np.multiply.outer(s, w) + ph)).sum(-1)
+
+    return x_of, v_of
+
+
+def test_spencer_fits_and_simulates_3khz_white_noise_data(tmp_path, capsys):
+    # the case of issue #19: Spencer on 3 kHz white-noise bench data (peaks 0.6 to 0.9 m/s) diverged (with the
+    # old fixed step this exits 13 now); the fit reaches the noise and the held-out test simulates
+    t = np.arange(6001) / 3000.0
+    files = []
+    for k, current in enumerate((0.0, 0.5, 1.0, 0.5)):
+        x_of, v_of = _multisine(k)
+        files.append(_write(tmp_path / f"noise{k}.csv", t, x_of(t), v_of(t),
+                            _spencer_scipy(SHARP, t, x_of, v_of, current), current, seed=k))
+    out = tmp_path / "p.json"
+    assert main(["fit", *map(str, files[:3]), "--held-out", str(files[3]), "--columns", COLUMNS, "--model",
+                 "spencer", "--json", "-o", str(out)]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert out.exists() and r["at_bounds"] == []
+    for name, score in {**r["nrmse_train"], **r["nrmse_held_out"]}.items():
+        force = np.loadtxt(tmp_path / f"{name}.csv", delimiter=",", skiprows=1)[:, 3]
+        floor = np.sqrt(2.0**2 + 0.1**2 / 12) / np.std(force[int(0.15 * force.size):])  # noise and print
+        assert score < 2.0 * floor, (name, score, floor)
 
 
 @pytest.fixture(scope="module")
