@@ -366,11 +366,11 @@ def _spencer_rate_bound(p, z_bound, vmax, dv, xy, z, unloading, dt, alpha, c0, c
     |dz'/dvr| times that (vr = x' - y' depends on y and z through y') and |dz'/dz| at fixed vr, which is
     n |vr| |z|^(n-1) times gamma + beta while |z| grows (loading) or gamma - beta while it shrinks after a
     reversal (unloading: often far larger). Loading stops at the Bouc-Wen bound z_max = (A / (gamma +
-    beta))^(1/n) (``z_bound``; 0 when gamma + beta <= 0). |vr| is bounded with the interval's peak speed ``vmax``: ((c0 + c1) |x'| - visc + |alpha|
-    z_max + |k0| |x - y|) / (c0 + c1). Unloading at that |vr| is only possible if the interval starts
-    unloading (and then from |z| down); otherwise it must start at a zero of vr inside the interval, and vr
-    is continuous, so there |vr| is at most its change over the interval: |dv| + (2 |alpha| z_max + |k0| dt
-    |vr|) / (c0 + c1)."""
+    beta))^(1/n) (``z_bound``; 0 when gamma + beta <= 0). |vr| is bounded with the interval's peak speed
+    ``vmax``: ((c0 + c1) |x'| - visc + |alpha| z_max + |k0| |x - y|) / (c0 + c1). Unloading at that |vr| is
+    only possible if the interval starts unloading (and then from |z| down); otherwise it must start at a
+    zero of vr inside the interval, and vr is continuous, so there |vr| is at most its change over the
+    interval: |dv| + (2 |alpha| z_max + |k0| dt |vr|) / (c0 + c1)."""
     n = p[S_N]
     g_load = abs(p[S_GAMMA] + p[S_BETA])
     g_unload = abs(p[S_GAMMA] - p[S_BETA])
