@@ -44,7 +44,7 @@ from models.identification.element_model import BenchModel
 from models.identification.element_screen import fit_own, place, screen, simplest_good
 from models.identification.repeatability import repeatability
 from models.identification.reversals import reversal_share
-from models.identification.parallel import forked_map
+from models.identification.parallel import at_most, forked_map
 from models.identification.score_test import basis
 from models.identification.search import Screened, Trial, greedy_search
 from models.identification.split import command_profile
@@ -317,7 +317,8 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
         Relative held-out NRMSE gain a candidate needs (see
         :func:`~models.identification.acceptance.judge`).
     workers : int, optional
-        Processes for the shortlist's refits (default: every core; 1: one after another, the same result).
+        Processes for the shortlist's refits and threads for a fit's tests (default: every core; 1: one
+        after another, the same result).
     progress : callable, optional
         Called with a short text at each step.
 
@@ -325,6 +326,14 @@ def diagnose_element(model: str, train: Sequence, held: Sequence, *, candidates:
     -------
     ElementDiagnosis
     """
+    with at_most(workers):
+        return _diagnose(model, train, held, candidates=candidates, max_effects=max_effects, shortlist=shortlist,
+                         min_gain=min_gain, progress=progress, workers=workers)
+
+
+def _diagnose(model: str, train: Sequence, held: Sequence, *, candidates: Sequence[Candidate], max_effects: int,
+              shortlist: int, min_gain: float, progress: Callable[[str], None] | None, workers: int | None
+              ) -> ElementDiagnosis:
     t_start = time.perf_counter()
     train, held = list(train), list(held)
     if not train or not held:

@@ -18,6 +18,7 @@ import os
 import signal
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from typing import Any
 
 #: The jobs of the running :func:`forked_map`, read by the forked workers (set only around the fork).
@@ -26,12 +27,33 @@ _JOBS: tuple[Callable[[], Any], ...] = ()
 _POOL: tuple[int, ThreadPoolExecutor | None] = (0, None)
 
 
+#: A cap on the workers of both maps, set by :func:`at_most` (None: every core).
+_CAP: int | None = None
+
+
 def default_workers() -> int:
-    """The cores this process may use."""
+    """The cores this process may use (at most the cap :func:`at_most` sets)."""
     try:
-        return max(1, len(os.sched_getaffinity(0)))
+        n = max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
+        n = max(1, os.cpu_count() or 1)
+    return n if _CAP is None else max(1, min(n, _CAP))
+
+
+@contextmanager
+def at_most(workers: int | None):
+    """Within the block, both maps use at most ``workers`` (None: no cap; 1: everything in order, here).
+
+    >>> with at_most(1):
+    ...     default_workers()
+    1
+    """
+    global _CAP
+    before, _CAP = _CAP, (None if workers is None else max(1, int(workers)))
+    try:
+        yield
+    finally:
+        _CAP = before
 
 
 def _run(k: int):

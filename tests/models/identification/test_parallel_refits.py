@@ -10,7 +10,7 @@ import pytest
 from models.identification.element_diagnose import diagnose_element
 from models.identification.element_library import CANDIDATES
 from models.identification.element_synthetic import bench_programme, synthesize_all, utfsm_like_bouc_wen
-from models.identification.parallel import forked_map, thread_map
+from models.identification.parallel import at_most, forked_map, thread_map
 
 
 def _pid_and(x):
@@ -28,6 +28,16 @@ def test_threads_work_in_a_forked_worker_after_the_parent_used_them():
     assert thread_map(lambda k: k + 1, range(4)) == [1, 2, 3, 4]  # the parent's pool now has its threads
     out = forked_map([lambda: thread_map(lambda k: 2 * k, range(4)), lambda: 0], workers=2)
     assert out == [[0, 2, 4, 6], 0]
+
+
+def test_one_worker_means_everything_here_in_order():
+    import threading
+
+    here = threading.get_ident()
+    with at_most(1):
+        assert set(thread_map(lambda _: threading.get_ident(), range(4))) == {here}
+        assert {pid for pid, _ in forked_map([lambda: _pid_and(0), lambda: _pid_and(1)])} == {os.getpid()}
+    assert here not in set(thread_map(lambda _: threading.get_ident(), range(4)))
 
 
 def test_an_error_in_a_worker_reaches_the_caller():
