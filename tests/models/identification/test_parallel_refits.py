@@ -10,7 +10,7 @@ import pytest
 from models.identification.element_diagnose import diagnose_element
 from models.identification.element_library import CANDIDATES
 from models.identification.element_synthetic import bench_programme, synthesize_all, utfsm_like_bouc_wen
-from models.identification.parallel import at_most, forked_map, thread_map
+from models.identification.parallel import at_most, default_workers, forked_map, thread_map
 
 
 def _pid_and(x):
@@ -37,7 +37,8 @@ def test_one_worker_means_everything_here_in_order():
     with at_most(1):
         assert set(thread_map(lambda _: threading.get_ident(), range(4))) == {here}
         assert {pid for pid, _ in forked_map([lambda: _pid_and(0), lambda: _pid_and(1)])} == {os.getpid()}
-    assert here not in set(thread_map(lambda _: threading.get_ident(), range(4)))
+    if default_workers() > 1:  # the cap is gone again
+        assert here not in set(thread_map(lambda _: threading.get_ident(), range(4)))
 
 
 def test_an_error_in_a_worker_reaches_the_caller():
