@@ -59,8 +59,8 @@ class ProgressLine:
         if now - self._last < self.every_s:
             return
         self._last = now
+        self._shown = True  # before the write: a Ctrl-C inside it must still leave a line to clear
         self._write(f"\r{msg[:WIDTH]:{WIDTH}s}")
-        self._shown = True
 
     def clear(self) -> None:
         if self._shown:

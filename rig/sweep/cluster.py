@@ -49,8 +49,10 @@ def dask_client(scheduler: str | None = None, workers: int = 2, timeout_s: float
             client.close()
         return
     try:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+        # Ctrl-C reaches the workers too, but this process closes them: they never take it (see worker_signals)
+        with _ctrl_c_held():
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR, preload=["rig.sweep.worker_signals"])
     except (OSError, TimeoutError) as exc:
         raise ClusterError(f"cannot start a local Dask cluster of {workers} workers: {exc}") from None
     try:
@@ -61,6 +63,25 @@ def dask_client(scheduler: str | None = None, workers: int = 2, timeout_s: float
             client.close()
     finally:
         cluster.close()
+
+
+@contextlib.contextmanager
+def _ctrl_c_held() -> Iterator[None]:
+    """SIGINT ignored while the worker processes start: they inherit an ignored signal through fork and exec
+    (a handler or a blocked mask they would not), so a Ctrl-C in those seconds cannot kill one half-started
+    with a traceback. That Ctrl-C is lost (press it again once the progress line shows); later ones reach
+    this process, which closes the workers."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def worker_count(client) -> int:
