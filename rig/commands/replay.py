@@ -19,7 +19,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     add_renamed(p, "--params", "--plant")
     p.add_argument("logs", nargs="+", type=Path, help="run logs (.mcap)")
-    p.add_argument("--speed", default="1", help="playback speed factor, or max (all at once); default 1")
+    p.add_argument("--speed", default=None, help="playback speed factor, or max (all at once); default 1 into a "
+                                                 "viewer, max with --save (a file need not wait)")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--save", type=Path, default=None, help="write a .rrd file instead of opening a viewer")
     out.add_argument("--connect", default=None, metavar="URL", help="stream to a running viewer")
@@ -31,13 +32,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from control.errors import ConfigError
     from rig.recording.reader import read_log
-    from rig.resimulate import resimulate
-    from rig.viewing import dashboard
 
+    if args.speed is None:
+        args.speed = "max" if args.save else "1"
     if args.speed == "max":
         speed = None
     else:
@@ -64,9 +63,39 @@ def run(args: argparse.Namespace) -> int:
         if log.truncated:
             print(f"rig replay: {log.path} is truncated ({log.problem or 'no summary'}); replaying its "
                   f"{log.ticks} readable ticks")
+    from rig.viewing.rust_log import rerun_log_routed
+
+    with rerun_log_routed():  # Rerun's own (coloured) log lines: through logging, not into our error line
+        _play(args, logs, target, speed)
+    where = f"written to {args.save}" if args.save else "sent to the viewer"
+    print(f"rig replay: {sum(log.ticks for log in logs)} ticks from {len(logs)} log(s) {where}")
+    return 0
+
+
+def _play(args, logs, target, speed) -> None:
+    """Send the logs to the recording (at ``speed`` times recorded speed; None: all at once) and flush it;
+    the recording is closed on every way out, inside the caller's routing of Rerun's log."""
+    from rig.viewing import dashboard
+
     multi = len(logs) > 1
     prefixes = [f"log{k}_{log.path.stem.split('_')[-1]}" if multi else "" for k, log in enumerate(logs)]
     rec = dashboard.open_recording(target.mode, application="sas_rig_replay")
+    try:
+        _send(args, logs, prefixes, rec, speed, target)
+    finally:
+        try:
+            rec.disconnect()  # here, not at exit: its complaints about a dead viewer go through logging too
+        except Exception:  # noqa: BLE001 - the failure, if any, was reported by the flush
+            pass
+
+
+def _send(args, logs, prefixes, rec, speed, target) -> None:
+    import numpy as np
+
+    from rig.resimulate import resimulate
+    from rig.viewing import dashboard
+
+    multi = len(logs) > 1
     rec.send_blueprint(dashboard.blueprint([p for p in prefixes]) if multi else dashboard.blueprint())
     for log, prefix in zip(logs, prefixes):
         dashboard.log_static(rec, prefix, label=prefix)
@@ -117,6 +146,3 @@ def run(args: argparse.Namespace) -> int:
         if target.kind == "save":
             raise StorageError(f"cannot write {str(args.save)!r}: {why}") from None
         raise ViewerError(f"the viewer did not take the replay ({why})") from None
-    where = f"written to {args.save}" if args.save else "sent to the viewer"
-    print(f"rig replay: {sum(log.ticks for log in logs)} ticks from {len(logs)} log(s) {where}")
-    return 0

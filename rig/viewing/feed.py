@@ -7,6 +7,7 @@ or the viewer is slow, rows are dropped before they can hold the loop up. Run as
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 import time
@@ -62,6 +63,9 @@ def serve(mode: str, stream_fd: int) -> None:
     except Exception as exc:  # noqa: BLE001 - the viewer went away or never listened
         from rig.errors import ViewerError
 
+        with contextlib.suppress(Exception):  # now, while Rerun's log is routed, rather than at exit
+            rec.disconnect()
+
         raise ViewerError(f"the viewer did not take the data ({str(exc).splitlines()[0] if str(exc) else exc!r})") \
             from None
 
@@ -74,8 +78,11 @@ def main(argv: list[str] | None = None) -> int:
     if len(argv) != 1:
         print("usage: python -m rig.viewing.feed spawn[=HOST:PORT]|connect[=URL]|save=FILE.rrd", file=sys.stderr)
         return 2
+    from rig.viewing.rust_log import rerun_log_routed
+
     try:
-        serve(argv[0], sys.stdin.fileno())
+        with rerun_log_routed():  # Rerun's own lines must not become the parent's view problem (its last line)
+            serve(argv[0], sys.stdin.fileno())
     except RigError as exc:
         print(f"{exc}", file=sys.stderr)
         return exc.exit_code
