@@ -171,7 +171,11 @@ def resolve(args: argparse.Namespace):
     safety_table = typed_values(SafetyLimits, cfg.get("safety", {}), "config [safety]")
     if args.i_max_a is not None:
         safety_table["i_max_a"] = args.i_max_a
-    if args.theta_limit_deg is not None:
+    if args.theta_limit_deg is not None:  # checked in the flag's own unit: a user who typed degrees reads degrees
+        from rig.options import finite_in, require_flag
+
+        require_flag("--theta-limit-deg", args.theta_limit_deg, lambda v: finite_in(v, 0.0, 180.0) and v > 0,
+                     "more than 0 and at most 180 deg (the arm's angle either side of rest)")
         safety_table["theta_limit_rad"] = math.radians(args.theta_limit_deg)
     limits = options_from_mapping(SafetyLimits, safety_table, "safety limits (--i-max-a, --theta-limit-deg, "
                                                               "config [safety])")

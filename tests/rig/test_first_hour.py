@@ -118,3 +118,16 @@ def test_log_info_on_a_truncated_log_gives_the_input_data_code_in_text_and_json(
     assert s["truncated"] and s["ticks"] > 10
     assert text == as_json == 4  # InputDataError's code, never 1 (the internal-error code)
     assert main(["log", "info", str(log)]) == 0
+
+
+# --- degree flags -------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("value", ["-5", "0", "200", "nan"])
+def test_a_theta_limit_out_of_range_is_refused_in_degrees(capsys, tmp_path, value):
+    code = main(["run", "--theta-limit-deg", value, "--duration", "0.1", "--log-dir", str(tmp_path)])
+    err = capsys.readouterr().err.strip()
+    assert code == 3
+    assert err.startswith(f"rig run: error: --theta-limit-deg {float(value)!r}: expected more than 0 and at most "
+                          f"180 deg"), err
+    assert "rad" not in err and not list(tmp_path.glob("*.mcap"))
