@@ -17,23 +17,12 @@ FORMAT = "sas_rig.params/v1"
 def write_params(path: Path, *, level: str, model: str, payload: dict, report: dict, force: bool = False) -> Path:
     """Write a parameter file; an existing file is replaced only with ``force``, and never half-written
     (the JSON goes to a temporary file beside it, renamed over the target when complete)."""
-    import os
-    import tempfile
-
-    from rig.outputs import check_new_file
+    from rig.outputs import check_new_file, write_new_file
 
     path = check_new_file(path, force=force, what="parameter file", create_folder=True)
     data = {"format": FORMAT, "level": level, "model": model, **payload, "fit": report}
     text = json.dumps(data, indent=2, default=_default)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_new_file(path, lambda tmp: tmp.write_text(text), what="parameter file")
 
 
 #: Largest parameter file read (a fitted model is a few kilobytes).

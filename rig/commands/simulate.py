@@ -205,18 +205,11 @@ def _element(req: SimulateRequest, data, cols, t):
 
 
 def _write_csv_atomically(path: Path, columns: dict) -> None:
-    """The whole CSV or nothing: written beside the target, renamed over it when complete."""
-    import os
-    import tempfile
+    """The whole CSV or nothing: written beside the target, put in place when complete (:mod:`rig.outputs`)."""
+    from rig.outputs import written_new_file
 
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(list(columns))
-            for row in zip(*columns.values()):
-                w.writerow([repr(float(v)) for v in row])
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with written_new_file(path, what="output file") as tmp, open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(list(columns))
+        for row in zip(*columns.values()):
+            w.writerow([repr(float(v)) for v in row])

@@ -12,16 +12,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 
 def save_figure(fig, path: Path, dpi: int = 110) -> Path:
-    """Lay out ``fig``, save it as ``path`` (folders created) and close it, whatever happens."""
-    from rig.errors import storage_error
+    """Lay out ``fig``, save it as ``path`` (folders created) by the one output rule (:mod:`rig.outputs`:
+    whole or not at all, an existing file only where the command's check allowed it) and close it, whatever
+    happens."""
+    from rig.outputs import make_folder, write_new_file
 
     path = Path(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+        make_folder(path.parent, "figure folder")
         fig.tight_layout()
-        fig.savefig(path, dpi=dpi)
-    except OSError as exc:
-        raise storage_error(exc, f"figure {str(path)!r}") from None
+        # the temporary file keeps the suffix: Matplotlib chooses the format by it
+        return write_new_file(path, lambda tmp: fig.savefig(tmp, dpi=dpi), what="figure")
     finally:
         plt.close(fig)
-    return path

@@ -30,13 +30,22 @@ def _copy_declaration(writer: Writer, record, schema_ids: dict[int, int], channe
 
 
 def recover(source: Path, output: Path, *, replace: bool = False) -> Recovery:
-    """Copy every complete record of ``source`` into a new, finished file at ``output`` (an existing one is
-    replaced only when ``replace``)."""
+    """Copy every complete record of ``source`` into a new, finished file at ``output``, written whole or not at
+    all by the one output rule (:mod:`rig.outputs`: an existing file is replaced only when the command's check
+    allowed it; ``replace`` is kept for callers that say so)."""
+    from rig.outputs import written_new_file
+
+    with written_new_file(output, what="recovered log") as tmp:
+        counts = _copy_complete(source, tmp)
+    return Recovery(Path(source), Path(output), *counts)
+
+
+def _copy_complete(source: Path, output: Path) -> tuple[int, int, object]:
     schema_ids: dict[int, int] = {}
     channel_ids: dict[int, int] = {}
     messages = metadata = 0
     cut = None
-    with open(output, "wb" if replace else "xb") as f:
+    with open(output, "wb") as f:
         writer = Writer(f, chunk_size=64 * 1024, compression=CompressionType.ZSTD)
         writer.start(profile="", library="sas-rig recover")
         for record, error in iter_records(source):
@@ -56,7 +65,7 @@ def recover(source: Path, output: Path, *, replace: bool = False) -> Recovery:
                                    record.sequence)
                 messages += 1
         writer.finish()
-    return Recovery(Path(source), Path(output), messages, metadata, cut)
+    return messages, metadata, cut
 
 
 def salvage(path: Path, *, base_ns: int, packed_batches: list[bytes], events: list[dict],

@@ -23,7 +23,7 @@ def write_report(folder: Path, d, train, held, *, force: bool = False) -> Path:
     """Residuals of the baseline and extended models on every test, and ``diagnosis.md``.
 
     A folder that already holds a report is refused (``OutputExistsError``) unless ``force``."""
-    from rig.outputs import check_new_files
+    from rig.outputs import check_new_files, write_new_file
 
     folder = Path(folder)
     check_new_files(folder, REPORT_FILES, force=force, what="report file")
@@ -80,7 +80,7 @@ def write_report(folder: Path, d, train, held, *, force: bool = False) -> Path:
     md += [f"**Warning:** {w}" for w in d.warnings]
     md += ["", "![residuals](residuals.png)", "", "![residual against the state](residual_vs_state.png)", ""]
     path = folder / "diagnosis.md"
-    path.write_text("\n".join(md))
+    write_new_file(path, lambda tmp: tmp.write_text("\n".join(md)), what="report file")
     return path
 
 

@@ -202,7 +202,7 @@ REPORT_FILES = ("diagnosis.md", "element_residuals.png", "element_leads.png", "e
 def write_element_report(folder: Path, model: str, d, train, held, *, force: bool = False) -> Path:
     """Write ``diagnosis.md`` and its figures (:data:`REPORT_FILES`; the reversal figure when the held-out
     tests have reversals) into ``folder``; returns the markdown file's path. A folder that holds a report already is refused unless ``force``."""
-    from rig.outputs import check_new_files
+    from rig.outputs import check_new_files, write_new_file
 
     folder = Path(folder)
     check_new_files(folder, REPORT_FILES, force=force, what="report file")
@@ -211,6 +211,7 @@ def write_element_report(folder: Path, model: str, d, train, held, *, force: boo
     if (d.reversals.get("extended") or {}).get("worst"):
         _figure_reversal(folder / "element_reversal.png", d, held)
     path = folder / "diagnosis.md"
-    path.write_text(markdown(model, d, [t.name for t in train], [t.name for t in held],
-                             shared_command_unit(list(train) + list(held))))
+    text = markdown(model, d, [t.name for t in train], [t.name for t in held],
+                    shared_command_unit(list(train) + list(held)))
+    write_new_file(path, lambda tmp: tmp.write_text(text), what="report file")
     return path

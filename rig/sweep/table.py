@@ -9,8 +9,6 @@ beside the target, renamed over it when complete).
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 from pathlib import Path
 
 from control.errors import ConfigError
@@ -46,14 +44,13 @@ def columns(ctx, rows, results) -> dict[str, list]:
 
 
 def write_table(path: Path, cols: dict[str, list]) -> Path:
-    """Write ``cols`` to ``path`` (.parquet with pyarrow, .csv with floats that read back exactly)."""
-    from rig.errors import storage_error
+    """Write ``cols`` to ``path`` (.parquet with pyarrow, .csv with floats that read back exactly), whole or not
+    at all by the one output rule (:mod:`rig.outputs`)."""
+    from rig.outputs import written_new_file
 
     path = Path(path)
     suffix = check_suffix(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.close(fd)
-    try:
+    with written_new_file(path, what="table") as tmp:
         if suffix == ".parquet":
             import pyarrow as pa
             import pyarrow.parquet as pq
@@ -66,13 +63,6 @@ def write_table(path: Path, cols: dict[str, list]) -> Path:
                 w.writerow(names)
                 for k in range(len(cols["row"])):
                     w.writerow([_cell(cols[c][k]) for c in names])
-        os.replace(tmp, path)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise storage_error(exc, f"table {str(path)!r}") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 
