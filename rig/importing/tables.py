@@ -81,6 +81,8 @@ def _split(line: str, delim: str | None) -> list[str]:
 
 
 def _is_number(s: str) -> bool:
+    if "_" in s:
+        return False
     try:
         float(s)
     except ValueError:
@@ -196,7 +198,8 @@ class _TextColumns(Mapping):
             raise self._width_error(next(r for r, w in enumerate(self._widths) if w <= k))
         raw = self._fields(k)
         values = None
-        if max(map(len, raw)) <= MAX_FIELD_CHARS:
+        # Python and numpy read "0_5" as 5 (digit separators); in a data file it is a broken cell
+        if max(map(len, raw)) <= MAX_FIELD_CHARS and not any("_" in f for f in raw):
             try:
                 values = np.array(raw, dtype=float)  # the fast path: numpy parses the whole column
             except ValueError:
@@ -219,6 +222,8 @@ class _TextColumns(Mapping):
             if len(f) > MAX_FIELD_CHARS:
                 raise InputDataError(f"{where}: a field of {len(f)} characters; not a number")
             try:
+                if "_" in f:
+                    raise ValueError(f)
                 values[r] = float(f)
             except ValueError:
                 raise InputDataError(f"{where}: {'an empty cell' if not f else f'{f!r} is not a number'}") from None
