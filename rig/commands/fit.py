@@ -68,6 +68,7 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
     from rig.params_file import write_params
     from rig.plants import load_plant
     from rig.progress import ProgressLine
+    from rig.unit_checks import rig_unit_warnings
 
     if args.model in ELEMENT_ONLY:
         raise ConfigError(f"the {args.model} model has no plant form here; it fits bench data (element level)")
@@ -100,6 +101,7 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
         "rmse_held_out_over_floor": {k: v / floor.floor for k, v in held_rmse.items()},
         "theta0_rad": rep.theta0_rad, "evaluations": rep.nfev, "success": rep.success, "at_bounds": fit.at_bounds_,
         "split": split.to_dict(), "time_grids": {t.name: t.grid.describe() for t in train + held},
+        "unit_warnings": rig_unit_warnings(train + held, rep.identifiable),
     }
     if args.output:
         write_params(args.output, level="system", model=args.model,
@@ -114,6 +116,8 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
 
         for row in fit.at_bounds_:
             print(f"rig fit: {bound_warning(row)}", file=sys.stderr)
+        for text in result["unit_warnings"]:
+            print(f"rig fit: WARNING: {text}", file=sys.stderr)
     return 0
 
 

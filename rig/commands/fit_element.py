@@ -43,6 +43,7 @@ def run_element(args, data, split) -> int:
     from rig.importing.command_unit import rows_in, shared_command_unit
     from rig.params_file import write_params
     from rig.progress import ProgressLine
+    from rig.unit_checks import bench_unit_warnings
 
     train, held = split.train, split.held
     free = [f.strip() for f in args.free.split(",")] if args.free else None
@@ -55,7 +56,7 @@ def run_element(args, data, split) -> int:
     result = {"level": "element", "model": args.model, "params": fit.params(), "table": table,
               "command_unit": command, "nrmse_train": fit.nrmse_train_,
               "nrmse_held_out": held_scores, "nrmse_start": fit.nrmse_start_, "at_bounds": fit.at_bounds_,
-              "split": split.to_dict(), "force_floor": floor,
+              "split": split.to_dict(), "force_floor": floor, "unit_warnings": bench_unit_warnings(train + held),
               "note": "NRMSE = RMSE of the force over its standard deviation, after a 15 % burn-in per test"}
     if args.output:
         write_params(args.output, level="element", model=args.model, payload=bench_payload(fit.model_, command),
@@ -76,6 +77,8 @@ def run_element(args, data, split) -> int:
           f"best a perfect model could reach (a lower bound if the force was filtered before it was saved)")
     for row in fit.at_bounds_:
         print(f"rig fit: {bound_warning(row)}", file=sys.stderr)
+    for text in result["unit_warnings"]:
+        print(f"rig fit: WARNING: {text}", file=sys.stderr)
     if "output" in result:
         print(f"  parameters written to {result['output']}")
     return 0

@@ -131,3 +131,61 @@ def test_a_theta_limit_out_of_range_is_refused_in_degrees(capsys, tmp_path, valu
     assert err.startswith(f"rig run: error: --theta-limit-deg {float(value)!r}: expected more than 0 and at most "
                           f"180 deg"), err
     assert "rad" not in err and not list(tmp_path.glob("*.mcap"))
+
+
+# --- units you can trust ------------------------------------------------------------------------------------
+
+
+def _bingham_bench(folder: Path, scale: float, column: str) -> list[Path]:
+    """Bench tests of a Bingham-like damper (f0 tanh(v/v0) + c v: algebraic in v, no integrator) at three
+    currents, with noise and an offset; the force column holds ``force / scale`` (1e3: a column in kN)."""
+    import csv
+
+    import numpy as np
+
+    rng = np.random.default_rng(5)
+    paths = []
+    for k, (amp, freq, current) in enumerate(((0.02, 0.5, 0.0), (0.01, 1.0, 0.5), (0.015, 0.75, 1.0),
+                                              (0.02, 0.5, 1.0), (0.01, 1.0, 0.0), (0.015, 0.75, 0.5))):
+        t = np.arange(0, 3 / freq, 1 / 500)
+        x = amp * np.sin(2 * np.pi * freq * t)
+        v = amp * 2 * np.pi * freq * np.cos(2 * np.pi * freq * t)
+        f = (100 + 600 * current) * np.tanh(v / 0.01) + (1500 + 3000 * current) * v + 7.0
+        f = f + rng.normal(0, 3.0, t.size)
+        path = folder / f"b{k}.csv"
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["time", "pos_mm", column, "I_A"])
+            for row in zip(t, x * 1e3, f / scale, np.full(t.size, current)):
+                w.writerow([f"{val:.6g}" for val in row])
+        paths.append(path)
+    return paths
+
+
+def test_a_bench_force_in_kn_read_as_newtons_warns_with_the_column_map(tmp_path, capsys):
+    files = _bingham_bench(tmp_path, 1e3, "F_kN")
+    code = main(["fit", *map(str, files), "--model", "bingham", "--columns", "t=time,x=pos_mm:mm,force=F_kN,current=I_A"])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    warning = next(x for x in err.splitlines() if "WARNING" in x)
+    assert "far below any MR damper's" in warning and "force=COLUMN:kN" in warning
+    # told the unit, the same files fit without a word about units
+    assert main(["fit", *map(str, files), "--model", "bingham", "--json",
+                 "--columns", "t=time,x=pos_mm:mm,force=F_kN:kN,current=I_A"]) == 0
+    assert json.loads(capsys.readouterr().out)["unit_warnings"] == []
+
+
+def test_a_drop_in_degrees_read_as_radians_is_named_and_so_is_its_friction():
+    import numpy as np
+
+    from models.identification.data import SystemTest
+    from rig.unit_checks import rig_unit_warnings
+
+    t = np.arange(0, 2, 1e-3)
+    deg = 3.0 * np.exp(-t) * np.cos(2 * np.pi * 1.66 * t)  # a 3 deg drop
+    as_rad = SystemTest("drop", t, deg, np.zeros(t.size))  # the column in degrees, read as radians
+    told = SystemTest("drop", t, np.radians(deg), np.zeros(t.size))
+    warnings = rig_unit_warnings([as_rad], {"friction_0A_nm": 47.7, "friction_1A_nm": 60.0})
+    assert len(warnings) == 3 and all("theta=COLUMN:deg" in w for w in warnings)
+    assert "172 deg" in warnings[0] and "47.7 N m" in warnings[1]
+    assert rig_unit_warnings([told], {"friction_0A_nm": 0.83, "friction_1A_nm": 1.6}) == []
