@@ -3,11 +3,18 @@
 A log whose recorder was killed has no summary section. The stream reader walks the records from the start
 and stops cleanly at the cut, so everything up to the last complete chunk is read either way; ``truncated``
 then says the file needs ``rig recover`` to be indexed again.
+
+A log changed after it was written is *damaged*, not cut: a chunk whose CRC or compression fails, or a
+packed-row attachment whose CRC fails (the mcap library writes that CRC but does not check it on reading),
+is an error naming the record and the byte, never rows read as if they were the run's. An MCAP file of
+another program (no ``/sas/state`` channel, another writer) is named as such.
 """
 
 from __future__ import annotations
 
 import json
+import struct
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -53,15 +60,60 @@ class RunLog:
         return float(t[n - 1] - t[0]) if t is not None and n else 0.0
 
 
+#: The error text of :func:`iter_records` for a record that is there but wrong (not a cut).
+DAMAGED = "damaged: "
+
+
 def iter_records(path: Path):
-    """Yield (record, None) for each record, then (None, error text) if the file ends in the middle."""
+    """Yield (record, None) for each record, then (None, error text) if the file ends in the middle; the text
+    starts with :data:`DAMAGED` when a complete chunk fails its CRC or its decompression."""
+    from mcap.stream_reader import CRCValidationError
+
     with open(path, "rb") as f:
-        reader = StreamReader(f, skip_magic=False)
+        reader = StreamReader(f, skip_magic=False, validate_crcs=True)
         try:
             for record in reader.records:
                 yield record, None
+        except CRCValidationError as exc:
+            yield None, f"{DAMAGED}{exc} (the record ending near byte {f.tell()})"
         except Exception as exc:  # noqa: BLE001 - a cut file ends with whatever the parser hits
-            yield None, f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+            text = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+            if any(k in type(exc).__module__ + type(exc).__name__ for k in ("zstd", "Zstd", "lz4", "LZ4")):
+                text = f"{DAMAGED}a chunk does not decompress ({text}; the record ending near byte {f.tell()})"
+            yield None, text
+
+
+def chunk_damage(path: Path) -> str | None:
+    """Why a chunk of the complete file ``path`` is damaged (its CRC or its decompression fails), or None.
+    The indexed reader takes the rows from the attachment, so without this a damaged chunk would go
+    unnoticed (every chunk is decompressed once: about 6 ms per MB of log)."""
+    from mcap.records import Chunk
+    from mcap.stream_reader import get_chunk_data_stream
+
+    with open(path, "rb") as f:
+        for k, record in enumerate(StreamReader(f, skip_magic=False, emit_chunks=True).records):
+            if not isinstance(record, Chunk):
+                continue
+            try:
+                get_chunk_data_stream(record, validate_crc=True)
+            except Exception as exc:  # noqa: BLE001 - a CRC mismatch or whatever the decompressor raises
+                return f"the chunk at record {k} (ending near byte {f.tell()}) fails: {type(exc).__name__}: {exc}"
+    return None
+
+
+def check_attachment_crc(f, index) -> str | None:
+    """Why the attachment at ``index`` (an AttachmentIndex) is damaged, or None: its stored CRC (over the
+    record's fields, as the writer computed it) against the bytes in the file; a stored 0 means none."""
+    f.seek(index.offset)
+    raw = f.read(index.length)
+    if len(raw) != index.length or len(raw) < 13:
+        return f"attachment {index.name!r} at byte {index.offset}: the file ends inside it"
+    (stored,) = struct.unpack("<I", raw[-4:])
+    actual = zlib.crc32(raw[9:-4])
+    if stored and stored != actual:
+        return (f"attachment {index.name!r} at byte {index.offset} fails its CRC (stored 0x{stored:08x}, the bytes "
+                f"give 0x{actual:08x})")
+    return None
 
 
 def read_log(path: Path | str) -> RunLog:
@@ -86,6 +138,10 @@ def _read_indexed(path: Path) -> RunLog | None:
             summary = reader.get_summary()
             if summary is None or not summary.attachment_indexes:
                 return None
+            for index in summary.attachment_indexes:
+                if index.name.startswith(lf.ROWS_ATTACHMENT_STEM) and (why := check_attachment_crc(f, index)):
+                    raise InputDataError(f"{str(path)!r}: damaged: {why}; the file was changed after it was "
+                                         f"written (a cut log is recovered with rig recover, a damaged one cannot be)")
             metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
             if "events" not in metadata:
                 return None
@@ -94,11 +150,17 @@ def _read_indexed(path: Path) -> RunLog | None:
                             key=lambda b: b[0])  # by first tick (the name's last part)
             counts = {c.topic: summary.statistics.channel_message_counts.get(c.id, 0)
                       for c in summary.channels.values()} if summary.statistics else {}
+    except InputDataError:
+        raise
     except Exception:  # noqa: BLE001 - anything odd: the slow path reads what it can and says why
         return None
     state = _packed_columns(blocks)
     if state is None:
         return None
+    why = chunk_damage(path)
+    if why is not None:
+        raise InputDataError(f"{str(path)!r}: damaged: {why}; the file was changed after it was written (a cut log "
+                             f"is recovered with rig recover, a damaged one cannot be)")
     state["lateness_us"] = state.pop("lateness_s") * 1e6
     state["compute_us"] = state.pop("compute_s") * 1e6
     events = json.loads(metadata.pop("events")["json"])
@@ -140,6 +202,9 @@ def _read_stream(path: Path) -> RunLog:
     footer_seen = False
     n_records = 0
     for record, error in iter_records(path):
+        if error is not None and error.startswith(DAMAGED):
+            raise InputDataError(f"{str(path)!r}: {error}; the file was changed after it was written (a cut log is "
+                                 f"recovered with rig recover, a damaged one cannot be)")
         if error is not None:
             problem = error
             break
@@ -168,6 +233,10 @@ def _read_stream(path: Path) -> RunLog:
     metadata.pop("events", None)  # the complete list is only there when the file is complete
     if n_records == 0:
         raise InputDataError(f"{str(path)!r}: not an MCAP file ({problem or 'empty'})")
+    topics = sorted({c.topic for c in channels.values()})
+    if lf.STATE_TOPIC not in topics and "run" not in metadata and (channels or footer_seen):
+        raise InputDataError(f"{str(path)!r}: an MCAP file of another program (topics: {', '.join(topics) or 'none'}; "
+                             f"a run log has {lf.STATE_TOPIC}); not a sas-rig run log")
     state = {name: np.array([np.nan if v is None else v for v in vals], dtype=float) for name, vals in rows.items()}
     for name in ("tick", "flags", "seq"):
         state[name] = state[name].astype(np.int64) if state[name].size else state[name].astype(np.int64)
