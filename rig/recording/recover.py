@@ -8,7 +8,9 @@ from pathlib import Path
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.writer import CompressionType, Writer
 
-from rig.recording.reader import iter_records
+from models.errors import InputDataError
+from rig.recording.log_format import STATE_TOPIC
+from rig.recording.reader import DAMAGED, iter_records
 
 
 @dataclass(frozen=True)
@@ -48,10 +50,18 @@ def _copy_complete(source: Path, output: Path) -> tuple[int, int, object]:
     with open(output, "wb") as f:
         writer = Writer(f, chunk_size=64 * 1024, compression=CompressionType.ZSTD)
         writer.start(profile="", library="sas-rig recover")
+        topics, records = set(), 0
         for record, error in iter_records(source):
+            if error is not None and (records == 0 or error.startswith(DAMAGED)):
+                # nothing to recover from a file that is not an MCAP file, nor past a damaged record
+                what = "not an MCAP file" if records == 0 else error
+                raise InputDataError(f"{str(source)!r}: {what}; nothing recovered")
             if error is not None:
                 cut = error
                 break
+            records += 1
+            if isinstance(record, Channel):
+                topics.add(record.topic)
             if isinstance(record, (Schema, Channel)):
                 _copy_declaration(writer, record, schema_ids, channel_ids)
             elif isinstance(record, Metadata):
@@ -64,6 +74,9 @@ def _copy_complete(source: Path, output: Path) -> tuple[int, int, object]:
                 writer.add_message(channel_ids[record.channel_id], record.log_time, record.data, record.publish_time,
                                    record.sequence)
                 messages += 1
+        if STATE_TOPIC not in topics:
+            raise InputDataError(f"{str(source)!r}: no {STATE_TOPIC} channel (topics: {', '.join(sorted(topics)) or 'none'}): "
+                                 f"not a sas-rig run log; nothing recovered")
         writer.finish()
     return messages, metadata, cut
 

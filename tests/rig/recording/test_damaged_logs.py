@@ -81,3 +81,28 @@ def test_an_mcap_of_another_program_is_named_as_such(tmp_path, capsys, command):
     assert main([*command, str(imu)]) == 4
     line = _one_line(capsys)
     assert "another program" in line and "/imu" in line
+
+
+@pytest.mark.parametrize("content", [b"", b"t,x\n0,1\n", bytes(range(256)) * 8])
+def test_recover_refuses_what_is_not_a_run_log_and_writes_nothing(tmp_path, capsys, content):
+    src = tmp_path / "notalog.mcap"
+    src.write_bytes(content)
+    assert main(["recover", str(src)]) == 4
+    assert "nothing recovered" in _one_line(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notalog.mcap"]
+
+
+def test_recover_refuses_an_mcap_of_another_program(tmp_path, capsys):
+    imu = _other_programs_mcap(tmp_path / "imu.mcap")
+    assert main(["recover", str(imu)]) == 4
+    assert "not a sas-rig run log" in _one_line(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["imu.mcap"]
+
+
+def test_recover_of_a_cut_log_still_works(run_log, tmp_path, capsys):
+    log, summary = run_log
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(log.read_bytes()[: summary.chunk_indexes[3].chunk_start_offset + 100])
+    assert main(["recover", str(cut), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["messages"] > 100 and not r["source_was_complete"]
