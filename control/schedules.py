@@ -13,7 +13,12 @@ import numpy as np
 
 from control.controller import ControlOutput
 from control.errors import ConfigError
+from models.validation import parse_number
 from models.prbs import prbs
+
+
+#: The shortest PRBS dwell accepted, s.
+MIN_DWELL_S = 1e-4
 
 
 @dataclass(frozen=True)
@@ -132,6 +137,9 @@ class PRBS:
 
     def __post_init__(self):
         _positive("prbs schedule", "dwell", self.dwell_s)
+        if self.dwell_s < MIN_DWELL_S:
+            raise ConfigError(f"prbs schedule: dwell {self.dwell_s!r} s is shorter than {MIN_DWELL_S} s (a tenth of "
+                              f"a tick at 1 kHz): no loop can switch that fast")
         if not 1 <= self.seed < 2**15:
             raise ConfigError(f"prbs schedule: seed {self.seed} must be in [1, 32767]")
 
@@ -179,16 +187,22 @@ def parse_schedule(spec: str) -> Schedule:
     0.5
     """
     kind, _, rest = spec.strip().partition(":")
-    parts = [p.strip() for p in rest.split(",") if p.strip()]
+    parts = [p.strip() for p in rest.split(",")] if rest.strip() else []
+    if any(not p for p in parts):
+        raise ConfigError(f"schedule {spec!r}: an empty item (two commas, or one at an end)")
+
+    def num(text: str) -> float:
+        return parse_number(text, f"schedule {spec!r}", ConfigError)
+
     try:
-        nums = [float(p) for p in parts] if kind not in ("step", "chirp") else None
+        nums = [num(p) for p in parts] if kind not in ("step", "chirp") else None
         if kind == "const" and len(parts) == 1:
             return Constant(nums[0])
         if kind == "step" and parts:
             pairs = [p.split("@") for p in parts]
             if any(len(p) != 2 for p in pairs):
                 raise ValueError("each step is CURRENT@TIME")
-            return Steps(tuple(float(t) for _, t in pairs), tuple(float(i) for i, _ in pairs))
+            return Steps(tuple(num(t) for _, t in pairs), tuple(num(i) for i, _ in pairs))
         if kind == "ramp" and len(parts) == 4:
             return Ramp(*nums)
         if kind == "square" and len(parts) == 3:
@@ -199,8 +213,10 @@ def parse_schedule(spec: str) -> Schedule:
             log = len(parts) == 6
             if log and parts[5] != "log":
                 raise ValueError(f"last chirp field {parts[5]!r}, expected 'log'")
-            return Chirp(*(float(p) for p in parts[:5]), logarithmic=log)
+            return Chirp(*(num(p) for p in parts[:5]), logarithmic=log)
         if kind == "prbs" and len(parts) in (3, 4):
+            if len(parts) == 4 and nums[3] != int(nums[3]):
+                raise ConfigError(f"schedule {spec!r}: seed {parts[3]!r} is not a whole number")
             return PRBS(nums[0], nums[1], nums[2], int(nums[3]) if len(parts) == 4 else 1)
     except ValueError as exc:
         if isinstance(exc, ConfigError):

@@ -35,3 +35,26 @@ def require_all_finite(obj) -> None:
     """Raise unless every field of the dataclass ``obj`` is a finite number."""
     for f in fields(obj):
         require_finite(type(obj).__name__, f.name, getattr(obj, f.name))
+
+
+def parse_number(text: str, what: str, error: type[Exception] = ParameterError) -> float:
+    """A finite number written as data and configuration write numbers: no digit separators (Python reads
+    ``0_5`` as 5), no NaN or infinity, no empty field; ``error`` (naming ``what``) otherwise.
+
+    >>> parse_number(" 1e-3 ", "dwell")
+    0.001
+    >>> parse_number("0_5", "current")
+    Traceback (most recent call last):
+    ...
+    models.errors.ParameterError: current: '0_5' is not a number
+    """
+    t = str(text).strip()
+    try:
+        if not t or "_" in t:
+            raise ValueError(t)
+        v = float(t)
+    except ValueError:
+        raise error(f"{what}: {t!r} is not a number" if t else f"{what}: an empty field, expected a number") from None
+    if not math.isfinite(v):
+        raise error(f"{what}: {t!r} is not a finite number")
+    return v

@@ -81,30 +81,47 @@ class FaultInjection:
     def parse(cls, spec: str) -> FaultInjection:
         """From ``"drop=0.01,corrupt=0.01,stall=2:0.5,disconnect=3,stuck=1,repeat=2,seed=4"`` (times in
         seconds)."""
+        from control.errors import ConfigError
+        from models.validation import parse_number
+
         values: dict = {}
-        for item in filter(None, (s.strip() for s in spec.split(","))):
+        items = [s.strip() for s in spec.split(",")] if spec.strip() else []
+        if any(not item for item in items):
+            raise ConfigError(f"fault spec {spec!r}: an empty item (two commas, or one at an end)")
+        seen: set[str] = set()
+        for item in items:
             key, _, val = item.partition("=")
+            if key in seen:
+                raise ConfigError(f"fault spec {spec!r}: {key} is given twice; give each fault once")
+            seen.add(key)
+
+            def num(text: str) -> float:
+                return parse_number(text, f"fault spec item {item!r}", ConfigError)
+
             try:
                 if key == "drop":
-                    values["drop_fraction"] = float(val)
+                    values["drop_fraction"] = num(val)
                 elif key == "corrupt":
-                    values["corrupt_fraction"] = float(val)
+                    values["corrupt_fraction"] = num(val)
                 elif key == "stall":
                     at, _, dur = val.partition(":")
-                    values["stall_after_s"], values["stall_for_s"] = float(at), float(dur or "1")
+                    values["stall_after_s"], values["stall_for_s"] = num(at), num(dur or "1")
                 elif key == "disconnect":
-                    values["disconnect_after_s"] = float(val)
+                    values["disconnect_after_s"] = num(val)
                 elif key == "stuck":
-                    values["stuck_after_s"] = float(val)
+                    values["stuck_after_s"] = num(val)
                 elif key == "repeat":
-                    values["repeat_after_s"] = float(val)
+                    values["repeat_after_s"] = num(val)
                 elif key == "seed":
-                    values["seed"] = int(val)
+                    seed = num(val)
+                    if seed != int(seed):
+                        raise ValueError(val)
+                    values["seed"] = int(seed)
                 else:
                     raise KeyError(key)
+            except ConfigError:
+                raise
             except (ValueError, KeyError):
-                from control.errors import ConfigError
-
                 raise ConfigError(f"fault spec item {item!r}: expected drop=F, corrupt=F, stall=T:D, "
                                   f"disconnect=T, stuck=T, repeat=T or seed=N") from None
         return cls(**values)

@@ -72,7 +72,7 @@ def test_piecewise_linear_interpolates():
     ("wobble:1", "expected one of"),
     ("sine:0,1,-2", "frequency"),
     ("prbs:0,1,0.05,0", "seed"),
-    ("ramp:0,1,x,3", "could not convert"),
+    ("ramp:0,1,x,3", "'x' is not a number"),
 ])
 def test_bad_schedules_name_the_problem(spec, match):
     with pytest.raises(ConfigError, match=match):
