@@ -32,17 +32,22 @@ class ProgressLine:
     background : bool
         Write from a helper thread, so that ``say`` never blocks on the terminal; a line not yet written
         when a newer one comes is replaced by it.
+    lines_every_s : float or None
+        When the stream is not a terminal (a log file, ``2>&1 | tee``), write whole lines instead, at most
+        one per this many seconds: a command that works for minutes is never silent. None: nothing then.
     """
 
     def __init__(self, enabled: bool = True, *, every_s: float = 0.0, stream=None, background: bool = False,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic, lines_every_s: float | None = None):
         self.stream = stream or sys.stderr
-        self.enabled = enabled and getattr(self.stream, "isatty", lambda: False)()
-        self.every_s = every_s
+        tty = getattr(self.stream, "isatty", lambda: False)()
+        self._plain = enabled and not tty and lines_every_s is not None  # whole lines, no carriage returns
+        self.enabled = enabled and (tty or self._plain)
+        self.every_s = lines_every_s if self._plain else every_s
         self._clock = clock
         self._last = -float("inf")
         self._shown = False
-        self._writer = _Writer(self.stream) if self.enabled and background else None
+        self._writer = _Writer(self.stream) if self.enabled and background and not self._plain else None
 
     @property
     def say(self) -> Callable[[str], None] | None:
@@ -59,6 +64,9 @@ class ProgressLine:
         if now - self._last < self.every_s:
             return
         self._last = now
+        if self._plain:
+            print(msg, file=self.stream, flush=True)
+            return
         self._shown = True  # before the write: a Ctrl-C inside it must still leave a line to clear
         self._write(f"\r{msg[:WIDTH]:{WIDTH}s}")
 

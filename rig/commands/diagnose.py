@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 from pathlib import Path
 
 HELP = "find what the plant model misses in measured rig tests, name the mechanism and measure the gain"
@@ -36,6 +35,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "the compensator)")
 
 
+#: Off a terminal (a log file, a pipe) the diagnosis's progress comes as whole lines, this often at most [s].
+PROGRESS_LINES_S = 10.0
+
+
 def _require_held(split) -> None:
     from control.errors import ConfigError
 
@@ -45,7 +48,7 @@ def _require_held(split) -> None:
 
 def run_element(args, data, split) -> int:
     from models.identification.element_diagnose import diagnose_element
-    from rig.commands.measured_args import force_floor
+    from rig.commands.measured_args import announce_split, force_floor
     from rig.bench_params import bench_payload
     from rig.progress import ProgressLine
     from rig.params_file import write_params
@@ -55,10 +58,12 @@ def run_element(args, data, split) -> int:
     _require_held(split)
     train, held = split.train, split.held
     command = shared_command_unit(train + held)
-    with ProgressLine(not args.json) as line:
+    floor = force_floor(data, train + held)
+    announce_split(args, split)
+    with ProgressLine(not args.json, lines_every_s=PROGRESS_LINES_S) as line:
         d = diagnose_element(args.model, train, held, progress=line.say)
     out = {"level": "element", **in_command_unit(d.to_dict(), command), "command_unit": command,
-           "force_floor": force_floor(data, train + held),
+           "force_floor": floor,
            "split": split.to_dict(), "train": [t.name for t in train], "held_out": [t.name for t in held]}
     if args.report:
         from rig.reports.element_diagnosis import write_element_report
@@ -112,8 +117,6 @@ def run(args: argparse.Namespace) -> int:
     check_outputs(data)  # the report's files are checked once the level is known
     level, split = load_split(data)
     check_outputs(data, ELEMENT_REPORT_FILES if level == "element" else REPORT_FILES)
-    if not args.json:
-        print(split.describe(), file=sys.stderr)
     if level == "element":
         return run_element(args, data, split)
     return run_system(args, data, split)
@@ -123,7 +126,7 @@ def run_system(args: argparse.Namespace, data, split) -> int:
     from control.errors import ConfigError
     from models.identification.diagnose import diagnose
     from models.identification.model import SystemModel
-    from rig.commands.measured_args import system_floor
+    from rig.commands.measured_args import announce_split, system_floor
     from rig.params_file import write_params
     from rig.plants import load_plant
     from rig.progress import ProgressLine
@@ -136,7 +139,8 @@ def run_system(args: argparse.Namespace, data, split) -> int:
     train, held = split.train, split.held
     floor = system_floor(data, train + held)
     nominal = SystemModel(load_plant(args.plant or args.model))
-    with ProgressLine(not args.json) as line:
+    announce_split(args, split)
+    with ProgressLine(not args.json, lines_every_s=PROGRESS_LINES_S) as line:
         d = diagnose(train, held, nominal, floor.floor, progress=line.say)
     out = d.to_dict()
     out["sensor_floor"] = floor.to_dict()

@@ -50,8 +50,6 @@ def run(args: argparse.Namespace) -> int:
     data = MeasuredRequest.from_args(args)
     check_outputs(data)
     level, split = load_split(data)
-    if not args.json:
-        print(split.describe(), file=sys.stderr)
     if level == "element":
         from rig.commands.fit_element import run_element
 
@@ -64,7 +62,7 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
     from models.identification.fit import SystemFit, default_free
     from models.identification.model import SystemModel
     from models.identification.start import choose_substeps, find_start
-    from rig.commands.measured_args import system_floor
+    from rig.commands.measured_args import announce_split, system_floor
     from rig.params_file import write_params
     from rig.plants import load_plant
     from rig.progress import ProgressLine
@@ -75,6 +73,8 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
     if args.substeps is not None and not 1 <= args.substeps <= 1000:
         raise ConfigError(f"--substeps {args.substeps}: expected an integer in [1, 1000]")
     train, held = split.train, split.held
+    floor = system_floor(data, train)
+    announce_split(args, split)
     with ProgressLine(not args.json) as line:
         if args.plant:
             start, how = SystemModel(load_plant(args.plant)), f"the start given ({args.plant})"
@@ -85,7 +85,6 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
         fit = SystemFit(start, free, progress=line.say, substeps=substeps, torque_interp=args.interp)
         fit.fit(train)
     rep = fit.report()
-    floor = system_floor(data, train)
     held_rmse = fit.held_out_rmse(held) if held else {}
     result = {
         "level": "system", "model": args.model, "params": rep.params, "stderr": rep.stderr,

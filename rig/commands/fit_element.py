@@ -39,7 +39,7 @@ def _start(args):
 def run_element(args, data, split) -> int:
     from models.identification.element_fit import ElementFit
     from rig.bench_params import bench_payload
-    from rig.commands.measured_args import force_floor
+    from rig.commands.measured_args import announce_split, force_floor
     from rig.importing.command_unit import rows_in, shared_command_unit
     from rig.params_file import write_params
     from rig.progress import ProgressLine
@@ -47,10 +47,12 @@ def run_element(args, data, split) -> int:
 
     train, held = split.train, split.held
     free = [f.strip() for f in args.free.split(",")] if args.free else None
-    with ProgressLine(not args.json) as line:
-        fit = ElementFit(args.model, start=_start(args), free=free, progress=line.say).fit(train)
-        held_scores = fit.check(held)  # raises FitError: nothing below runs, no file is written
+    start = _start(args)
     floor = force_floor(data, train + held)
+    announce_split(args, split)
+    with ProgressLine(not args.json) as line:
+        fit = ElementFit(args.model, start=start, free=free, progress=line.say).fit(train)
+        held_scores = fit.check(held)  # raises FitError: nothing below runs, no file is written
     command = shared_command_unit(train + held)
     table = rows_in(fit.model_.rows(), command)  # per volt when the command was a voltage
     result = {"level": "element", "model": args.model, "params": fit.params(), "table": table,

@@ -183,13 +183,38 @@ def _load_manifest_split(req: MeasuredRequest):
 
 
 
+def announce_split(args, split) -> None:
+    """The ``split:`` line on stderr (text mode), once every check of the data has passed: an error then
+    stands alone rather than after a split that was never used."""
+    import sys
+
+    if not args.json:
+        print(split.describe(), file=sys.stderr)
+
+
 def system_floor(req: MeasuredRequest, tests):
     """The angle sensor's floor: measured from the recorded angles, unless --noise-deg/--encoder-counts say."""
     from models.identification.noise_floor import measure_floor
 
     quantum = 2 * math.pi / req.encoder_counts if req.encoder_counts else None
     noise = math.radians(req.noise_deg) if req.noise_deg is not None else None
+    if quantum is None and noise is None:
+        _require_some_change(tests, "theta_rad", "angle", "--encoder-counts N (the encoder's counts per turn) or "
+                             "--noise-deg SD")
     return measure_floor([t.theta_rad for t in tests], quantum=quantum, noise_sd=noise)
+
+
+def _require_some_change(tests, field: str, what: str, flags: str) -> None:
+    """A floor measured from the data needs a signal that moves; else name the CLI flags that state it
+    (the library's message names its own arguments, which the command line does not have)."""
+    import numpy as np
+
+    from models.errors import InputDataError
+
+    if all(np.all(getattr(t, field) == getattr(t, field)[0]) for t in tests):
+        raise InputDataError(f"{', '.join(t.name for t in tests[:3])}{' ...' if len(tests) > 3 else ''}: every "
+                             f"recorded {what} is constant, so the sensor's noise and step cannot be measured; "
+                             f"give {flags}")
 
 
 def force_floor(req: MeasuredRequest, tests) -> dict:
@@ -199,6 +224,8 @@ def force_floor(req: MeasuredRequest, tests) -> dict:
 
     from models.identification.noise_floor import measure_floor
 
+    if req.force_noise_n is None:
+        _require_some_change(tests, "force", "force", "--force-noise-n SD")
     f = measure_floor([t.force for t in tests], noise_sd=req.force_noise_n)
     nrmse = float(np.sqrt(np.mean([(f.floor / np.std(t.force)) ** 2 for t in tests])))
     return {**f.to_dict(), "nrmse_floor": nrmse}
