@@ -29,6 +29,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="sample rate of an input without a time column")
     p.add_argument("--current-a", type=float, default=None, metavar="A",
                    help="the coil current of an input without a current column (needed when the model depends on it)")
+    p.add_argument("--torque-in", type=float, default=None, metavar="NM",
+                   help="rig: a constant drum torque [N m] for an input without a torque_in column (say 0 for none)")
+    p.add_argument("--theta0-deg", type=float, default=None, metavar="DEG",
+                   help="rig: the arm's initial angle, released from rest (default: the fit's, else 0)")
     p.add_argument("--substeps", type=int, default=None,
                    help="integrator substeps per sample (default: the fit's choice, else 1 ms steps)")
     p.add_argument("--interp", choices=("linear", "bandlimited", "hold"), default="linear",
@@ -49,6 +53,8 @@ class SimulateRequest:
     substeps: int | None = None
     interp: str = "linear"
     force: bool = False
+    torque_in_nm: float | None = None
+    theta0_deg: float | None = None
 
     def __post_init__(self) -> None:
         from rig.options import require_flag as check
@@ -56,12 +62,14 @@ class SimulateRequest:
         check("--substeps", self.substeps, lambda v: 1 <= v <= 1000, "an integer in [1, 1000]")
         check("--rate", self.rate_hz, lambda v: math.isfinite(v) and 0 < v <= 1e7, "a sample rate above 0 Hz")
         check("--current-a", self.current_a, lambda v: math.isfinite(v) and 0 <= v <= 10, "0 to 10 A")
+        check("--torque-in", self.torque_in_nm, lambda v: math.isfinite(v) and abs(v) <= 1e3, "-1000 to 1000 N m")
+        check("--theta0-deg", self.theta0_deg, lambda v: math.isfinite(v) and abs(v) <= 90, "-90 to 90 deg")
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> SimulateRequest:
         return cls(plant=args.plant, input=args.input, output=args.output, columns=args.columns,
                    rate_hz=args.rate, current_a=args.current_a, substeps=args.substeps, interp=args.interp,
-                   force=args.force)
+                   force=args.force, torque_in_nm=args.torque_in, theta0_deg=args.theta0_deg)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -81,12 +89,23 @@ def simulate(req: SimulateRequest) -> int:
     from rig.outputs import check_new_file
 
     check_new_file(req.output, force=req.force, inputs=[req.input], what="output file")
+    if req.input.suffix.lower() == ".mcap":  # read_table's own message lists .mcap, which only fit and diagnose read
+        from models.errors import InputDataError
+
+        raise InputDataError(f"{req.input}: a run log; rig simulate takes a table of inputs (CSV, text or .mat). "
+                             f"To set a log against the model: rig replay {req.input} --resimulate --plant "
+                             f"{req.plant} --save OUT.rrd")
     data = None if req.plant in PRESETS else read_params(Path(req.plant))
     level = "system" if data is None else data.get("level", "system")
     cols = _Columns(read_table(req.input), ImportOptions(columns=parse_column_map(req.columns), rate_hz=req.rate_hz,
                                                          current_a=req.current_a))
     t = cols.time()
     if level == "element":
+        for flag, value in (("--torque-in", req.torque_in_nm), ("--theta0-deg", req.theta0_deg)):
+            if value is not None:
+                from control.errors import ConfigError
+
+                raise ConfigError(f"{flag} is for a rig model; {req.plant} is a bench (element) model")
         out = {"t": t, "force": _element(req, data, cols, t)}
     else:
         out = {"t": t, "theta": _system(req, data, cols, t)}
@@ -117,13 +136,28 @@ def _system(req: SimulateRequest, data, cols, t):
     depends = any(abs(getattr(d, k, 0.0)) > 0 for k in ("c2", "alpha2", "k_wb")) or e.alpha_quadratic or e.c_quadratic
     current = _current(cols, t.size, bool(depends))
     torque = cols.get("torque_in")
+    if torque is None:  # never a silently assumed drive: zero torque must be asked for
+        if req.torque_in_nm is None:
+            from models.errors import InputDataError
+
+            raise InputDataError(f"{req.input}: no torque_in column (the drum torque [N m] that drives the rig "
+                                 f"model); map one with --columns torque_in=NAME, or give a constant one with "
+                                 f"--torque-in NM (--torque-in 0 for a free drop)")
+        import numpy as np
+
+        torque = np.full(t.size, req.torque_in_nm)
+    elif req.torque_in_nm is not None:
+        from control.errors import ConfigError
+
+        raise ConfigError(f"--torque-in and the torque_in column of {req.input}: give the drum torque one way")
     cols.same_length({"t": t, "current": current, "torque_in": torque})
     model = SystemModel(plant, actuator_delay_s=float((data or {}).get("actuator_delay_s", 0.0)),
                         sensor_delay_s=float((data or {}).get("sensor_delay_s", 0.0)))
     drive = Drive(req.input.stem, t, current, torque_in_nm=torque, command_in_gaps="midway")  # a file
     fitted = (data or {}).get("fit", {}).get("substeps")
     substeps = req.substeps or (int(fitted) if fitted else default_substeps(drive.grid.dt_s))
-    theta0 = float((data or {}).get("theta0_rad", 0.0))
+    theta0 = math.radians(req.theta0_deg) if req.theta0_deg is not None else \
+        float((data or {}).get("theta0_rad", 0.0))
     def run(n):
         return simulate_rows([(model, drive, theta0)], n, req.interp)[0]
 

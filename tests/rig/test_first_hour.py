@@ -189,3 +189,112 @@ def test_a_drop_in_degrees_read_as_radians_is_named_and_so_is_its_friction():
     assert len(warnings) == 3 and all("theta=COLUMN:deg" in w for w in warnings)
     assert "172 deg" in warnings[0] and "47.7 N m" in warnings[1]
     assert rig_unit_warnings([told], {"friction_0A_nm": 0.83, "friction_1A_nm": 1.6}) == []
+
+
+# --- output leaks and silences: diagnose and fit -------------------------------------------------------------
+
+
+BENCH_COLUMNS = "t=time,x=pos_mm:mm,force=F_N,current=I_A"
+
+
+def test_diagnose_off_a_terminal_prints_progress_lines_after_the_split(tmp_path, capsys):
+    files = _bingham_bench(tmp_path, 1.0, "F_N")
+    assert main(["diagnose", *map(str, files), "--model", "bingham", "--columns", BENCH_COLUMNS]) == 0
+    err = capsys.readouterr().err.splitlines()
+    split = next(k for k, x in enumerate(err) if x.startswith("split:"))
+    progress = [x for x in err[split + 1:] if x and not x.startswith(("  note:", "rig diagnose: WARNING"))]
+    assert progress, err  # whole lines (no carriage return): captured stderr is not a terminal
+    assert all("\r" not in x for x in err)
+
+
+def test_a_data_error_found_after_loading_is_one_line_without_the_split(tmp_path, capsys):
+    files = _bingham_bench(tmp_path, 1.0, "F_N")
+    for f in files:  # a force sensor that never moved: its floor cannot be measured
+        rows = f.read_text().splitlines()
+        f.write_text("\n".join([rows[0]] + [",".join(r.split(",")[:2] + ["5", r.split(",")[3]]) for r in rows[1:]]))
+    for command in ("fit", "diagnose"):
+        code = main([command, *map(str, files), "--model", "bingham", "--columns", BENCH_COLUMNS])
+        err = [x for x in capsys.readouterr().err.splitlines() if x.strip()]
+        assert code == 4, err
+        assert len(err) == 1 and err[0].startswith(f"rig {command}: error: "), err
+        assert "--force-noise-n" in err[0] and "noise_sd=" not in err[0]
+
+
+
+def test_a_constant_rig_angle_names_the_cli_flags(tmp_path, capsys):
+    import numpy as np
+
+    t = np.arange(0, 2, 1e-3)
+    files = []
+    for k, amps in enumerate((0.0, 1.0, 0.0, 1.0)):
+        f = tmp_path / f"drop{k}.csv"
+        f.write_text("t,theta,current\n" + "\n".join(f"{a:.4f},0.05,{amps}" for a in t))
+        files.append(str(f))
+    code = main(["fit", *files[:-1], "--held-out", files[-1]])
+    err = [x for x in capsys.readouterr().err.splitlines() if x.strip()]
+    assert code == 4 and len(err) == 1, err
+    assert "--encoder-counts" in err[0] and "--noise-deg" in err[0] and "quantum=" not in err[0]
+
+
+# --- rig simulate assumes nothing ---------------------------------------------------------------------------
+
+
+def _drive_csv(path: Path, with_torque: bool) -> Path:
+    import numpy as np
+
+    t = np.arange(0, 2.0, 1e-3)
+    cols = {"t": t, "current": np.where(t > 1.0, 1.0, 0.0)}
+    if with_torque:
+        cols["torque_in"] = 2.0 * np.sin(2 * np.pi * 1.66 * t)
+    path.write_text(",".join(cols) + "\n" + "\n".join(",".join(f"{c[k]:.6g}" for c in cols.values())
+                                                      for k in range(t.size)))
+    return path
+
+
+def _theta(path: Path):
+    import csv
+
+    import numpy as np
+
+    return np.array([float(r["theta"]) for r in csv.DictReader(open(path))])
+
+
+def test_simulate_without_a_torque_column_is_an_error_unless_told(tmp_path, capsys):
+    import numpy as np
+
+    drive = _drive_csv(tmp_path / "in.csv", with_torque=False)
+    out = tmp_path / "out.csv"
+    code = main(["simulate", "--plant", "bouc-wen", "--input", str(drive), "-o", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 4 and not out.exists()
+    assert err.startswith(f"rig simulate: error: {drive}: no torque_in column") and "--torque-in 0" in err
+    # said explicitly: a free drop from 5 deg, which swings about rest and never beyond where it started
+    assert main(["simulate", "--plant", "bouc-wen", "--input", str(drive), "-o", str(out), "--torque-in", "0",
+                 "--theta0-deg", "5"]) == 0
+    theta = np.degrees(_theta(out))
+    assert abs(theta[0] - 5.0) < 1e-6
+    assert theta.min() < 0 < theta.max() <= 5.0 + 1e-6
+    # a torque column and --torque-in together: one way only
+    both = _drive_csv(tmp_path / "both.csv", with_torque=True)
+    assert main(["simulate", "--plant", "bouc-wen", "--input", str(both), "-o", str(tmp_path / "o2.csv"),
+                 "--torque-in", "0"]) == 3
+
+
+def test_simulate_theta0_moves_the_start_of_a_driven_run(tmp_path, capsys):
+    import numpy as np
+
+    drive = _drive_csv(tmp_path / "in.csv", with_torque=True)
+    assert main(["simulate", "--plant", "bouc-wen", "--input", str(drive), "-o", str(tmp_path / "a.csv")]) == 0
+    assert main(["simulate", "--plant", "bouc-wen", "--input", str(drive), "-o", str(tmp_path / "b.csv"),
+                 "--theta0-deg", "-4"]) == 0
+    a, b = _theta(tmp_path / "a.csv"), _theta(tmp_path / "b.csv")
+    assert abs(a[0]) < 1e-9 and abs(np.degrees(b[0]) + 4.0) < 1e-6
+    capsys.readouterr()
+
+
+def test_simulate_of_a_run_log_says_what_takes_one(tmp_path, capsys):
+    log = _sim_log(tmp_path, capsys)
+    code = main(["simulate", "--plant", "bouc-wen", "--input", str(log), "-o", str(tmp_path / "o.csv")])
+    err = capsys.readouterr().err
+    assert code == 4
+    assert "unknown format" not in err and "a run log" in err and f"rig replay {log} --resimulate" in err
