@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import signal
 import sys
 
@@ -43,7 +44,40 @@ class _Parser(argparse.ArgumentParser):
     """argparse with one-line usage errors: ``rig run: error: ... (see rig run --help)``, exit 2."""
 
     def error(self, message: str):
+        m = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+        if m:  # a mistyped subcommand or choice: the nearest one, as for a mistyped option
+            message += _did_you_mean(m.group(1), re.findall(r"'([^']*)'", m.group(2)))
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _did_you_mean(word: str, known) -> str:
+    import difflib
+
+    near = difflib.get_close_matches(word, list(known), n=1, cutoff=0.6)
+    return f"; did you mean {near[0]}?" if near else ""
+
+
+def _chosen_parser(parser: argparse.ArgumentParser, args: argparse.Namespace) -> argparse.ArgumentParser:
+    """The (sub)parser of the subcommand ``args`` chose: ``rig log info`` -> the ``info`` parser."""
+    while True:
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        name = getattr(args, subs[0].dest, None) if subs else None
+        if name is None or name not in subs[0].choices:
+            return parser
+        parser = subs[0].choices[name]
+
+
+def _parse(parser: argparse.ArgumentParser, argv) -> argparse.Namespace:
+    """parse_args, but an unknown option is reported by the subcommand it was given to, with the nearest
+    option it has (argparse reports it at the top, ``rig: error: unrecognized arguments``, with no hint)."""
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        target = _chosen_parser(parser, args)
+        options = [o for a in target._actions for o in a.option_strings]
+        first = next((x for x in extra if x.startswith("-")), extra[0])
+        hint = _did_you_mean(first.split("=", 1)[0], options) if first.startswith("-") else ""
+        target.error(f"unrecognized argument{'s' if len(extra) > 1 else ''}: {' '.join(extra)}{hint}")
+    return args
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -65,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the ``rig`` command line; returns the process exit code."""
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = _parse(parser, argv)
     except SystemExit as exc:  # a usage error (2, one line on stderr) or --help/--version (0)
         return exc.code if isinstance(exc.code, int) else 2
     if not getattr(args, "_run", None):

@@ -298,3 +298,27 @@ def test_simulate_of_a_run_log_says_what_takes_one(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 4
     assert "unknown format" not in err and "a run log" in err and f"rig replay {log} --resimulate" in err
+
+
+# --- typos --------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("argv, line", [
+    (["run", "--durration", "1"], "rig run: error: unrecognized arguments: --durration 1; did you mean --duration? "
+                                  "(see rig run --help)"),
+    (["fit", "a.csv", "--modle=dahl"], "rig fit: error: unrecognized argument: --modle=dahl; did you mean --model? "
+                                       "(see rig fit --help)"),
+    (["log", "info", "x.mcap", "--jsn"], "rig log info: error: unrecognized argument: --jsn; did you mean --json? "
+                                         "(see rig log info --help)"),
+    (["rnu"], "did you mean run? (see rig --help)"),
+    (["run", "--backend", "serail"], "did you mean serial? (see rig run --help)"),
+])
+def test_a_typo_is_reported_by_its_subcommand_with_the_nearest_name(capsys, argv, line):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(line) and len(err.splitlines()) == 1, err
+
+
+def test_an_unknown_option_with_nothing_near_gets_no_guess(capsys):
+    assert main(["run", "--xyzzy"]) == 2
+    assert capsys.readouterr().err.strip() == "rig run: error: unrecognized argument: --xyzzy (see rig run --help)"
