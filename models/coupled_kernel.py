@@ -21,7 +21,7 @@ from numba import njit
 from models.kernel import _bw1_travel
 
 #: Relative tolerance of the per-step scalar solves.
-SOLVE_RTOL = 1e-13
+SOLVE_RTOL = 1e-11
 #: Iterations of the per-step solves before they give up (NaN from there on).
 SOLVE_MAX_ITER = 60
 _Z_LIMIT = 1e12
@@ -84,15 +84,44 @@ def _series_residual(f1, f, z, va, vb, frac, dt, k_s, delta, gamma, beta, a_w1, 
 
 
 @njit(cache=True, nogil=True)
-def series_spring_element(c, a, v_shear, delta, gamma, beta, k_s, v, n_out, dt, out_f):
+def _series_step(f, z, ck, ak, va, vb, h, k_s, v_shear, delta, gamma, beta):
+    """(F, z, solved) after a step h with the motion's velocity linear from ``va`` to ``vb``."""
+    if v_shear > 0.0:
+        vd = (f - ak * z) / ck  # the damper's velocity at the step's start
+        ck = ck / (1.0 + abs(vd) / v_shear)
+    lam_h = k_s / ck * h
+    e = math.exp(-lam_h)
+    phi = -math.expm1(-lam_h) / lam_h  # (1 - e) / (lambda h), accurate for small lambda h
+    w0, w1 = phi - e, 1.0 - phi
+    rhs = e * f + w0 * (ck * va + ak * z) + w1 * ck * vb
+    frac = va / (va - vb) if va * vb < 0.0 else -1.0
+    x1 = rhs + ak * w1 * z  # exact while z stands still (the yielded plateau)
+    r, z1, dr = _series_residual(x1, f, z, va, vb, frac, h, k_s, delta, gamma, beta, ak * w1, rhs)
+    lo, hi = (x1 - r, x1) if r > 0.0 else (x1, x1 - r)  # r' >= 1
+    dx = dx_old = hi - lo
+    ok = r == 0.0
+    for _ in range(SOLVE_MAX_ITER):
+        if ok:
+            break
+        x1, dx, dx_old, ok = _safe_newton(x1, r, dr, lo, hi, dx, dx_old, SOLVE_RTOL * (abs(x1) + 1.0))
+        r, z1, dr = _series_residual(x1, f, z, va, vb, frac, h, k_s, delta, gamma, beta, ak * w1, rhs)
+        if r < 0.0:
+            lo = x1
+        else:
+            hi = x1
+    return x1, z1, ok
+
+
+@njit(cache=True, nogil=True)
+def series_spring_element(c, a, v_shear, delta, gamma, beta, k_s, v, n_out, substeps, dt, out_f):
     """Force [N] of the element behind a series spring k_s, the spring's force being the load cell's.
 
     The damper's displacement x_d satisfies k_s (x - x_d) = c v_d + a z, so with F the spring's force,
     F' = (k_s / c) (c v + a z - F): a first-order relaxation towards the plain element's force at the
-    motion's velocity. Over each step it is integrated exactly for c v + a z linear in time (an exponential
-    integrator, stable at any k_s), and z follows the damper's own travel, x's less (F1 - F0) / k_s: exact
-    where the element is rate independent (c v_d small against a z), so the swing of the force after a
-    reversal is right at any sample rate. The unknown of each step is F1; its residual increases with
+    motion's velocity. Over each of ``substeps`` steps per sample (the velocity linear between samples)
+    it is integrated exactly for c v + a z linear in time (an exponential integrator, stable at any k_s),
+    and z follows the damper's own travel, x's less the change of F / k_s: exact where the element is rate
+    independent (c v_d small against a z). The unknown of each step is F1; its residual increases with
     slope >= 1, so one evaluation brackets the root, and a Newton iteration kept inside the bracket (a
     bisection when it leaves) closes it. As k_s grows the step becomes
     :func:`models.kernel.bouc_wen1_element`'s. With shear thinning (``v_shear`` > 0) the viscous
@@ -103,34 +132,17 @@ def series_spring_element(c, a, v_shear, delta, gamma, beta, k_s, v, n_out, dt, 
     z = 0.0
     f = c[0] * v[0] / (1.0 + abs(v[0]) / v_shear) if v_shear > 0.0 else c[0] * v[0]
     out_f[0] = f
+    h = dt / substeps
     for k in range(n_out - 1):
-        ck, ak = c[k], a[k]
-        if v_shear > 0.0:
-            vd = (f - ak * z) / ck  # the damper's velocity at the step's start
-            ck = ck / (1.0 + abs(vd) / v_shear)
-        lam_h = k_s / ck * dt
-        e = math.exp(-lam_h)
-        phi = -math.expm1(-lam_h) / lam_h  # (1 - e) / (lambda dt), accurate for small lambda dt
-        w0, w1 = phi - e, 1.0 - phi
-        rhs = e * f + w0 * (ck * v[k] + ak * z) + w1 * ck * v[k + 1]
-        va, vb = v[k], v[k + 1]
-        frac = va / (va - vb) if va * vb < 0.0 else -1.0
-        x1 = rhs + ak * w1 * z  # exact while z stands still (the yielded plateau)
-        r, z1, dr = _series_residual(x1, f, z, va, vb, frac, dt, k_s, delta, gamma, beta, ak * w1, rhs)
-        lo, hi = (x1 - r, x1) if r > 0.0 else (x1, x1 - r)  # r' >= 1
-        dx = dx_old = hi - lo
-        ok = r == 0.0
-        for _ in range(SOLVE_MAX_ITER):
-            if ok:
+        ok = True
+        for j in range(substeps):
+            va = v[k] + (v[k + 1] - v[k]) * (j / substeps)
+            vb = v[k] + (v[k + 1] - v[k]) * ((j + 1.0) / substeps)
+            f, z, ok = _series_step(f, z, c[k], a[k], va, vb, h, k_s, v_shear, delta, gamma, beta)
+            if not (ok and abs(z) < _Z_LIMIT and math.isfinite(f)):
+                ok = False
                 break
-            x1, dx, dx_old, ok = _safe_newton(x1, r, dr, lo, hi, dx, dx_old, SOLVE_RTOL * (abs(x1) + 1.0))
-            r, z1, dr = _series_residual(x1, f, z, va, vb, frac, dt, k_s, delta, gamma, beta, ak * w1, rhs)
-            if r < 0.0:
-                lo = x1
-            else:
-                hi = x1
-        f, z = x1, z1
-        if not (ok and abs(z) < _Z_LIMIT and math.isfinite(f)):
+        if not ok:
             for m in range(k + 1, n_out):
                 out_f[m] = np.nan
             return k + 1
@@ -181,47 +193,78 @@ def _backlash_residual(X, xp, vp, z, acc_m, xa, va, half, k_c, c_c, c, v_shear, 
 
 
 @njit(cache=True, nogil=True)
-def backlash_element(c, a, v_shear, delta, gamma, beta, gap, mass, k_c, c_c, x, v, n_out, substeps, dt, out_f):
+def _backlash_interval(k, n, xp, vp, z, acc_m, ck, ak, v_shear, delta, gamma, beta, half, mass, k_c, c_c, x, v,
+                       dt):
+    """The piston over sample interval k in ``n`` trapezoidal steps: (x_p, v_p, z, m x_p'', solved, whether
+    the contact opened or closed on the way)."""
+    h = dt / n
+    slope = 2.0 * mass / h
+    touching = _contact(x[k], v[k], xp, vp, half, k_c, c_c) != 0.0
+    changed = False
+    for j in range(n):
+        xa, va = _hermite(x[k], x[k + 1], v[k], v[k + 1], dt, (j + 1.0) / n)
+        X = xp + h * vp + 0.5 * h * h * acc_m / mass
+        r, v1, z1, g1, dr = _backlash_residual(X, xp, vp, z, acc_m, xa, va, half, k_c, c_c, ck, v_shear, ak,
+                                               mass, h, delta, gamma, beta)
+        lo, hi = (X - r / slope, X) if r > 0.0 else (X, X - r / slope)  # R' >= 2 m / h
+        dx = dx_old = hi - lo
+        ok = r == 0.0
+        for _ in range(SOLVE_MAX_ITER):
+            if ok:
+                break
+            X, dx, dx_old, ok = _safe_newton(X, r, dr, lo, hi, dx, dx_old, SOLVE_RTOL * (abs(X) + half))
+            r, v1, z1, g1, dr = _backlash_residual(X, xp, vp, z, acc_m, xa, va, half, k_c, c_c, ck, v_shear,
+                                                   ak, mass, h, delta, gamma, beta)
+            if r < 0.0:
+                lo = X
+            else:
+                hi = X
+        xp, vp, z, acc_m = X, v1, z1, g1
+        if not (ok and abs(z) < _Z_LIMIT and math.isfinite(xp) and math.isfinite(vp)):
+            return xp, vp, z, acc_m, False, changed
+        now = _contact(xa, va, xp, vp, half, k_c, c_c) != 0.0
+        changed = changed or now != touching
+        touching = now
+    return xp, vp, z, acc_m, True, changed
+
+
+@njit(cache=True, nogil=True)
+def backlash_element(c, a, v_shear, delta, gamma, beta, gap, mass, k_c, c_c, x, v, n_out, fine, coarse, window,
+                     dt, out_f):
     """Force [N] the load cell sees when the actuator drives the element's piston (mass ``mass``) across a
     gap of total width ``gap``, with contact stiffness ``k_c`` and damping ``c_c`` once it closes.
 
     m x_p'' = F_c - (c v_p + a z), F_c the contact force (it pushes, never pulls), integrated by the
-    trapezoidal rule on ``substeps`` steps per sample (A-stable, and it keeps the contact's ringing
-    undamped by the method); the actuator moves on the cubic through each sample's x and v. The piston
-    starts centred in the gap and moving with the actuator.
+    trapezoidal rule (A-stable; it leaves the contact's ringing undamped by the method); the actuator
+    moves on the cubic through each sample's x and v. In the gap, and within ``window`` [s] of the contact
+    opening or closing (while the piston rings), a sample interval takes ``fine`` steps; in steady contact
+    it takes ``coarse`` ones, and is taken again in ``fine`` steps when the contact opened or closed in it.
+    (Where the piston stands in the gap sets the instant of the next impact, at which the force rises by
+    k_c times the closing speed: coarse steps in the gap put that instant a fraction of a sample late.)
+    The piston starts centred in the gap and moving with the actuator.
+
+    Returns -1, or the index of the first sample set to NaN when a step failed.
     """
     half = 0.5 * gap
-    h = dt / substeps
     xp, vp, z = x[0], v[0], 0.0
     visc0 = c[0] * vp / (1.0 + abs(vp) / v_shear) if v_shear > 0.0 else c[0] * vp
     acc_m = -visc0  # m x_p'' at the start: no contact, the piston centred
     out_f[0] = 0.0
+    since = window + 1.0  # time since the contact last opened or closed
     for k in range(n_out - 1):
         ck, ak = c[k], a[k]
-        for j in range(substeps):
-            xa, va = _hermite(x[k], x[k + 1], v[k], v[k + 1], dt, (j + 1.0) / substeps)
-            # R(X) is increasing with slope >= 2 m / h: one evaluation brackets the root
-            X = xp + h * vp
-            r, v1, z1, g1, dr = _backlash_residual(X, xp, vp, z, acc_m, xa, va, half, k_c, c_c, ck, v_shear, ak,
-                                                   mass, h, delta, gamma, beta)
-            slope = 2.0 * mass / h
-            lo, hi = (X - r / slope, X) if r > 0.0 else (X, X - r / slope)
-            dx = dx_old = hi - lo
-            ok = r == 0.0
-            for _ in range(SOLVE_MAX_ITER):
-                if ok:
-                    break
-                X, dx, dx_old, ok = _safe_newton(X, r, dr, lo, hi, dx, dx_old, SOLVE_RTOL * (abs(X) + half))
-                r, v1, z1, g1, dr = _backlash_residual(X, xp, vp, z, acc_m, xa, va, half, k_c, c_c, ck, v_shear,
-                                                       ak, mass, h, delta, gamma, beta)
-                if r < 0.0:
-                    lo = X
-                else:
-                    hi = X
-            xp, vp, z, acc_m = X, v1, z1, g1
-            if not (ok and abs(z) < _Z_LIMIT and math.isfinite(xp) and math.isfinite(vp)):
-                for m in range(k + 1, n_out):
-                    out_f[m] = np.nan
-                return k + 1
+        touching = _contact(x[k], v[k], xp, vp, half, k_c, c_c) != 0.0
+        n = fine if since < window or not touching else coarse
+        xp1, vp1, z1, acc1, ok, changed = _backlash_interval(k, n, xp, vp, z, acc_m, ck, ak, v_shear, delta, gamma,
+                                                             beta, half, mass, k_c, c_c, x, v, dt)
+        if changed and n != fine:
+            xp1, vp1, z1, acc1, ok, changed = _backlash_interval(k, fine, xp, vp, z, acc_m, ck, ak, v_shear, delta,
+                                                                 gamma, beta, half, mass, k_c, c_c, x, v, dt)
+        since = 0.0 if changed else since + dt
+        xp, vp, z, acc_m = xp1, vp1, z1, acc1
+        if not ok:
+            for m in range(k + 1, n_out):
+                out_f[m] = np.nan
+            return k + 1
         out_f[k + 1] = _contact(x[k + 1], v[k + 1], xp, vp, half, k_c, c_c)
     return -1

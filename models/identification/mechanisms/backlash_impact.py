@@ -1,5 +1,7 @@
 """Backlash with impact: a gap between the actuator and the piston, closed by a contact with its own
-stiffness and damping, the piston and rod a mass of their own.
+stiffness and damping, the piston and rod a mass of their own. The contact is fitted as the ringing it
+gives the mass, a frequency and a damping ratio (:func:`contact_law` turns them into k_c and c_c): the
+ringing's frequency is what the record shows, and k_c alone would trade with the mass.
 
 The load cell sees the contact force: zero while the actuator crosses the gap after a reversal, then a
 spike as it strikes the piston, which rings on the contact stiffness against the damper. Integrated by
@@ -18,42 +20,66 @@ from models.identification.mechanism import AtBench, Mechanism
 from models.identification.mechanisms.series_compliance import needs_reversals
 from models.identification.params import ParamSpec
 
-#: Trapezoidal steps per period of the contact's ringing (2 pi / sqrt(k_c / m)) and per time constant of
-#: the piston's damping m / (c + c_c); 25 per period keeps the ringing's phase within 0.5 % per cycle.
+#: Trapezoidal steps per period of the contact's ringing near an impact: 25 keep
+#: the ringing's phase within 0.5 % per cycle. Elsewhere a step may span 2 m / (c + c_c), where the rule
+#: damps the piston's viscous mode at once (its factor (1 - lambda h / 2) / (1 + lambda h / 2) is 0).
 STEPS_PER_RING = 25
+#: After the contact opens or closes, fine steps for this many decay times 2 m / (c + c_c) of the
+#: ringing (e^-7: a thousandth of it is left).
+RING_DECAYS = 7.0
 #: Most steps per sample (bounds the cost of a fit wandering to a stiff, light contact).
 MAX_SUBSTEPS = 400
 
 
-def substeps(values, c_max: float, dt_s: float) -> int:
-    """Integration steps per sample for the contact's ringing and the piston's damping to be resolved."""
+def contact_law(values) -> tuple[float, float]:
+    """(k_c [N/m], c_c [N s/m]) from the fitted ringing frequency and damping ratio of the mass on the
+    contact: k_c = m (2 pi f)^2, c_c = 2 zeta sqrt(k_c m)."""
     m = float(values["backlash_mass"])
-    ring = 2.0 * math.pi / math.sqrt(float(values["contact_stiffness"]) / m) / STEPS_PER_RING
-    damp = m / max(c_max + float(values["contact_damping"]), 1e-300)
-    return int(min(MAX_SUBSTEPS, max(1, math.ceil(dt_s / min(ring, damp)))))
+    k_c = m * (2.0 * math.pi * float(values["contact_frequency"])) ** 2
+    return k_c, 2.0 * float(values["contact_damping_ratio"]) * math.sqrt(k_c * m)
+
+
+def steps(values, c_min: float, c_max: float, dt_s: float) -> tuple[int, int, float]:
+    """(fine, coarse) steps per sample and the time [s] fine steps last after the contact opens or closes."""
+    m, c_c = float(values["backlash_mass"]), contact_law(values)[1]
+    ring = 1.0 / float(values["contact_frequency"]) / STEPS_PER_RING
+    damp = 2.0 * m / max(c_max + c_c, 1e-300)
+
+    def per_sample(h):
+        return int(min(MAX_SUBSTEPS, max(1, math.ceil(dt_s / h))))
+
+    return per_sample(min(ring, damp)), per_sample(damp), RING_DECAYS * 2.0 * m / max(c_min + c_c, 1e-300)
 
 
 def _apply_backlash(values, structure, structure_values, inputs, mods) -> np.ndarray:
     p = hysteretic_parts(structure, structure_values, inputs, mods)
     out = np.empty(inputs.n)
+    k_c, c_c = contact_law(values)
     backlash_element(p.c, p.a, p.v_shear, p.delta, p.gamma, p.beta, float(values["backlash_gap"]),
-                     float(values["backlash_mass"]), float(values["contact_stiffness"]),
-                     float(values["contact_damping"]), inputs.x, inputs.v, inputs.n,
-                     substeps(values, float(np.max(np.abs(p.c))), inputs.dt_s), inputs.dt_s, out)
+                     float(values["backlash_mass"]), k_c, c_c, inputs.x, inputs.v, inputs.n,
+                     *steps(values, float(np.min(np.abs(p.c))), float(np.max(np.abs(p.c))), inputs.dt_s),
+                     inputs.dt_s, out)
     return out
 
+
+#: Starting points, paired by position (a grid of four gaps by three frequencies): the cost is narrow in
+#: the gap (it sets each impact's instant) and multimodal in the frequency (a ringing out of phase costs
+#: more than none, so a fit started far off damps it away); the screening scores every pair, one
+#: simulation each, and the fit starts from the best.
+_GAP_STARTS = tuple(g for g in (5e-5, 1.5e-4, 4e-4, 1e-3) for _ in range(3))
+_FREQUENCY_STARTS = (200.0, 500.0, 1200.0) * 4
 
 MECHANISM = Mechanism(
     "backlash_impact",
     "backlash with impact: the actuator crosses a gap after each reversal and strikes the piston, a force "
     "spike and ringing; check the rod-end bearings, the clevis pins and the load cell's thread for play",
-    at_bench=AtBench((ParamSpec("backlash_gap", "m", 1e-6, 5e-3, "log", starts=(1e-4, 5e-4),
+    at_bench=AtBench((ParamSpec("backlash_gap", "m", 1e-6, 5e-3, "log", starts=_GAP_STARTS,
                                 description="total width of the gap"),
                       ParamSpec("backlash_mass", "kg", 0.1, 100.0, "log", starts=(2.0,),
                                 description="mass of the piston and rod behind the gap"),
-                      ParamSpec("contact_stiffness", "N/m", 1e5, 1e10, "log", starts=(1e7,),
-                                description="stiffness of the contact once the gap closes"),
-                      ParamSpec("contact_damping", "N s/m", 1.0, 1e6, "log", starts=(300.0,),
-                                description="damping of the contact once the gap closes")),
+                      ParamSpec("contact_frequency", "Hz", 10.0, 2e4, "log", starts=_FREQUENCY_STARTS,
+                                description="ringing frequency of the mass on the contact, sqrt(k_c / m) / (2 pi)"),
+                      ParamSpec("contact_damping_ratio", "1", 1e-3, 3.0, "log", starts=(0.05,),
+                                description="damping ratio of the contact, c_c / (2 sqrt(k_c m))")),
                      "element", _apply_backlash, needs_reversals,
                      overlaps=frozenset({"free_play", "inertia", "series_compliance"})))

@@ -7,6 +7,8 @@ the stroke instead of at once. Solved per sample by
 :func:`models.coupled_kernel.series_spring_element`; as k_s grows it is the plain element.
 """
 
+import math
+
 import numpy as np
 
 from models.coupled_kernel import series_spring_element
@@ -17,6 +19,12 @@ from models.identification.params import ParamSpec
 #: A reversal is resolved when the motion travels less than this fraction of its stroke over the two
 #: samples around it: the force then swings over several samples of a series spring's travel.
 RESOLVED_TRAVEL = 0.02
+
+
+#: Longest integration step, s: records sampled slower are integrated on substeps (the velocity linear
+#: between samples). The error against solve_ivp falls about as the step (at 100 Hz: 2 % of the force's
+#: spread in one step per sample, 0.2 % in ten); a 1 kHz record takes one step per sample.
+MAX_STEP_S = 1e-3
 
 
 def reversals(test) -> np.ndarray:
@@ -58,7 +66,7 @@ def _apply_series(values, structure, structure_values, inputs, mods) -> np.ndarr
     p = hysteretic_parts(structure, structure_values, inputs, mods)
     out = np.empty(inputs.n)
     series_spring_element(p.c, p.a, p.v_shear, p.delta, p.gamma, p.beta, float(values["series_stiffness"]),
-                          inputs.v, inputs.n, inputs.dt_s, out)
+                          inputs.v, inputs.n, max(1, math.ceil(inputs.dt_s / MAX_STEP_S - 1e-9)), inputs.dt_s, out)
     return out
 
 

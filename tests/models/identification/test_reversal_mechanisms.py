@@ -28,7 +28,11 @@ from models.identification.mechanisms.series_compliance import needs_resolved_re
 
 TRUTH = utfsm_like_bouc_wen()
 SERIES = {"series_stiffness": 2e6}
-BACKLASH = {"backlash_gap": 3e-4, "backlash_mass": 3.0, "contact_stiffness": 2e7, "contact_damping": 500.0}
+#: The contact: k_c = 2e7 N/m, c_c = 500 N s/m on 3 kg, ringing at sqrt(k_c / m) / (2 pi) = 411 Hz.
+CONTACT = {"contact_stiffness": 2e7, "contact_damping": 500.0}
+BACKLASH = {"backlash_gap": 3e-4, "backlash_mass": 3.0,
+            "contact_frequency": float(np.sqrt(2e7 / 3.0) / (2 * np.pi)),
+            "contact_damping_ratio": float(500.0 / (2 * np.sqrt(2e7 * 3.0)))}
 
 
 # ------------------------------------------------------------------------------------------ the reference
@@ -43,18 +47,20 @@ def _z_rate(v, z, delta, gamma, beta):
     return delta * v - gamma * abs(v) * z - beta * v * abs(z)
 
 
-def _contact(xa, va, xp, vp, p):
-    r, half = xa - xp, 0.5 * p["backlash_gap"]
+def _contact(xa, va, xp, vp):
+    r, half = xa - xp, 0.5 * BACKLASH["backlash_gap"]
     pen = abs(r) - half
     if pen <= 0:
         return 0.0
     s = 1.0 if r > 0 else -1.0
-    return s * max(p["contact_stiffness"] * pen + p["contact_damping"] * s * (va - vp), 0.0)
+    return s * max(CONTACT["contact_stiffness"] * pen + CONTACT["contact_damping"] * s * (va - vp), 0.0)
 
 
-def reference_force(motion, current: float, t: np.ndarray, effect: str | None) -> np.ndarray:
-    """The load cell's force at ``t`` by solve_ivp: the plain element, behind a series spring (the DAE
-    written as an ODE in the damper's displacement), or behind a gap with a mass and a contact."""
+def reference(motion, current: float, effect: str | None):
+    """The load cell's force as a function of time, by solve_ivp (dense output) over the motion: the plain
+    element, behind a series spring (the DAE written as an ODE in the damper's displacement), or behind a
+    gap with a mass and a contact."""
+    t_end = motion.duration_s
     c, a, delta, gamma, beta = _parts(current)
 
     def motion_at(tt):
@@ -64,34 +70,37 @@ def reference_force(motion, current: float, t: np.ndarray, effect: str | None) -
     if effect is None:
         def rhs(tt, y):
             return [_z_rate(motion_at(tt)[1], y[0], delta, gamma, beta)]
-        sol = solve_ivp(rhs, (0.0, t[-1]), [0.0], method="LSODA", dense_output=True, rtol=1e-9, atol=1e-9,
+        sol = solve_ivp(rhs, (0.0, t_end), [0.0], method="LSODA", dense_output=True, rtol=1e-9, atol=1e-9,
                         max_step=2e-4)
-        return c * motion.v(t) + a * sol.sol(t)[0]
+        return lambda t: c * motion.v(t) + a * sol.sol(t)[0]
     if effect == "series":
         k_s = SERIES["series_stiffness"]
 
         def rhs(tt, y):
             v_d = (k_s * (motion_at(tt)[0] - y[0]) - a * y[1]) / c
             return [v_d, _z_rate(v_d, y[1], delta, gamma, beta)]
-        sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0], method="Radau", dense_output=True, rtol=1e-9,
+        sol = solve_ivp(rhs, (0.0, t_end), [0.0, 0.0], method="Radau", dense_output=True, rtol=1e-9,
                         atol=[1e-12, 1e-9], max_step=2e-4)
-        return k_s * (motion.x(t) - sol.sol(t)[0])
-    p, m = BACKLASH, BACKLASH["backlash_mass"]
+        return lambda t: k_s * (motion.x(t) - sol.sol(t)[0])
+    m = BACKLASH["backlash_mass"]
 
     def rhs(tt, y):
         xa, va = motion_at(tt)
-        return [y[1], (_contact(xa, va, y[0], y[1], p) - c * y[1] - a * y[2]) / m,
+        return [y[1], (_contact(xa, va, y[0], y[1]) - c * y[1] - a * y[2]) / m,
                 _z_rate(y[1], y[2], delta, gamma, beta)]
-    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0, 0.0], method="LSODA", dense_output=True, rtol=1e-9,
+    sol = solve_ivp(rhs, (0.0, t_end), [0.0, 0.0, 0.0], method="LSODA", dense_output=True, rtol=1e-9,
                     atol=[1e-12, 1e-9, 1e-9], max_step=2e-5)
-    y = sol.sol(t)
-    return np.array([_contact(xa, va, xp, vp, p) for xa, va, xp, vp in zip(motion.x(t), motion.v(t), y[0], y[1])])
+
+    def force(t):
+        y = sol.sol(np.clip(t, 0.0, t_end))
+        return np.array([_contact(xa, va, xp, vp) for xa, va, xp, vp in zip(motion.x(t), motion.v(t), y[0], y[1])])
+    return force
 
 
 def recorded(motion, current: float, dt_s: float, effect: str | None, *, noise_n: float, quantum_n: float,
              offset_n: float, seed: int) -> ElementTest:
     t = dt_s * np.arange(int(round(motion.duration_s / dt_s)) + 1)
-    f = reference_force(motion, current, t, effect) + offset_n
+    f = reference(motion, current, effect)(t) + offset_n
     f = f + np.random.default_rng(seed).normal(0.0, noise_n, t.size)
     f = quantum_n * np.round(f / quantum_n)
     return ElementTest(motion.name, t, motion.x(t), f, np.full(t.size, current), v=motion.v(t))
@@ -104,7 +113,7 @@ def _current(motion) -> float:
 
 
 #: (sample period, noise sd, quantum, load-cell offset) of each rate's records, N.
-RECORDS = {100: (1e-2, 2.0, 1.0, -8.0), 3000: (1.0 / 3000, 3.0, 0.5, 12.0)}
+RECORDS = {100: (1e-2, 2.0, 1.0, 8.0), 3000: (1.0 / 3000, 3.0, 0.5, 12.0)}
 
 
 @functools.lru_cache(maxsize=None)
@@ -122,34 +131,43 @@ def _model_force(model: BenchModel, motion, current: float, dt_s: float) -> np.n
     return model.force(BenchInputs(motion.x(t), motion.v(t), np.full(t.size, current), dt_s))
 
 
-def _errors(model, motion, current, dt_s, effect):
+def _errors(model, motion, current, dt_s, effect, slack):
+    """(worst sample, RMS error, plain element's RMS difference) against the reference, over its spread.
+    The worst sample is measured outside the band the reference sweeps within ``slack`` sample periods of
+    the sample's instant."""
     t = dt_s * np.arange(int(round(motion.duration_s / dt_s)) + 1)
-    ref = reference_force(motion, current, t, effect)
+    f_ref = reference(motion, current, effect)
+    ref = f_ref(t)
+    band = np.array([ref] + [f_ref(t + s * dt_s) for s in (-slack, slack)] if slack else [ref])
     got, plain = _model_force(model, motion, current, dt_s), _model_force(TRUTH, motion, current, dt_s)
+    outside = np.maximum(np.maximum(got - band.max(axis=0), band.min(axis=0) - got), 0.0)
     spread = float(np.std(ref))
-    return (float(np.max(np.abs(got - ref))) / spread, float(np.std(got - ref)) / spread,
+    return (float(np.max(outside)) / spread, float(np.std(got - ref)) / spread,
             float(np.std(plain - ref)) / spread)
 
 
-#: (effect, mechanism values, motion, rate [Hz], the effect's least size, worst sample, RMS error), the
-#: last three as fractions of the reference force's spread. The series spring's effect is 10 to 30 % of
-#: the spread: within a few per mille of the tight reference at 1 kHz, within 3 % at 100 Hz, where the
-#: reversal's swing spans a few samples. The gap and the impacts are 19 to 25 %: the trapezoidal steps
-#: (25 per ringing period) keep the worst sample within 5 % (the ringing's phase at 0 A, lightly damped).
+#: (effect, mechanism values, motion, rate [Hz], the effect's least size, worst sample, RMS error, slack
+#: in sample periods), the sizes as fractions of the reference force's spread. The series spring's effect
+#: is 10 to 30 % of the spread: within half a per cent of the tight reference (at 100 Hz on ten substeps
+#: per sample; in one step per sample the worst sample was 2 % off). The gap and the impacts are 19 to 25 %: the
+#: trapezoidal steps (25 per ringing period) keep the RMS error within 1 % and the worst sample within
+#: 5 % (the ringing's phase at 0 A, lightly damped) of the band the reference sweeps within 0.15 of a
+#: sample: at an impact the force rises by k_c times the closing speed, 200 N per sample at 3 kHz, so a
+#: micrometre of the piston's place in the gap moves the first contact sample by tens of newtons.
 AGAINST_SOLVE_IVP = {
-    "series-100Hz": ("series", ("series_compliance", SERIES), (0.01, 1.0, 3), 100, 0.08, 0.03, 0.004),
-    "series-1kHz": ("series", ("series_compliance", SERIES), (0.01, 1.0, 3), 1000, 0.08, 0.005, 0.004),
-    "backlash-1kHz": ("backlash", ("backlash_impact", BACKLASH), (0.002, 5.0, 4), 1000, 0.15, 0.05, 0.01),
-    "backlash-3kHz": ("backlash", ("backlash_impact", BACKLASH), (0.002, 5.0, 4), 3000, 0.15, 0.05, 0.01),
+    "series-100Hz": ("series", ("series_compliance", SERIES), (0.01, 1.0, 3), 100, 0.08, 0.005, 0.004, 0.0),
+    "series-1kHz": ("series", ("series_compliance", SERIES), (0.01, 1.0, 3), 1000, 0.08, 0.005, 0.004, 0.0),
+    "backlash-1kHz": ("backlash", ("backlash_impact", BACKLASH), (0.002, 5.0, 4), 1000, 0.15, 0.05, 0.01, 0.15),
+    "backlash-3kHz": ("backlash", ("backlash_impact", BACKLASH), (0.002, 5.0, 4), 3000, 0.15, 0.05, 0.01, 0.15),
 }
 
 
 @pytest.mark.parametrize("current", [0.0, 1.0])
 @pytest.mark.parametrize("case", list(AGAINST_SOLVE_IVP))
 def test_the_kernels_match_solve_ivp(case, current):
-    effect, (key, values), (amp, freq, cycles), rate_hz, size, worst_tol, rms_tol = AGAINST_SOLVE_IVP[case]
+    effect, (key, values), (amp, freq, cycles), rate_hz, size, worst_tol, rms_tol, slack = AGAINST_SOLVE_IVP[case]
     model = TRUTH.with_candidate(key, values)
-    worst, rms_err, plain = _errors(model, sine(amp, freq, current, cycles), current, 1.0 / rate_hz, effect)
+    worst, rms_err, plain = _errors(model, sine(amp, freq, current, cycles), current, 1.0 / rate_hz, effect, slack)
     assert plain > size
     assert worst < worst_tol
     assert rms_err < rms_tol
@@ -212,8 +230,8 @@ def _check_found(d, key, expected):
     assert key in _named(d), _named(d)
     assert set(_named(d)) <= {key, "force_offset"}, _named(d)
     found = next(f for f in d.findings if f["key"] == key)
-    for name, (value, rel) in expected.items():
-        assert abs(found["params"][name] / value - 1.0) <= rel, (name, found["params"][name])
+    for name, (value, rel) in expected.items():  # within a factor 1 + rel either way
+        assert abs(np.log(found["params"][name] / value)) <= np.log1p(rel), (name, found["params"][name])
     assert d.extended["nrmse_held_out_rms"] < 0.5 * d.baseline["nrmse_held_out_rms"]
 
 
@@ -230,13 +248,14 @@ def test_a_hidden_series_compliance_is_named_at_100_hz():
 def test_a_hidden_backlash_with_impact_is_named_at_3_khz():
     train, held = programme("backlash", 3000)
     d = diagnose_element("bouc-wen", train, held)
-    # the gap is the force's dead travel after each reversal, the ringing's frequency is sqrt(k_c / m) and
-    # the spike's height ~ v sqrt(k_c m): the gap and k_c within 20 %, the mass within 30 % (it trades
-    # with the damper's own viscous term in the gap), the contact damping only its order
-    _check_found(d, "backlash_impact", {"backlash_gap": (BACKLASH["backlash_gap"], 0.2),
-                                        "contact_stiffness": (BACKLASH["contact_stiffness"], 0.2),
-                                        "backlash_mass": (BACKLASH["backlash_mass"], 0.3),
-                                        "contact_damping": (BACKLASH["contact_damping"], 1.0)})
+    # the ringing's frequency is counted in the record (a few per cent), the gap is the force's dead
+    # travel after each reversal and the spike's height ~ v m 2 pi f gives the mass: 20 % on each; the
+    # contact's own damping is a small part of the ringing's (the damper's viscous c adds 0.1 to 0.8 to
+    # the ratio): its order only
+    _check_found(d, "backlash_impact", {"contact_frequency": (BACKLASH["contact_frequency"], 0.05),
+                                        "backlash_gap": (BACKLASH["backlash_gap"], 0.2),
+                                        "backlash_mass": (BACKLASH["backlash_mass"], 0.2),
+                                        "contact_damping_ratio": (BACKLASH["contact_damping_ratio"], 2.0)})
 
 
 @pytest.mark.slow
