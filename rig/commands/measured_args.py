@@ -184,11 +184,16 @@ def _load_manifest_split(req: MeasuredRequest):
 
 
 def announce_split(args, split) -> None:
-    """The ``split:`` line on stderr (text mode), once every check of the data has passed: an error then
-    stands alone rather than after a split that was never used."""
+    """Each imported signal's range (one line each) and the ``split:`` line on stderr (text mode), once
+    every check of the data has passed: an error then stands alone rather than after a split never used."""
     import sys
 
     if not args.json:
+        from rig.column_ranges import range_lines
+
+        print("imported signals (range over all tests):", file=sys.stderr)
+        for line in range_lines(split.train + split.held, args.columns, manifest=args.tests is not None):
+            print(line, file=sys.stderr)
         print(split.describe(), file=sys.stderr)
 
 

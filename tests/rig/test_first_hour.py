@@ -322,3 +322,41 @@ def test_a_typo_is_reported_by_its_subcommand_with_the_nearest_name(capsys, argv
 def test_an_unknown_option_with_nothing_near_gets_no_guess(capsys):
     assert main(["run", "--xyzzy"]) == 2
     assert capsys.readouterr().err.strip() == "rig run: error: unrecognized argument: --xyzzy (see rig run --help)"
+
+
+# --- import shows each signal's range in its unit -----------------------------------------------------------
+
+
+def test_fit_prints_each_signal_s_range_in_the_unit_it_was_read_in(tmp_path, capsys):
+    files = _bingham_bench(tmp_path, 1e3, "F_kN")
+    assert main(["fit", *map(str, files), "--model", "bingham",
+                 "--columns", "t=time,x=pos_mm:mm,force=F_kN:kN,current=I_A"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    first = err.index("imported signals (range over all tests):")
+    lines = {x.split()[0]: x for x in err[first + 1:first + 4]}
+    assert set(lines) == {"x", "force", "current"} and err[first + 4].startswith("split:")
+    # the bench moved +-20 mm and the force peaks near 1 kN (at 1 A: 700 N friction + 4.5 kN s/m x 0.126 m/s)
+    assert "-20 to 20 mm = -0.02 to 0.02 m" in lines["x"] and "[column pos_mm, in mm]" in lines["x"]
+    low, high = (float(v) for v in lines["force"].split()[1:4:2])
+    assert -1.2 < low < -0.9 and 0.9 < high < 1.2 and " kN = " in lines["force"]
+    # the same files without the unit: the line says what was assumed
+    assert main(["fit", *map(str, files), "--model", "bingham",
+                 "--columns", "t=time,x=pos_mm:mm,force=F_kN,current=I_A"]) == 0
+    err = capsys.readouterr().err
+    force = next(x for x in err.splitlines() if x.lstrip().startswith("force "))
+    assert "no unit given: read as N" in force and "kN =" not in force
+
+
+def test_a_drop_in_degrees_without_its_unit_reads_as_172_deg_in_the_range_line():
+    import numpy as np
+
+    from models.identification.data import SystemTest
+    from rig.column_ranges import range_lines
+
+    t = np.arange(0, 2, 1e-3)
+    deg = 3.0 * np.exp(-t) * np.cos(2 * np.pi * 1.66 * t)
+    lines = range_lines([SystemTest("drop", t, deg, np.zeros(t.size))], "theta=angle_deg")
+    theta = next(x for x in lines if x.split()[0] == "theta")
+    assert "to 3 rad" in theta and "171.9 deg)" in theta and "no unit given: read as rad" in theta
+    told = range_lines([SystemTest("drop", t, np.radians(deg), np.zeros(t.size))], "theta=angle_deg:deg")
+    assert "to 3 deg = " in next(x for x in told if x.split()[0] == "theta")
