@@ -74,6 +74,13 @@ def read_params(path: Path) -> dict:
     level = data.get("level", "system")
     if level not in ("system", "element"):
         raise ConfigError(f"{where}: level {str(level)[:40]!r}, expected 'system' or 'element'")
+    from models.names import BENCH_ONLY_MODELS, ELEMENT_MODELS
+
+    known = ELEMENT_MODELS if level == "element" else tuple(m for m in ELEMENT_MODELS if m not in BENCH_ONLY_MODELS)
+    model = data.get("model")
+    if "model" in data and model not in known + ("noel-schoukens",):
+        raise ConfigError(f"{where}: model {str(model)[:40]!r}, expected one of {', '.join(known)} at the {level} "
+                          f"level")
     if level == "system":
         plant_from_dict(data.get("plant"), where)
         for key in ("actuator_delay_s", "sensor_delay_s"):

@@ -111,6 +111,13 @@ def load_plant(spec: str) -> SASPlant:
     path = Path(spec)
     if path.suffix == ".json":
         data = read_json(path, "plant file")
+        if isinstance(data, dict) and "format" in data:  # a parameter file: its format, level and model too
+            from rig.params_file import read_params
+
+            data = read_params(path)
+            if data.get("level", "system") != "system":
+                raise ConfigError(f"plant file {spec!r}: an {data['level']}-level model (a damper on a bench), not "
+                                  f"a plant of the rig")
         if isinstance(data, dict) and "plant" in data:
             data = data["plant"]
         return plant_from_dict(data, f"plant file {spec!r}")

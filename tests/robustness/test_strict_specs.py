@@ -37,3 +37,25 @@ def test_good_specs_still_parse():
     f = FaultInjection.parse("drop=0.01,stall=2:0.5,seed=4")
     assert (f.drop_fraction, f.stall_after_s, f.stall_for_s, f.seed) == (0.01, 2.0, 0.5, 4)
     assert FaultInjection.parse("") == FaultInjection()
+
+
+@pytest.mark.parametrize("change, words", [({"format": "sas_rig.params/v99"}, "format"),
+                                           ({"level": "galaxy"}, "level 'galaxy'"),
+                                           ({"model": "unicorn"}, "model 'unicorn'"),
+                                           ({"actuator_delay_s": -0.01}, "actuator_delay_s"),
+                                           ({"level": "element"}, "element")])
+def test_run_refuses_a_parameter_file_it_cannot_mean(tmp_path, capsys, change, words):
+    import json
+
+    from models.plant import SASPlant
+    from rig.params_file import write_params
+
+    good = write_params(tmp_path / "good.json", level="system", model="bouc-wen",
+                        payload={"plant": SASPlant.paper_bouc_wen()}, report={})
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({**json.loads(good.read_text()), **change}))
+    argv = ["run", "--backend", "sim", "--duration", "0.05", "--clock", "virtual", "--log-dir", str(tmp_path / "logs")]
+    assert main([*argv, "--plant", str(bad)]) == ConfigError.exit_code
+    err = [x for x in capsys.readouterr().err.splitlines() if x.strip() and "starting" not in x]
+    assert len(err) == 1 and words in err[0], err
+    assert main([*argv, "--plant", str(good)]) == 0
