@@ -231,26 +231,15 @@ class _TextColumns(Mapping):
 
 
 def _read_mat(path: Path) -> Table:
-    import scipy.io
+    from rig.importing.mat_files import read_mat_vectors
 
-    try:
-        m = scipy.io.loadmat(path)
-    except NotImplementedError:
-        raise InputDataError(f"{path}: a MATLAB v7.3 (HDF5) file; save it with save(..., '-v7')") from None
-    except Exception as exc:  # noqa: BLE001 - scipy raises many kinds for a file that is not a .mat
-        raise InputDataError(f"{path}: not a readable .mat file ({type(exc).__name__}: {exc})") from None
+    vectors, names = read_mat_vectors(path)
     cols = {}
-    for k, v in m.items():
-        if k.startswith("__") or not isinstance(v, np.ndarray) or v.dtype.kind not in "fiu":
-            continue
-        if v.ndim > 2 or (v.ndim == 2 and min(v.shape) > 1):
-            continue  # a matrix is not a column; named in the error below if nothing else is left
-        col = v.astype(float).ravel()
+    for k, col in vectors.items():
         bad = np.flatnonzero(~np.isfinite(col))
         if bad.size:
             raise InputDataError(f"{path}: variable {k!r}, row {bad[0] + 1}: not a finite number")
         cols[k] = col
     if not cols:
-        names = [k for k in m if not k.startswith("__")]
-        raise InputDataError(f"{path}: no numeric vector in the file (variables: {', '.join(names) or 'none'})")
+        raise InputDataError(f"{path}: no numeric vector with data in the file (variables: {', '.join(names) or 'none'})")
     return Table(path, cols, True, max(c.size for c in cols.values()))
