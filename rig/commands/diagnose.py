@@ -49,6 +49,7 @@ def _require_held(split) -> None:
 def run_element(args, data, split) -> int:
     from models.identification.element_diagnose import diagnose_element
     from rig.commands.measured_args import announce_split, force_floor
+    from rig.unit_checks import bench_unit_warnings
     from rig.bench_params import bench_payload
     from rig.progress import ProgressLine
     from rig.params_file import write_params
@@ -63,7 +64,7 @@ def run_element(args, data, split) -> int:
     with ProgressLine(not args.json, lines_every_s=PROGRESS_LINES_S) as line:
         d = diagnose_element(args.model, train, held, progress=line.say)
     out = {"level": "element", **in_command_unit(d.to_dict(), command), "command_unit": command,
-           "force_floor": floor,
+           "force_floor": floor, "unit_warnings": bench_unit_warnings(train + held),
            "split": split.to_dict(), "train": [t.name for t in train], "held_out": [t.name for t in held]}
     if args.report:
         from rig.reports.element_diagnosis import write_element_report
@@ -100,7 +101,7 @@ def run_element(args, data, split) -> int:
               f"{w['t_s']:.3f} s (NRMSE {w['nrmse']:.3f} there)")
     for u in d.untestable:
         print(f"  cannot test {u['effect']}: {prose_text(u['reason'], command)}")
-    for w in d.warnings:
+    for w in d.warnings + out["unit_warnings"]:
         print(f"  WARNING: {w}")
     for k in ("report", "output"):
         if k in out:
@@ -126,7 +127,9 @@ def run_system(args: argparse.Namespace, data, split) -> int:
     from control.errors import ConfigError
     from models.identification.diagnose import diagnose
     from models.identification.model import SystemModel
+    from models.identification.fit import identifiable_combinations
     from rig.commands.measured_args import announce_split, system_floor
+    from rig.unit_checks import rig_unit_warnings
     from rig.params_file import write_params
     from rig.plants import load_plant
     from rig.progress import ProgressLine
@@ -148,6 +151,8 @@ def run_system(args: argparse.Namespace, data, split) -> int:
     out["train"] = [t.name for t in train]
     out["held_out"] = [t.name for t in held]
     out["time_grids"] = {t.name: t.grid.describe() for t in train + held}
+    out["unit_warnings"] = rig_unit_warnings(train + held, identifiable_combinations(d.extended_model)) \
+        if d.extended_model is not None else []
     if args.report:
         from rig.reports.diagnosis import write_report
 
@@ -187,7 +192,7 @@ def render(d: dict) -> str:
     lines.append(f"  extended model: held-out RMSE {deg(d['extended']['rmse_held_out'])}")
     for u in d["untestable"]:
         lines.append(f"  cannot test {u}")
-    for w in d["warnings"]:
+    for w in d["warnings"] + d.get("unit_warnings", []):
         lines.append(f"  WARNING: {w}")
     for k in ("report", "output"):
         if d.get(k):

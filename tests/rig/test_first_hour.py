@@ -360,3 +360,11 @@ def test_a_drop_in_degrees_without_its_unit_reads_as_172_deg_in_the_range_line()
     assert "to 3 rad" in theta and "171.9 deg)" in theta and "no unit given: read as rad" in theta
     told = range_lines([SystemTest("drop", t, np.radians(deg), np.zeros(t.size))], "theta=angle_deg:deg")
     assert "to 3 deg = " in next(x for x in told if x.split()[0] == "theta")
+
+
+def test_diagnose_warns_of_a_bench_force_in_kn_read_as_newtons(tmp_path, capsys):
+    files = _bingham_bench(tmp_path, 1e3, "F_kN")
+    assert main(["diagnose", *map(str, files), "--model", "bingham", "--json",
+                 "--columns", "t=time,x=pos_mm:mm,force=F_kN,current=I_A"]) == 0
+    warnings = json.loads(capsys.readouterr().out)["unit_warnings"]
+    assert len(warnings) == 1 and "force=COLUMN:kN" in warnings[0]
