@@ -210,15 +210,14 @@ def resolve(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     from rig.session import run_session
 
-    req, ident = resolve(args)
+    # the models' imports and the backend's start take seconds before the first tick: the line says so
+    what = f"{args.backend} backend" + (" and emulator" if args.emulate else "")
+    with run_progress(args, starting=f"rig run: loading models, starting the {what}") as progress:
+        req, ident = resolve(args)
+        if not ident:
+            outcome = run_session(req, on_row=progress)
     if ident:
         return _run_ident(req, args)
-    if not args.json:  # opening the backend (an emulator, a compiled plant) takes seconds: say so
-        what = f"{req.backend} backend" + (" and its emulated rig" if req.emulate else "")
-        print(f"rig run: starting the {what}; {req.duration_s:g} s at {req.rate_hz:g} Hz, {req.clock} clock",
-              file=sys.stderr, flush=True)
-    with run_progress(args) as progress:
-        outcome = run_session(req, on_row=progress)
     try:
         _report(req, args, outcome)
     except Exception as exc:  # noqa: BLE001 - a bug in the summary must not hide the run's log and exit code
@@ -283,12 +282,14 @@ class RunProgress:
 
 
 @contextmanager
-def run_progress(args):
+def run_progress(args, starting: str | None = None):
     """The row callback that shows a run's progress (None when there is nothing to show: not a terminal,
-    or --json); the line is cleared on the way out."""
+    or --json); ``starting`` is shown until the first row's line; the line is cleared on the way out."""
     from rig.progress import ProgressLine
 
     with ProgressLine(not args.json, every_s=1.0, background=True) as line:
+        if starting and line.say:
+            line.say(starting)
         yield RunProgress(line) if line.enabled else None
 
 

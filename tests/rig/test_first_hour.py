@@ -53,8 +53,40 @@ def test_a_short_emulated_run_in_text_mode_ends_with_its_log_and_exit_code_0(tmp
     assert code == 0, out.err
     log = out.out.splitlines()[-1]
     assert log.startswith("  log: ") and Path(log[len("  log: "):]).is_file()
-    # the seconds before the first tick are not silent
-    assert "rig run: starting the serial backend and its emulated rig" in out.err
+
+
+def test_on_a_terminal_the_seconds_before_the_first_tick_say_what_happens(tmp_path):
+    import pty
+    import select
+
+    master, slave = pty.openpty()
+    env = dict(os.environ)
+    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "run", "--backend", "serial", "--emulate",
+                             "--duration", "0.2", "--log-dir", str(tmp_path)], cwd=tmp_path, env=env,
+                            stdout=subprocess.PIPE, stderr=slave, text=True)
+    os.close(slave)
+    err = b""
+    try:
+        while True:  # until the terminal closes (the command ended)
+            if select.select([master], [], [], 120)[0]:
+                try:
+                    chunk = os.read(master, 4096)
+                except OSError:
+                    break
+                if not chunk:
+                    break
+                err += chunk
+            else:
+                break
+        out = proc.communicate(timeout=120)[0]
+    finally:
+        proc.kill()
+        os.close(master)
+    assert proc.returncode == 0, err
+    shown = [x.strip() for x in err.decode().split("\r") if x.strip()]
+    assert shown[0] == "rig run: loading models, starting the serial backend and emulator"
+    assert err.decode().endswith(" " * 72 + "\r")  # the line is cleared before the summary
+    assert out.splitlines()[-1].startswith("  log: ")
 
 
 def test_a_bug_in_the_summary_still_reports_the_log_and_the_runs_exit_code(tmp_path, capsys, monkeypatch):
