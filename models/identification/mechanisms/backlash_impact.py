@@ -62,12 +62,12 @@ def _apply_backlash(values, structure, structure_values, inputs, mods) -> np.nda
     return out
 
 
-#: Starting points, paired by position (a grid of four gaps by three frequencies): the cost is narrow in
+#: Starting points, paired by position (a grid of four gaps by four frequencies): the cost is narrow in
 #: the gap (it sets each impact's instant) and multimodal in the frequency (a ringing out of phase costs
 #: more than none, so a fit started far off damps it away); the screening scores every pair, one
 #: simulation each, and the fit starts from the best.
-_GAP_STARTS = tuple(g for g in (5e-5, 1.5e-4, 4e-4, 1e-3) for _ in range(3))
-_FREQUENCY_STARTS = (200.0, 500.0, 1200.0) * 4
+_GAP_STARTS = tuple(g for g in (6e-5, 1.5e-4, 3.5e-4, 8e-4) for _ in range(4))
+_FREQUENCY_STARTS = (150.0, 280.0, 500.0, 900.0) * 4
 
 MECHANISM = Mechanism(
     "backlash_impact",

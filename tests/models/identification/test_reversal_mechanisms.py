@@ -4,7 +4,7 @@ kernels) and hidden in bench data that solve_ivp generates.
 
 The data: a Bouc-Wen damper of the UTFSM damper's size (forces 100 N to 1.5 kN) under the standard
 programme's sines and random motions at 0, 0.5 and 1 A, integrated by solve_ivp (Radau or LSODA, dense
-output read at the samples), recorded at 100 Hz (the shaking table's rate) or 3 kHz, with white force
+output read at the samples), recorded at 100 Hz (the shaking table's rate) or 1 kHz (the friction damper's), with white force
 noise, a force quantum and a load-cell offset the diagnosis is not told. The offset is a real effect of
 the record: ``force_offset`` may be named beside the hidden mechanism, nothing else may.
 """
@@ -113,7 +113,7 @@ def _current(motion) -> float:
 
 
 #: (sample period, noise sd, quantum, load-cell offset) of each rate's records, N.
-RECORDS = {100: (1e-2, 2.0, 1.0, 8.0), 3000: (1.0 / 3000, 3.0, 0.5, 12.0)}
+RECORDS = {100: (1e-2, 2.0, 1.0, 8.0), 1000: (1e-3, 3.0, 0.5, 12.0)}
 
 
 @functools.lru_cache(maxsize=None)
@@ -239,27 +239,28 @@ def _check_found(d, key, expected):
 def test_a_hidden_series_compliance_is_named_at_100_hz():
     train, held = programme("series", 100)
     d = diagnose_element("bouc-wen", train, held)
-    # k_s sets the swing's travel 2 F / k_s (0.2 to 1.3 mm here, 20 to 130 samples' worth of the 10 mm
-    # sines' travel near a reversal): 15 % on k_s is 15 % on a travel the data resolve to a few per cent
+    # k_s sets the swing's travel 2 F / k_s (0.2 to 1.3 mm here, tens of samples' worth of the 10 mm sines'
+    # travel near a reversal): 15 % on k_s is 15 % on a travel the data resolve to a few per cent (found:
+    # 0.7 %)
     _check_found(d, "series_compliance", {"series_stiffness": (SERIES["series_stiffness"], 0.15)})
 
 
 @pytest.mark.slow
-def test_a_hidden_backlash_with_impact_is_named_at_3_khz():
-    train, held = programme("backlash", 3000)
+def test_a_hidden_backlash_with_impact_is_named_at_1_khz():
+    train, held = programme("backlash", 1000)
     d = diagnose_element("bouc-wen", train, held)
-    # the ringing's frequency is counted in the record (a few per cent), the gap is the force's dead
-    # travel after each reversal and the spike's height ~ v m 2 pi f gives the mass: 20 % on each; the
-    # contact's own damping is a small part of the ringing's (the damper's viscous c adds 0.1 to 0.8 to
-    # the ratio): its order only
-    _check_found(d, "backlash_impact", {"contact_frequency": (BACKLASH["contact_frequency"], 0.05),
-                                        "backlash_gap": (BACKLASH["backlash_gap"], 0.2),
-                                        "backlash_mass": (BACKLASH["backlash_mass"], 0.2),
-                                        "contact_damping_ratio": (BACKLASH["contact_damping_ratio"], 2.0)})
+    # the ringing's frequency is counted in the record: 3 %; the gap is the force's dead travel after each
+    # reversal and the spike's height ~ v m 2 pi f gives the mass: 10 and 15 %; the contact's own damping
+    # is a small part of the ringing's (the damper's viscous c adds 0.05 to 0.4 to the ratio of 0.03): 50 %
+    # (found: 0.01 %, 0.8 %, 0.5 % and 3 %)
+    _check_found(d, "backlash_impact", {"contact_frequency": (BACKLASH["contact_frequency"], 0.03),
+                                        "backlash_gap": (BACKLASH["backlash_gap"], 0.1),
+                                        "backlash_mass": (BACKLASH["backlash_mass"], 0.15),
+                                        "contact_damping_ratio": (BACKLASH["contact_damping_ratio"], 0.5)})
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("rate_hz", [100, 3000])
+@pytest.mark.parametrize("rate_hz", [100, 1000])
 def test_neither_is_named_on_the_same_data_without_them(rate_hz):
     train, held = programme(None, rate_hz)
     d = diagnose_element("bouc-wen", train, held)
