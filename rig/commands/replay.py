@@ -79,14 +79,21 @@ def _play(args, logs, target, speed) -> None:
 
     multi = len(logs) > 1
     prefixes = [f"log{k}_{log.path.stem.split('_')[-1]}" if multi else "" for k, log in enumerate(logs)]
-    rec = dashboard.open_recording(target.mode, application="sas_rig_replay")
-    try:
-        _send(args, logs, prefixes, rec, speed, target)
-    finally:
+    from contextlib import nullcontext
+
+    from rig.outputs import written_new_file
+
+    # a .rrd is written to a temporary file and put in place whole when the recording is closed (rig.outputs)
+    saving = written_new_file(target.path, what="--save file") if target.kind == "save" else nullcontext(None)
+    with saving as tmp:
+        rec = dashboard.open_recording(target.mode, application="sas_rig_replay", save_to=tmp)
         try:
-            rec.disconnect()  # here, not at exit: its complaints about a dead viewer go through logging too
-        except Exception:  # noqa: BLE001 - the failure, if any, was reported by the flush
-            pass
+            _send(args, logs, prefixes, rec, speed, target)
+        finally:
+            try:
+                rec.disconnect()  # here, not at exit: its complaints about a dead viewer go through logging too
+            except Exception:  # noqa: BLE001 - the failure, if any, was reported by the flush
+                pass
 
 
 def _send(args, logs, prefixes, rec, speed, target) -> None:

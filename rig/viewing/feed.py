@@ -38,9 +38,23 @@ def _columns(packed: bytes) -> dict[str, np.ndarray]:
 
 
 def serve(mode: str, stream_fd: int) -> None:
+    """Feed the viewer of ``mode``; a ``save=`` file is written whole when the run ends (rig.outputs): the
+    run's process checked it before the start, so an existing one here is one it allowed to replace."""
+    from rig.outputs import check_new_file, written_new_file
+    from rig.viewing.viewer import parse_view
+
+    target = parse_view(mode)
+    if target.kind != "save":
+        return _serve(mode, stream_fd, None)
+    check_new_file(target.path, force=True, what="view file")
+    with written_new_file(target.path, what="view file") as tmp:
+        _serve(mode, stream_fd, tmp)
+
+
+def _serve(mode: str, stream_fd: int, save_to) -> None:
     from rig.viewing import dashboard
 
-    rec = dashboard.open_recording(mode)
+    rec = dashboard.open_recording(mode, save_to=save_to)
     rec.send_blueprint(dashboard.blueprint())
     dashboard.log_static(rec)
     pending = bytearray()
