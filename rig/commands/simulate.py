@@ -88,6 +88,10 @@ def simulate(req: SimulateRequest) -> int:
 
     from rig.outputs import check_new_file
 
+    if req.output.suffix.lower() != ".csv":  # the format follows the suffix, and this command writes CSV
+        from control.errors import ConfigError
+
+        raise ConfigError(f"-o {str(req.output)!r}: rig simulate writes CSV; give a name ending in .csv")
     check_new_file(req.output, force=req.force, inputs=[req.input], what="output file")
     if req.input.suffix.lower() == ".mcap":  # read_table's own message lists .mcap, which only fit and diagnose read
         from models.errors import InputDataError

@@ -146,3 +146,9 @@ def test_replay_save_on_a_full_disk_leaves_no_file(tmp_path, a_log):
 def test_replay_save_into_a_missing_folder_is_refused(tmp_path, a_log, capsys):
     assert main(["replay", str(a_log), "--save", str(tmp_path / "nope" / "x.rrd")]) == StorageError.exit_code
     assert "no folder" in capsys.readouterr().err and not (tmp_path / "nope").exists()
+
+
+@pytest.mark.parametrize("name", ["o.parquet", "o.txt", "o"])
+def test_simulate_refuses_an_output_format_it_does_not_write(tmp_path, sim_inputs, capsys, name):
+    assert main([*sim_inputs, "-o", str(tmp_path / name)]) == 3
+    assert "writes CSV" in capsys.readouterr().err and not (tmp_path / name).exists()
