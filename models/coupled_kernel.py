@@ -2,10 +2,10 @@
 the imposed motion through something with dynamics of its own: a spring in series, or a mass behind a gap.
 
 Both integrate the element's state z as a function of the damper's own displacement path (exact travel of
-:func:`models.kernel._bw1_travel`, split where the damper's velocity changes sign, as
+:func:`models.kernel._bw1_travel`, split where the velocity changes sign, as
 :func:`models.kernel.bouc_wen1_element` does), so the z equation's stiffness costs nothing. Per step they
 solve one scalar equation that is strictly increasing in its unknown: a bracket follows from one
-evaluation and the lower bound of the slope, then regula falsi (Illinois) closes it.
+evaluation and the lower bound of the slope, then Newton's method kept inside the bracket closes it.
 
 ``c`` and ``a`` are the viscous coefficient and the hysteretic gain at each sample (held to the next);
 the force of the element is c v_d + a z.
@@ -42,7 +42,6 @@ def travel_split(z, va, vb, dt, delta, gamma, beta):
     return _bw1_travel(z, abs(d2), 1.0 if d2 > 0 else -1.0, delta, gamma, beta)
 
 
-# ------------------------------------------------------------------------------------------ series spring
 @njit(cache=True, nogil=True)
 def _rate(z, sigma, delta, gamma, beta):
     """dz/dx of the n = 1 state moving in direction sigma."""
@@ -63,6 +62,7 @@ def _safe_newton(x, r, dr, lo, hi, dx, dx_old, tol):
     return x, dx, dx_old, abs(dx) <= tol
 
 
+# ------------------------------------------------------------------------------------------ series spring
 @njit(cache=True, nogil=True)
 def _series_residual(f1, f, z, va, vb, frac, dt, k_s, delta, gamma, beta, a_w1, rhs):
     """r(F1) = F1 - (rhs + a w1 z1), z1 after the damper's travel (the motion's less the spring's), and

@@ -3,8 +3,8 @@
 The load cell sees the spring's force k_s (x - x_d), x_d the damper's own displacement, and the element's
 force at (x_d, v_d, u) equals it. So after a reversal of the motion the force leaves its plateau while the
 damper still flows, and it takes the travel 2 F / k_s to swing across: the force turns over a stretch of
-the stroke instead of at once. Solved per sample by
-:func:`models.coupled_kernel.series_spring_element`; as k_s grows it is the plain element.
+the stroke instead of at once. Integrated by :func:`models.coupled_kernel.series_spring_element` (steps of
+at most :data:`MAX_STEP_S`); as k_s grows it is the plain element.
 """
 
 import math
@@ -19,7 +19,6 @@ from models.identification.params import ParamSpec
 #: A reversal is resolved when the motion travels less than this fraction of its stroke over the two
 #: samples around it: the force then swings over several samples of a series spring's travel.
 RESOLVED_TRAVEL = 0.02
-
 
 #: Longest integration step, s: records sampled slower are integrated on substeps (the velocity linear
 #: between samples). The error against solve_ivp falls about as the step (at 100 Hz: 2 % of the force's

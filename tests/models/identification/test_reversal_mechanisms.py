@@ -173,14 +173,16 @@ def test_the_kernels_match_solve_ivp(case, current):
     assert rms_err < rms_tol
 
 
-def test_a_stiff_series_spring_is_the_plain_element():
+@pytest.mark.parametrize("plain_model", [TRUTH, BenchModel("dahl", {"rho": 2e3, "k_x": 3e3, "k_wa": 100.0,
+                                                                   "k_wb": 400.0})], ids=["bouc-wen", "dahl"])
+def test_a_stiff_series_spring_is_the_plain_element(plain_model):
     m = sine(0.01, 1.0, 0.5, 3)
-    plain = _model_force(TRUTH, m, 0.5, 1e-3)
-    stiff = _model_force(TRUTH.with_candidate("series_compliance", {"series_stiffness": 1e10}), m, 0.5, 1e-3)
+    plain = _model_force(plain_model, m, 0.5, 1e-3)
+    stiff = _model_force(plain_model.with_candidate("series_compliance", {"series_stiffness": 1e10}), m, 0.5, 1e-3)
     # the swing's travel 2 F / k_s is 0.1 um: the force differs from the plain one by what that travel
     # changes, under 0.5 % of the spread; at 1e5 times softer it is a different force
     assert np.max(np.abs(stiff - plain)) < 5e-3 * np.std(plain)
-    soft = _model_force(TRUTH.with_candidate("series_compliance", {"series_stiffness": 1e5}), m, 0.5, 1e-3)
+    soft = _model_force(plain_model.with_candidate("series_compliance", {"series_stiffness": 1e5}), m, 0.5, 1e-3)
     assert np.std(soft - plain) > 0.3 * np.std(plain)
 
 
