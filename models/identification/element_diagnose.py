@@ -353,7 +353,9 @@ def _diagnose(model: str, train: Sequence, held: Sequence, *, candidates: Sequen
     greedy_search(search, searched, rounds=max_effects, shortlist=shortlist, min_gain=min_gain, log=search.log)
     findings = search.final_findings()
     final = search.current
-    final.check(held)  # the extended model too: one that diverges on a test is an error, not a report
+    # the extended model too: one that diverges on a test is an error, not a report (its nested fit may end
+    # a little worse than its start on every row: it was chosen by the held-out tests)
+    final.check(held, against_start=False)
     say(f"{model}: residual evidence")
     corr = residual_correlations(train + held, lambda t: simulate_on_test(final.model_, t), BURN_IN)
     say(f"{model}: repeatability")

@@ -26,6 +26,8 @@ from models.identification.element_model import BenchModel
 from models.identification.element_structures import data_levels
 from models.identification.parallel import thread_map
 
+#: A fit that ends more than this fraction worse than its start (training NRMSE, every row) has failed.
+WORSE_THAN_START = 0.01
 #: Fraction of each test left out of costs and scores while the hysteresis state forgets its start.
 BURN_IN = 0.15
 #: Residual given to a sample whose simulation diverged (in units of the test's force spread).
@@ -288,8 +290,13 @@ class ElementFit:
         if found is not None:
             self.diverged_[test.name], self.divergence_reasons_[test.name] = found
 
-    def check(self, held: Sequence = ()) -> dict[str, float]:
+    def check(self, held: Sequence = (), *, against_start: bool = True) -> dict[str, float]:
         """Held-out NRMSE by test, after making sure the fit is usable.
+
+        ``against_start``: also refuse a fit that ended worse than its start on the training tests, by more
+        than :data:`WORSE_THAN_START` (the optimiser sees every k-th row of a long test, the scores every
+        row, so a fit may end a little worse on all rows; a diagnosis's final model, judged on held-out
+        tests, is checked for divergence only).
 
         Raises
         ------
@@ -303,7 +310,7 @@ class ElementFit:
             raise FitError(f"{self.model} fit diverges on test {name} at t = {self.diverged_[name]:.6g} s: "
                            f"{self.divergence_reasons_[name]}; no parameter file written")
         before, after = rms(self.nrmse_start_.values()), rms(self.nrmse_train_.values())
-        if after > before * (1.0 + 1e-3):
+        if against_start and after > before * (1.0 + WORSE_THAN_START):
             worst = max(self.nrmse_train_, key=lambda k: self.nrmse_train_[k] - self.nrmse_start_[k])
             raise FitError(f"{self.model} fit ended worse than its start: training NRMSE {after:.4g} against "
                            f"{before:.4g} at the start (test {worst}: {self.nrmse_start_[worst]:.4g} -> "
