@@ -37,6 +37,10 @@ class BenchInputs:
         Grid step, s.
     lag_eta : float
         Rate of the field's first-order lag u' = -eta (u - i), 1/s; 0 when the field follows at once.
+    a : ndarray, optional
+        The acceleration a mass term sees, m/s^2, when it is not that of ``v`` (behind a free play the
+        piston's velocity steps at every engagement; the mass a bench fit can name sits on the actuator's side
+        of the gap, and a mass behind it meets the gap with an impact: ``backlash_impact``).
     """
 
     x: np.ndarray
@@ -44,6 +48,7 @@ class BenchInputs:
     current_a: np.ndarray
     dt_s: float
     lag_eta: float = 0.0
+    a: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = np.asarray(self.x).shape
@@ -69,8 +74,9 @@ class BenchInputs:
         return lagged_current(self.current_a, self.lag_eta, self.dt_s)
 
     def acceleration(self) -> np.ndarray:
-        """dv/dt at the samples (central differences), m/s^2."""
-        return np.gradient(self.v, self.dt_s)
+        """The acceleration a mass term sees: ``a`` when given, else dv/dt at the samples (central
+        differences), m/s^2."""
+        return np.gradient(self.v, self.dt_s) if self.a is None else self.a
 
     def replace(self, **changes) -> BenchInputs:
         return dataclasses.replace(self, **changes)

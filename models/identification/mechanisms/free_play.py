@@ -36,7 +36,8 @@ def _apply_play(values, inputs: BenchInputs) -> BenchInputs:
     y = play_operator(inputs.x, float(values["play_width"]))
     # the piston's velocity from its own path (central differences): a step at each engagement spread
     # evenly over the samples around it, so the grid's timing adds no lag
-    return inputs.replace(x=y, v=np.gradient(y, inputs.dt_s))
+    # a mass term keeps the actuator's acceleration (the piston's steps at each engagement: see BenchInputs.a)
+    return inputs.replace(x=y, v=np.gradient(y, inputs.dt_s), a=inputs.acceleration())
 
 
 MECHANISM = Mechanism(
