@@ -36,6 +36,9 @@ def _vectors(path: str) -> tuple[dict[str, np.ndarray], list[str]]:
 
 
 def _child(path: str, conn) -> None:
+    import faulthandler
+
+    faulthandler.disable()  # a crash here is expected and reported by the parent in one line, not as a dump
     try:
         resource.setrlimit(resource.RLIMIT_AS, (CHILD_MEMORY_BYTES, CHILD_MEMORY_BYTES))
     except (ValueError, OSError):

@@ -16,6 +16,9 @@ from rig.cli import main
 
 
 def _load(data: bytes) -> None:
+    import faulthandler
+
+    faulthandler.disable()  # the crash is what is looked for: no dump of it into the test's output
     try:
         scipy.io.loadmat(io.BytesIO(data))
     except Exception:  # noqa: BLE001 - an error is fine; only a crash is looked for
