@@ -215,9 +215,10 @@ def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: Syste
     base = SystemFit(nominal, free, progress=progress).fit(train)
     base_held = base.held_out_rmse(held_out)
     evidence = residual_evidence(base, train)
-    # testability is a property of what the fit can learn from: the training tests (the held-out ones judge gains)
-    skipped = [why for e in library if (why := e.untestable(train))]
-    testable = [e for e in library if e.untestable(train) is None]
+    # testable when the tests together can show it: the standard experiment holds out its other amplitudes by
+    # design, and a held-out 3 deg drop is what tells stiffening from a sensor delay (the paired test judges it)
+    skipped = [why for e in library if (why := e.untestable(train + held_out))]
+    testable = [e for e in library if e.untestable(train + held_out) is None]
     # 2. the shared search: screen, refit the shortlist, judge on the held-out tests, accept, repeat
     level = _RigLevel(base, base_held, train, held_out, free, evidence, progress)
     candidates: list[dict] = []
