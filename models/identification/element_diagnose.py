@@ -38,6 +38,7 @@ import numpy as np
 from models.errors import InputDataError
 from models.identification.acceptance import MIN_GAIN, block_length
 from models.identification.element_evidence import residual_correlations
+from models.identification.element_coupling import COUPLABLE
 from models.identification.element_fit import BURN_IN, ElementFit, simulate_on_test, kept, rms
 from models.identification.element_library import CANDIDATES, MECHANISMS, Candidate, structure
 from models.identification.element_model import BenchModel
@@ -135,6 +136,11 @@ def sort_library(model: str, candidates: Sequence[Candidate], train, held) -> tu
             continue
         if model in m.absorbed_by:
             absorbed.append({"effect": m.name, "reason": f"part of the {model} structure"})
+            continue
+        if all(f.role == "element" for f in m.forms) and model not in COUPLABLE:
+            # it drives the structure's own element; only these have one it can drive: said, not skipped
+            untestable.append({"effect": m.name, "reason": f"not available for the {model} structure (it drives "
+                                                          f"the element of {', '.join(COUPLABLE)} only)"})
             continue
         why = m.testable(train)
         if why is not None:

@@ -135,3 +135,16 @@ def test_the_report_shows_the_shares_and_draws_the_worst_window(tmp_path):
     png = (tmp_path / "report" / "element_reversal.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     assert "![the worst window at a velocity reversal](element_reversal.png)" in md
+
+
+def test_a_reversal_mechanism_a_structure_cannot_take_is_said_not_skipped():
+    from models.identification.element_diagnose import sort_library
+    from models.identification.element_library import CANDIDATES
+
+    train, held = _programme(0.0)
+    pool, untestable, _ = sort_library("spencer", CANDIDATES, train, held)
+    said = {u["effect"]: u["reason"] for u in untestable}
+    assert "not available for the spencer structure" in said["series_compliance"]
+    assert "backlash_impact" in said and not any(c.mechanism.name == "series_compliance" for c in pool)
+    pool, untestable, _ = sort_library("bouc-wen", CANDIDATES, train, held)
+    assert any(c.mechanism.name == "series_compliance" for c in pool)
