@@ -53,9 +53,12 @@ def test_spencer_diagnosis_on_the_utfsm_data(utfsm, tmp_path):
     for diag in (d, bw):
         assert diag.extended["nrmse_held_out_rms"] <= diag.baseline["nrmse_held_out_rms"]
         # no UTFSM test changes its current, so the field's lag cannot be seen
-        assert [u["effect"] for u in diag.untestable] == ["current_lag"]
+        assert [u["effect"] for u in diag.untestable if "not available" not in u["reason"]] == ["current_lag"]
         assert diag.findings[0]["key"] == "measurement_filter/velocity_lag"
         assert diag.findings[0]["how"] == "measured from the data"
+    # the mechanisms that drive a Bouc-Wen or Dahl element are said to be unavailable for Spencer's model
+    assert {u["effect"] for u in d.untestable if "not available" in u["reason"]} == {"series_compliance",
+                                                                                      "backlash_impact"}
     report = write_element_report(tmp_path / "report", "spencer", d, train, held).read_text()
     assert "| `velocity_lag` | 0.5 | sample |" in report
     assert "**current_lag**: no test changes the current" in report
