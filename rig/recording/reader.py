@@ -91,14 +91,20 @@ def chunk_damage(path: Path) -> str | None:
     from mcap.stream_reader import get_chunk_data_stream
 
     with open(path, "rb") as f:
-        for k, record in enumerate(StreamReader(f, skip_magic=False, emit_chunks=True).records):
+        records = enumerate(StreamReader(f, skip_magic=False, emit_chunks=True).records)
+        while True:
+            try:
+                k, record = next(records)
+            except StopIteration:
+                return None
+            except Exception as exc:  # noqa: BLE001 - a record the parser cannot read (a changed length, text)
+                return f"the record ending near byte {f.tell()} cannot be read ({type(exc).__name__}: {exc})"
             if not isinstance(record, Chunk):
                 continue
             try:
                 get_chunk_data_stream(record, validate_crc=True)
             except Exception as exc:  # noqa: BLE001 - a CRC mismatch or whatever the decompressor raises
                 return f"the chunk at record {k} (ending near byte {f.tell()}) fails: {type(exc).__name__}: {exc}"
-    return None
 
 
 def check_attachment_crc(f, index) -> str | None:
