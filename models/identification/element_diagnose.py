@@ -228,6 +228,22 @@ class _Search:
         # residual (it first undoes what that one explains): it is always refitted
         return Screened(c, -sc, entry, state=(start, base_model, replaced), must_refit=bool(replaced))
 
+    def screen_many(self, candidates: Sequence[Candidate], round_no: int) -> list[Screened | None]:
+        """:meth:`screen` of each, on every core (forked workers; the same scores as one after another)."""
+        if len(candidates) < 2 or (self.workers is not None and self.workers <= 1):
+            return [self.screen(c, round_no) for c in candidates]
+        if self._basis[0] is not self.current:  # once, here: the workers inherit it
+            self._basis = (self.current, basis(self.current))
+        self.say(f"{self.model}, round {round_no}: screening {len(candidates)} candidates in parallel")
+        results = forked_map([lambda c=c: self._screen_in_worker(c, round_no) for c in candidates], self.workers)
+        return [None if r is None else Screened(c, r[0], r[1], state=r[2], must_refit=r[3])
+                for c, r in zip(candidates, results)]
+
+    def _screen_in_worker(self, c: Candidate, round_no: int):
+        self.progress, self.say = None, (lambda text: None)  # the parent reports progress
+        s = self.screen(c, round_no)
+        return None if s is None else (s.rank, s.entry, s.state, s.must_refit)
+
     def refit(self, s: Screened) -> Trial:
         c, (start, base_model, _) = s.candidate, s.state
         self.say(f"{self.model}, round {s.entry['round']}: fitting {c.key}")

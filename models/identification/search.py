@@ -62,7 +62,8 @@ class Level(Protocol):
 
     def refit(self, screened: Screened) -> Trial: ...
 
-    # optional: ``refit_many(screened) -> [Trial]``, the same as refit of each (a level may run them at once)
+    # optional: ``refit_many(screened) -> [Trial]`` and ``screen_many(pool, round_no) -> [Screened | None]``, the
+    # same as refit or screen of each (a level may run them at once)
 
     def pick(self, trials: Sequence[Trial]) -> Trial: ...
 
@@ -72,7 +73,9 @@ class Level(Protocol):
 def search_round(level: Level, pool: Sequence, round_no: int, *, shortlist: int, min_gain: float,
                  log: list[dict]) -> Trial | None:
     """One round; returns the accepted trial, or None when nothing was accepted."""
-    screened = [s for c in pool if (s := level.screen(c, round_no)) is not None]
+    many = getattr(level, "screen_many", None)
+    screened = [s for s in (many(list(pool), round_no) if many is not None else
+                            [level.screen(c, round_no) for c in pool]) if s is not None]
     screened.sort(key=lambda s: s.rank)
     chosen = [s for rank, s in enumerate(screened) if rank < shortlist or s.must_refit]
     many = getattr(level, "refit_many", None)
