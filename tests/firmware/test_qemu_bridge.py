@@ -364,7 +364,11 @@ def test_a_flood_of_bad_input_is_counted_answered_and_never_moves_the_current(bo
             host.send(wire)
         host.send(bytes(range(1, 200)) + b"\x00")  # an oversized run
         host.frame(sf.command_frame(host.next_seq(), 5000))  # above the limit: clamped
-        host.pump(0.2)
+        # QEMU takes ~60 us a byte and the pty holds a backlog of junk: wait for the clamped sample itself
+        # (generous: a loaded machine), rather than a fixed 0.2 s that a busy CI run did not always give
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline and not _limited(host.frames):
+            host.pump(0.1)
         reply = host.hello()  # a new session finds it well
     finally:
         host.close()
@@ -380,7 +384,11 @@ def test_a_flood_of_bad_input_is_counted_answered_and_never_moves_the_current(bo
     assert len(rejected) >= (1 << 20) // 300
     # the amplifier saw only what valid COMMANDs asked for: 250 mA, then 5000 clamped to 1000 mA, then 0
     assert {line[2] for line in board.log.of("A")} <= {0, 250, 1000}
-    assert [f for f in host.frames if f.type is sf.FrameType.SAMPLE and f.payload.flags & StatusFlag.CURRENT_LIMITED]
+    assert _limited(host.frames)
+
+
+def _limited(frames) -> list:
+    return [f for f in frames if f.type is sf.FrameType.SAMPLE and f.payload.flags & StatusFlag.CURRENT_LIMITED]
 
 
 # ------------------------------------------------------------------ safety inputs through the fixture
