@@ -15,7 +15,6 @@ from rig.backends.options import CanOptions
 from rig.protocol import can_frames as cf
 from rig.protocol.rolling_counter import CounterTracker
 
-HANDSHAKE_TIMEOUT_S = 1.0
 
 
 class CanBackend(BridgeBackend):
@@ -63,11 +62,11 @@ class CanBackend(BridgeBackend):
         self._opened = True
         try:
             self._send(cf.encode_heartbeat(self._next_counter()))
-            deadline = time.perf_counter() + HANDSHAKE_TIMEOUT_S
+            deadline = time.perf_counter() + self.options.handshake_ms * 1e-3
             while self.status is None and time.perf_counter() < deadline:
                 self._early.extend(self._receive(0.05))
             if self.status is None:
-                raise BackendError(f"{self.where}: no SAS_STATUS from a rig bridge within {HANDSHAKE_TIMEOUT_S:g} s")
+                raise BackendError(f"{self.where}: no SAS_STATUS from a rig bridge within {self.options.handshake_ms:g} ms")
         except BaseException:
             self._release()
             raise

@@ -70,11 +70,14 @@ class SerialOptions:
     port: str = option("", "serial port: a device path (/dev/ttyACM0) or a pyserial URL (socket://host:port)")
     baud: int = option(921600, "baud rate (a UART needs at least 460800 for 1 kHz samples)")
     timeout_ms: float = option(20.0, "how long a read waits for a sample before a sensor timeout [ms]")
+    handshake_ms: float = option(1000.0, "how long opening the port waits for the bridge to answer [ms]")
 
     def __post_init__(self):
         require(isinstance(self.baud, int) and 50 <= self.baud <= 20_000_000, "baud", self.baud,
                 "50 to 20000000 baud")
         require(finite_in(self.timeout_ms, 0.1, 10_000.0), "timeout_ms", self.timeout_ms, "0.1 to 10000 ms")
+        require(finite_in(self.handshake_ms, 10.0, 60_000.0), "handshake_ms", self.handshake_ms,
+                "10 to 60000 ms")
 
 
 @dataclass(frozen=True)
@@ -85,6 +88,7 @@ class CanOptions:
     channel: str = option("sas0", "CAN channel (can0, PCAN_USBBUS1, or a name on the virtual interface)")
     bitrate: int = option(1_000_000, "bit rate [bit/s]")
     timeout_ms: float = option(20.0, "how long a read waits for a sample before a sensor timeout [ms]")
+    handshake_ms: float = option(1000.0, "how long opening the port waits for the bridge to answer [ms]")
 
     def __post_init__(self):
         from can.interfaces import VALID_INTERFACES  # python-can only when CAN options are made
@@ -95,3 +99,5 @@ class CanOptions:
         require(isinstance(self.bitrate, int) and 10_000 <= self.bitrate <= 8_000_000, "bitrate", self.bitrate,
                 "10000 to 8000000 bit/s")
         require(finite_in(self.timeout_ms, 0.1, 10_000.0), "timeout_ms", self.timeout_ms, "0.1 to 10000 ms")
+        require(finite_in(self.handshake_ms, 10.0, 60_000.0), "handshake_ms", self.handshake_ms,
+                "10 to 60000 ms")

@@ -16,7 +16,6 @@ from rig.backends.bridge import BridgeBackend, DeviceClock
 from rig.backends.options import SerialOptions
 from rig.protocol import serial_frames as sf
 
-HANDSHAKE_TIMEOUT_S = 1.0
 
 
 class SerialBackend(BridgeBackend):
@@ -64,7 +63,7 @@ class SerialBackend(BridgeBackend):
 
     def _handshake(self) -> None:
         self._send(sf.hello_frame(self._next_seq()))
-        deadline = time.perf_counter() + HANDSHAKE_TIMEOUT_S
+        deadline = time.perf_counter() + self.options.handshake_ms * 1e-3
         while time.perf_counter() < deadline:
             frames = self._receive(0.05)
             for j, frame in enumerate(frames):
@@ -76,7 +75,7 @@ class SerialBackend(BridgeBackend):
                     self.info = frame.payload
                     self._pending = frames[j + 1:]
                     return
-        raise BackendError(f"serial port {self.options.port!r}: no HELLO_REPLY within {HANDSHAKE_TIMEOUT_S:g} s "
+        raise BackendError(f"serial port {self.options.port!r}: no HELLO_REPLY within {self.options.handshake_ms:g} ms "
                            f"(is a rig bridge connected at {self.options.baud} baud?)")
 
     def close(self) -> None:
