@@ -115,16 +115,18 @@ def run_loop(
     reason, detail = StopReason.COMPLETED, ""
     last_seq = 0
     attempted = -1  # the last tick whose row went to publish (even if publishing it failed)
+    lateness = behind = 0.0  # of the current tick: behind its deadline, and behind the one it was due at
     start = pacer.start()
     try:
         if on_start is not None:
             on_start(start)
         with stop_on_signals():
-            lateness = 0.0
             first = True
             while True:
                 if not first:
+                    missed = pacer.missed
                     lateness = pacer.wait_next()
+                    behind = lateness + (pacer.missed - missed) * period  # the deadlines skipped included
                 first = False
                 tick = pacer.tick
                 if tick >= n_ticks:  # deadlines skipped after an overrun count towards the duration
@@ -191,12 +193,27 @@ def run_loop(
                             int(SampleFlag.FINAL), nan, last_seq))
         except Exception:  # noqa: BLE001 - a log that already failed is reported by the stop reason
             pass
+    detail += _host_late_note(reason, behind, period, pacer)
     if on_event is not None:
         orderly = reason in (StopReason.COMPLETED, StopReason.INTERRUPTED, StopReason.TERMINATED)
         text = reason.name.lower() if detail in ("", reason.text) else f"{reason.name.lower()}: {detail}"
         on_event(final_tick * period, "stop" if orderly else "fault", text)
     return RunResult(reason, detail or reason.text, ticks, ticks * period, pacer.summary(skip_s=0.1),
                      supervisor.clamped)
+
+
+#: Stops a late host can cause: its reads or commands came too late for the device (a sample aged, the
+#: bridge's watchdog tripped) or it waited past a deadline for a sample the bridge had sent.
+_HOST_TIMING_STOPS = (StopReason.STALE_SAMPLE, StopReason.SENSOR_FAULT, StopReason.SENSOR_TIMEOUT)
+
+
+def _host_late_note(reason: StopReason, behind_s: float, period: float, pacer: Pacer) -> str:
+    """Where the host itself was late at the tick that stopped the run (a busy machine, a swapping
+    process), say so and by how much: the stop is then the host's, not the device's."""
+    if reason not in _HOST_TIMING_STOPS or not behind_s > period:
+        return ""
+    return (f" (the host itself was {1e3 * behind_s:.1f} ms late at this tick, {pacer.missed} deadline(s) missed "
+            f"so far: a busy machine; see the README's real-time notes)")
 
 
 def _command_zero(backend: Backend) -> None:

@@ -181,6 +181,7 @@ class BridgeDevice:
         self._stuck_count: int | None = None
         self._repeated: DeviceSample | None = None
         self.trips = 0
+        self.frames_damaged = 0  # frames the injected faults dropped or corrupted
 
     # ------------------------------------------------------------------ host -> device
     def hold(self) -> None:
@@ -291,8 +292,10 @@ class BridgeDevice:
         """Apply drop and corrupt faults to one outgoing frame (None: dropped)."""
         f = self.faults
         if f.drop_fraction and self._rng.random() < f.drop_fraction:
+            self.frames_damaged += 1
             return None
         if f.corrupt_fraction and self._rng.random() < f.corrupt_fraction and len(wire) > 2:
+            self.frames_damaged += 1
             b = bytearray(wire)
             k = self._rng.randrange(len(b) - 1)  # keep the delimiter
             b[k] ^= 1 << self._rng.randrange(8)

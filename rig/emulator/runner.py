@@ -14,6 +14,7 @@ from typing import Protocol
 from rig.emulator.bridge import FAULT_WATCHDOG, BridgeDevice, DeviceSample
 
 STATUS_EVERY_S = 0.1
+LOCKSTEP_RETRY_S = 1.0  # how long a lockstep bridge ticks on to get one sample through
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,7 +81,8 @@ class EmulatorRunner:
         """What the bridge saw: host messages, watchdog trips, the last commanded current."""
         dev = self.device
         out = {"host_messages": self.received, "watchdog_trips": dev.trips,
-               "last_command_a": round(dev.current_cmd_a, 6), "output_a": round(dev.applied_current_a, 6)}
+               "last_command_a": round(dev.current_cmd_a, 6), "output_a": round(dev.applied_current_a, 6),
+               "frames_damaged": dev.frames_damaged}
         if self.realtime_note:
             out["realtime"] = self.realtime_note
         return out
@@ -154,11 +156,23 @@ class EmulatorRunner:
         while not self._stop.is_set():
             for msg in self.transport.receive(0.05):
                 if self._handle(msg):
-                    dev.step()
-                    if dev.disconnected():
+                    if self._step_lockstep():
                         return
-                    if not dev.stalled():
-                        self._send_sample()
+
+    def _step_lockstep(self) -> bool:
+        """One period for one command; True once disconnected. A sample that an injected fault dropped or
+        corrupted never reaches the host, which in lockstep would wait for it forever: the bridge ticks on
+        (one more period at the same current, as a real one would 1 ms later) until a sample gets through,
+        so that the host sees the sequence gap it sees on the wall clock. At most a second of rig time:
+        with every frame dropped the host's sensor timeout ends the run, as on the wall clock."""
+        dev = self.device
+        for _ in range(max(1, round(LOCKSTEP_RETRY_S / self.period_s))):
+            dev.step()
+            if dev.disconnected():
+                return True
+            if dev.stalled() or self._send_sample():
+                return False
+        return False
 
     def _run_realtime(self) -> None:
         dev = self.device
@@ -187,11 +201,14 @@ class EmulatorRunner:
                 if dev.ticks % status_every == 0:
                     self.transport.send_status(dev)
 
-    def _send_sample(self, device_time_s: float | None = None) -> None:
+    def _send_sample(self, device_time_s: float | None = None) -> bool:
+        """Send the sample of this period; False when an injected fault dropped or corrupted it."""
         dev = self.device
         code = dev.fault_starts()
         sample = dev.sample(device_time_s)
         if code is not None:  # the fault's name goes out before the first sample that shows it
             self.transport.send_fault(dev, code)
             self.transport.send_status(dev)
+        damaged = dev.frames_damaged
         self.transport.send_sample(dev, sample)
+        return dev.frames_damaged == damaged

@@ -195,3 +195,36 @@ def test_wall_clock_run_keeps_the_rate():
     assert t[-1] == pytest.approx(0.3, abs=0.02)
     # every deadline ran or was counted as missed (a skip at the very end may count a few past the last)
     assert 301 <= result.ticks + result.timing.missed <= 301 + max(1, result.timing.missed)
+
+
+def test_a_stop_the_host_caused_by_being_late_says_so_and_by_how_much():
+    # the host's controller stalls 30 ms (a busy machine); the next sample read is stale by then: the stop
+    # names the host's lateness, not only the sample's age
+    clock = VirtualClock()
+
+    class Stalling(FnController):
+        def compute(self, sample, t_s, omega):
+            if abs(t_s - 0.05) < 0.5e-3:
+                clock.wait_until(clock.now() + 0.03)
+            return ControlOutput(0.0)
+
+    class Stamped(RecordingSim):  # the samples keep the times they were taken at, as a bridge's do
+        def read(self):
+            from dataclasses import replace
+            s = super().read()
+            return replace(s, t_s=(self.reads - 1) * PERIOD)
+
+    result, rows, backend = run(Stalling(None), clock=clock, backend=Stamped(SimOptions(), PERIOD, clock),
+                                limits=SafetyLimits(stale_periods=10))
+    assert result.reason is StopReason.STALE_SAMPLE
+    assert "the host itself was" in result.detail and "ms late" in result.detail, result.detail
+    late_ms = float(result.detail.split("the host itself was ")[1].split(" ms")[0])
+    assert 25 <= late_ms <= 31, result.detail
+    assert backend.commands[-1] == 0.0
+
+
+def test_a_stop_with_the_host_on_time_does_not_blame_it():
+    clock = VirtualClock()
+    backend = RecordingSim(SimOptions(), PERIOD, clock, fail_after=50)
+    result, _, _ = run(ScheduleController(parse_schedule("const:0.5")), clock=clock, backend=backend)
+    assert result.reason is StopReason.SENSOR_TIMEOUT and "host itself" not in result.detail

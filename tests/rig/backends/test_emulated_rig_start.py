@@ -65,9 +65,11 @@ def test_each_new_host_session_finds_the_arm_back_at_its_release_angle(emulator,
 @pytest.mark.parametrize("backend", ["serial", "can"])
 @pytest.mark.slow
 def test_a_wall_clock_emulated_run_logs_the_drop_from_its_release_angle(backend, tmp_path, capsys):
-    assert main(["run", "--json", "--log-dir", str(tmp_path), "--backend", backend, "--emulate", "--clock", "wall",
-                 "--duration", "0.4"]) == 0
-    theta = read_log(json.loads(capsys.readouterr().out)["log"]).state["theta_rad"]
+    code = main(["run", "--json", "--log-dir", str(tmp_path), "--backend", backend, "--emulate", "--clock", "wall",
+                 "--duration", "0.4"])
+    out = capsys.readouterr()
+    assert code == 0, out.out + out.err  # the stop's detail, with the host's own lateness if it was late
+    theta = read_log(json.loads(out.out)["log"]).state["theta_rad"]
     theta = theta[np.isfinite(theta)]
     assert abs(theta[0] - RELEASE) <= Q / 2  # the first logged sample is the release angle
     assert theta.min() < RELEASE - math.radians(3)  # and the drop follows
