@@ -1,4 +1,5 @@
-"""``rig log info FILE``: what a run log holds: duration, ticks, topics, faults, timing.
+"""``rig log info FILE``: what a run log holds: duration, ticks, topics, signals, faults, timing;
+``rig log export FILE -o X.csv`` (:mod:`rig.commands.log_export`): its ticks as a table.
 
 A truncated log (cut short: a killed recorder) is summarised up to the cut and the command exits with
 :class:`models.errors.InputDataError`'s code (4), in text and in JSON alike.
@@ -10,10 +11,11 @@ import argparse
 import json
 from pathlib import Path
 
-HELP = "inspect run logs (rig log info FILE)"
+HELP = "inspect run logs (rig log info FILE) or export their ticks as a table (rig log export FILE -o X.csv)"
 EXAMPLES = """examples:
   rig log info logs/20261213T101500Z_sim_run.mcap
   rig log info logs/*.mcap --json
+  rig log export logs/20261213T101500Z_sim_run.mcap -o run.csv --from 0.5 --to 2
 """
 
 
@@ -23,6 +25,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                           formatter_class=argparse.RawDescriptionHelpFormatter)
     info.add_argument("files", nargs="+", type=Path, help="MCAP run logs")
     info.add_argument("--json", action="store_true", help="one JSON object per file, one per line")
+    from rig.commands import log_export
+
+    log_export.add_parser(sub)
 
 
 def summarize(log) -> dict:
@@ -50,14 +55,49 @@ def summarize(log) -> dict:
         "events": log.events,
         "faults": [e for e in log.events if e.get("kind") == "fault"],
         "stop": next((e["detail"] for e in reversed(log.events) if e.get("kind") in ("stop", "fault")), None),
+        "signals": _signals(st, log.ticks),
         "timing": {"lateness_p50_us": pct(late, 50), "lateness_p99_us": pct(late, 99),
                    "lateness_max_us": round(float(late.max()), 2) if late.size else None,
-                   "compute_p99_us": pct(comp, 99)},
+                   "compute_p99_us": pct(comp, 99), **_deadlines(st, log.ticks)},
         "device_clock": _device_clock(st.get("device_time_s")),
         "metadata": sorted(log.metadata),
         "truncated": log.truncated,
         "problem": log.problem,
     }
+
+
+def _signals(st: dict, ticks: int) -> dict:
+    """RMS arm angle [deg] and mean and largest |commanded current| [A] over the ticks (the closing row,
+    with no angle and 0 A after the stop, is not one); None without ticks."""
+    import numpy as np
+
+    theta = st.get("theta_rad", np.array([]))[:ticks]
+    theta = theta[np.isfinite(theta)]
+    cur = np.abs(st.get("current_cmd_a", np.array([]))[:ticks])
+    return {"theta_rms_deg": float(np.degrees(np.sqrt(np.mean(theta**2)))) if theta.size else None,
+            "current_mean_abs_a": float(cur.mean()) if cur.size else None,
+            "current_max_abs_a": float(cur.max()) if cur.size else None}
+
+
+def _deadlines(st: dict, ticks: int) -> dict:
+    """Missed deadlines and overruns, from the rows. The pacer's own counts are not per row (only in the
+    ``result`` metadata of a complete log, and there from 0.1 s on), but the rows say the same: a row's
+    ``tick`` is its deadline's index, so a gap between two rows' ticks (the closing row's included: it takes
+    the deadline after the last) is deadlines the loop skipped after an overrun; and a tick overran when its
+    lateness plus compute time exceeded the period, the pacer's own test."""
+    import numpy as np
+
+    tick, t = st.get("tick", np.array([], dtype=np.int64)), st.get("t_s", np.array([]))
+    if tick.size < 2 or tick[-1] == tick[0]:
+        return {"period_us": None, "missed_deadlines": 0 if tick.size else None, "overruns": 0 if tick.size else None}
+    period = float(t[-1] - t[0]) / float(tick[-1] - tick[0])  # t_s is tick x period
+    busy = (st["lateness_us"] + st["compute_us"])[:ticks]
+    return {"period_us": round(period * 1e6, 3), "missed_deadlines": int(np.sum(np.maximum(np.diff(tick) - 1, 0))),
+            "overruns": int(np.sum(busy[np.isfinite(busy)] > period * 1e6))}
+
+
+def _num(x, spec: str) -> str:
+    return "-" if x is None else format(x, spec)
 
 
 def _device_clock(device_time_s) -> dict:
@@ -80,6 +120,10 @@ def _device_clock(device_time_s) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.log_command == "export":
+        from rig.commands import log_export
+
+        return log_export.run(args)
     from rig.recording.reader import read_log
 
     from models.errors import InputDataError
@@ -100,6 +144,11 @@ def run(args: argparse.Namespace) -> int:
         if s["ticks"]:
             print(f"  lateness p50 {t['lateness_p50_us']} us, p99 {t['lateness_p99_us']} us, max {t['lateness_max_us']} us;"
                   f" compute p99 {t['compute_p99_us']} us")
+            print(f"  missed deadlines {t['missed_deadlines']}, overruns {t['overruns']} (lateness + compute beyond "
+                  f"the {t['period_us']} us period)")
+            g = s["signals"]
+            print(f"  arm angle RMS {_num(g['theta_rms_deg'], '.4f')} deg; |commanded current| mean "
+                  f"{_num(g['current_mean_abs_a'], '.4f')} A, max {_num(g['current_max_abs_a'], '.4f')} A")
         dc = s["device_clock"]
         if dc["spacing_p50_us"] is not None:
             print(f"  device clock: {dc['stamped_rows']} stamped rows, spacing p50 {dc['spacing_p50_us']} us "
