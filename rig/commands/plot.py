@@ -10,6 +10,7 @@ HELP = "write PNG figures of a run log: traces, hysteresis loops per current, la
 EXAMPLES = """examples:
   rig plot logs/20261213T101500Z_sim_run.mcap --out-dir figures/
   rig plot logs/a.mcap --out-dir figures/ --resimulate --plant dahl    # adds the residual plots
+  rig plot logs/a.mcap --out-dir figures/ --from 0.9 --to 1.4         # a window: a_0.9s-1.4s_traces.png, ...
 """
 
 
@@ -25,21 +26,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_renamed(p, "-o", "--out-dir", " (-o names an output file; the figures go to a folder)")
     p.add_argument("--json", action="store_true", help="print the written paths as one JSON object")
     p.add_argument("--force", action="store_true", help="replace figures that exist already")
+    from rig.commands.window_args import add_window_arguments
+
+    add_window_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
+    from rig.commands.window_args import resimulated, window_of, windowed
     from rig.figures import run_plots
     from rig.outputs import check_new_files
     from rig.recording.reader import read_log
-    from rig.resimulate import resimulate
 
-    log = read_log(args.log)
-    stem = args.log.stem
+    window = window_of(args)
+    whole = read_log(args.log)
+    log = windowed(whole, window)
+    stem = args.log.stem + _window_suffix(window)
     kinds = ["traces", "hysteresis", "lateness"] + (["residuals"] if args.resimulate else [])
     # every figure checked before any is drawn: an existing file is never replaced without --force
     paths = dict(zip(kinds, check_new_files(args.out_dir, [f"{stem}_{k}.png" for k in kinds], force=args.force,
                                             inputs=[args.log], what="figure")))
-    sim = resimulate(log, args.plant) if args.resimulate else None
+    sim = resimulated(whole, window, args.plant) if args.resimulate else None
     out = {"traces": run_plots.traces(log, paths["traces"]),
            "hysteresis": run_plots.hysteresis(log, paths["hysteresis"]),
            "lateness": run_plots.lateness(log, paths["lateness"])}
@@ -53,3 +59,13 @@ def run(args: argparse.Namespace) -> int:
         for k, v in written.items():
             print(f"rig plot: {k}: {v}")
     return 0
+
+
+def _window_suffix(window) -> str:
+    """A window's figures are named for it (``_0.9s-1.4s``; ``start``/``end`` for an open bound), so that
+    they never take the names of the whole log's figures or of another window's."""
+    if window.whole:
+        return ""
+    a = "start" if window.from_s is None else f"{window.from_s:g}s"
+    b = "end" if window.to_s is None else f"{window.to_s:g}s"
+    return f"_{a}-{b}"
