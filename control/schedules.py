@@ -1,7 +1,9 @@
 """Open-loop current schedules: small frozen objects, each a function of run time t [s] -> current [A].
 
 ``parse_schedule`` builds one from the CLI's text form, e.g. ``step:0@0,1@2`` (0 A from t = 0, 1 A from
-t = 2 s) or ``prbs:0,1,0.05,7`` (levels 0 and 1 A, 50 ms dwell, seed 7).
+t = 2 s) or ``prbs:0,1,0.05,7`` (levels 0 and 1 A, 50 ms dwell, seed 7). A recorded schedule
+(:class:`Recorded`, ``file:PATH``) is read from its file by the application layer (``rig``): this layer
+reads no files.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import numpy as np
 
 from control.controller import ControlOutput
 from control.errors import ConfigError
+from models.errors import InputDataError
 from models.validation import parse_number
 from models.prbs import prbs
 
@@ -166,7 +169,69 @@ class PiecewiseLinear:
         return float(np.interp(t, self.times_s, self.currents_a))
 
 
-Schedule = Constant | Steps | Ramp | Square | Sine | Chirp | PRBS | PiecewiseLinear
+#: Two rows closer in time than this are at the same instant (a table's "0.003" and the loop's 3 * 0.001).
+SAME_INSTANT_S = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Recorded:
+    """A recorded current played back against run time, as a CAN log player or a robot's action replay
+    plays its record: ``currents_a[j]`` from ``times_s[j]`` until the next row's time (zero-order hold; at a
+    time repeated, the later row). The last row's time ends the recording: from then on 0 A, as a run log
+    ends with the 0 A of its closing row (a table that should hold a current to a time gives a row there).
+
+    ``source`` names the file and ``columns`` its time and current columns, for the messages; ``kind`` is
+    "run log" or "table". Every check names the row (counted from 1) and the value.
+
+    >>> r = Recorded(np.array([0.0, 1.0, 2.0]), np.array([0.0, 0.5, 0.2]), "a.csv")
+    >>> [r(t) for t in (0.5, 1.0, 1.5, 2.0, 2.5)]
+    [0.0, 0.5, 0.5, 0.2, 0.0]
+    """
+
+    times_s: np.ndarray
+    currents_a: np.ndarray
+    source: str
+    columns: tuple[str, str] = ("t", "current")
+    kind: str = "table"
+
+    def __post_init__(self):
+        t, i = np.asarray(self.times_s, dtype=float), np.asarray(self.currents_a, dtype=float)
+        time_col, current_col = self.columns
+        if t.ndim != 1 or t.shape != i.shape or t.size == 0:
+            raise InputDataError(f"{self.source}: expected matching, non-empty {time_col} and {current_col} "
+                                 f"columns, got {t.size} and {i.size} rows")
+        for name, v in ((time_col, t), (current_col, i)):
+            bad = np.flatnonzero(~np.isfinite(v))
+            if bad.size:
+                raise InputDataError(f"{self.source}: column {name!r}, row {bad[0] + 1}: {v[bad[0]]!r} is not a "
+                                     f"finite number")
+        back = np.flatnonzero(np.diff(t) < 0)
+        if back.size:
+            j = int(back[0]) + 1
+            raise InputDataError(f"{self.source}: column {time_col!r}, row {j + 1}: {t[j]:.9g} s comes before row "
+                                 f"{j}'s {t[j - 1]:.9g} s; a schedule's times must not go back")
+        object.__setattr__(self, "times_s", t)
+        object.__setattr__(self, "currents_a", i)
+
+    @property
+    def end_s(self) -> float:
+        """Run time of the last row: 0 A after it."""
+        return float(self.times_s[-1])
+
+    def __call__(self, t: float) -> float:
+        if t > self.end_s + SAME_INSTANT_S:
+            return 0.0
+        j = int(np.searchsorted(self.times_s, t + SAME_INSTANT_S, side="right")) - 1
+        return float(self.currents_a[j]) if j >= 0 else 0.0
+
+    def __str__(self) -> str:
+        """The text form and what it holds, for the run's description (its log and summary)."""
+        t, i = self.times_s, self.currents_a
+        return (f"file:{self.source} ({self.kind}, {t.size} rows, {t[0]:g} to {t[-1]:g} s, {i.min():g} to "
+                f"{i.max():g} A; held between rows, 0 A after {t[-1]:g} s)")
+
+
+Schedule = Constant | Steps | Ramp | Square | Sine | Chirp | PRBS | PiecewiseLinear | Recorded
 
 
 def _positive(what: str, name: str, v: float) -> None:
@@ -175,18 +240,24 @@ def _positive(what: str, name: str, v: float) -> None:
 
 
 _FORMS = ("const:I", "step:I@T,I@T,...", "ramp:I0,I1,T0,T1", "square:LOW,HIGH,F", "sine:OFFSET,AMP,F",
-          "chirp:OFFSET,AMP,F0,F1,T[,log]", "prbs:LOW,HIGH,DWELL[,SEED]")
+          "chirp:OFFSET,AMP,F0,F1,T[,log]", "prbs:LOW,HIGH,DWELL[,SEED]",
+          "file:PATH[,t=COLUMN[:UNIT]][,current=COLUMN[:UNIT]]")
 
 
-def parse_schedule(spec: str) -> Schedule:
-    """A schedule from its text form.
+def parse_schedule(spec: str | Recorded) -> Schedule:
+    """A schedule from its text form; a recorded one, already read from its file, as it is.
 
     >>> parse_schedule("step:0@0,1@2")(2.5)
     1.0
     >>> parse_schedule("const:0.5")(10.0)
     0.5
     """
+    if isinstance(spec, Recorded):
+        return spec
     kind, _, rest = spec.strip().partition(":")
+    if kind == "file":
+        raise ConfigError(f"schedule {spec!r}: a recorded schedule is read from its file by rig run "
+                          f"(rig run --schedule file:PATH); it cannot be given here")
     parts = [p.strip() for p in rest.split(",")] if rest.strip() else []
     if any(not p for p in parts):
         raise ConfigError(f"schedule {spec!r}: an empty item (two commas, or one at an end)")
@@ -226,21 +297,25 @@ def parse_schedule(spec: str) -> Schedule:
 
 
 class ScheduleController:
-    """Open loop: the current is the schedule's value at the run time. Steps of a step schedule are
-    reported as notes (the loop logs them as events)."""
+    """Open loop: the current is the schedule's value at the run time. Steps of a step schedule, and the
+    end of a recorded one, are reported as notes (the loop logs them as events)."""
 
     def __init__(self, schedule: Schedule):
         self.schedule = schedule
         self.name = f"schedule:{type(schedule).__name__.lower()}"
-        self._last = None
+        self.reset()
 
     def reset(self) -> None:
         self._last = None
+        self._ended = False
 
     def compute(self, sample, t_s: float, omega_rad_s: float) -> ControlOutput:
         i = float(self.schedule(t_s))
         note = None
         if isinstance(self.schedule, (Steps, Constant)) and i != self._last:
             note = f"schedule: {i:g} A"
+        elif isinstance(self.schedule, Recorded) and not self._ended and t_s > self.schedule.end_s + SAME_INSTANT_S:
+            self._ended = True
+            note = f"schedule: the recording ended at {self.schedule.end_s:g} s; 0 A from here"
         self._last = i
         return ControlOutput(i, note=note)

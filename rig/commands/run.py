@@ -35,8 +35,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, help="run length [s] (default 4)")
     p.add_argument("--rate", type=float, default=None, help="loop rate [Hz], 100 to 2000 (default 1000)")
     p.add_argument("--schedule", default=None,
-                   help=f"current schedule, e.g. const:0.5, step:0@0,1@2, prbs:0,1,0.05, or ident (the standard "
-                        f"identification experiment, one log per test) (default {DEFAULT_SCHEDULE})")
+                   help=f"current schedule, e.g. const:0.5, step:0@0,1@2, prbs:0,1,0.05, ident (the standard "
+                        f"identification experiment, one log per test), or file:PATH, a recorded current played "
+                        f"back: a run log's commanded current or a table's t [s] and current [A] columns "
+                        f"(file:PATH,t=COL:ms,current=COL:mA to map them), times from its first row, each row "
+                        f"held until the next, 0 A after the last; beyond --i-max-a clamped as const: is "
+                        f"(default {DEFAULT_SCHEDULE})")
     p.add_argument("--controller", default="schedule",
                    help="schedule (open loop, --schedule), skyhook[:I_HIGH[,I_LOW]] (on-off), damping:C "
                         "(continuous damping c omega through --compensator), restoring[:I_HIGH[,I_LOW]] or "
@@ -193,8 +197,11 @@ def resolve(args: argparse.Namespace):
         sim.rig_config(1.0 / settings.rate)  # the plant file and the torque profile, checked before the run
     rt = {"auto": clock_name == "wall", "on": True, "off": False}[args.realtime]
     ident = settings.schedule == "ident"  # the standard experiment: each test brings its own schedule
+    from rig.schedule_files import resolve_schedule
+
+    schedule = "const:0" if ident else resolve_schedule(settings.schedule)  # file: comes read from its file
     controller, controller_spec = build_controller(
-        args.controller, schedule="const:0" if ident else settings.schedule, compensator=args.compensator,
+        args.controller, schedule=schedule, compensator=args.compensator,
         compensator_plant=args.compensator_plant or sim.plant, i_max_a=limits.i_max_a, period_s=1.0 / settings.rate)
     req = RunRequest(
         backend=backend_name, options=options, sim_options=sim, controller=controller,
