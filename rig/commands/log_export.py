@@ -23,7 +23,12 @@ def add_parser(sub) -> None:
     from rig.commands.window_args import add_window_arguments
 
     p = sub.add_parser("export", help="the log's ticks as a CSV or Parquet table", epilog=EXAMPLES,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="the log's ticks as a table, one column per field: t, theta and current under "
+                                   "the names rig fit reads (s, rad, A), torque_in (N m) for a simulated drum "
+                                   "torque, the others under the log's names, which end in their unit "
+                                   "(lateness_us, ...); Parquet keeps every unit in its schema. The closing 0 A "
+                                   "row after the stop is not a tick and is left out.")
     p.add_argument("file", type=Path, help="an MCAP run log")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="X.csv|X.parquet",
                    help="the table to write; its suffix chooses the format")
