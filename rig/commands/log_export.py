@@ -12,6 +12,10 @@ import json
 import sys
 from pathlib import Path
 
+DESCRIPTION = """the log's ticks as a table, one column per field: t, theta and current under the names rig fit
+reads (s, rad, A), torque_in (N m) for a simulated drum torque, and the others under the log's names, which
+end in their unit (lateness_us, ...); Parquet keeps every unit in its schema. The closing 0 A row after the
+stop is not a tick and is left out."""
 EXAMPLES = """examples:
   rig log export logs/20261213T101500Z_sim_run.mcap -o run.csv
   rig log export logs/a.mcap -o a.parquet --from 0.5 --to 2.5 --json
@@ -24,11 +28,7 @@ def add_parser(sub) -> None:
 
     p = sub.add_parser("export", help="the log's ticks as a CSV or Parquet table", epilog=EXAMPLES,
                        formatter_class=argparse.RawDescriptionHelpFormatter,
-                       description="the log's ticks as a table, one column per field: t, theta and current under "
-                                   "the names rig fit reads (s, rad, A), torque_in (N m) for a simulated drum "
-                                   "torque, the others under the log's names, which end in their unit "
-                                   "(lateness_us, ...); Parquet keeps every unit in its schema. The closing 0 A "
-                                   "row after the stop is not a tick and is left out.")
+                       description=DESCRIPTION)
     p.add_argument("file", type=Path, help="an MCAP run log")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="X.csv|X.parquet",
                    help="the table to write; its suffix chooses the format")
