@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
 from dataclasses import dataclass
@@ -15,6 +16,7 @@ EXAMPLES = """examples:
   rig simulate --plant fitted.json --input drive.csv -o predicted.csv         # columns t, torque_in -> theta
   rig simulate --plant dahl_element.json --input motion.csv -o force.csv      # columns t, x, current -> force
   rig simulate --plant p.json --input uval_multisine.csv -o y.csv --interp bandlimited
+  rig simulate --plant bouc-wen --input drive.csv -o theta.csv --json       # rows, duration, RMS angle as JSON
 """
 
 
@@ -38,6 +40,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--interp", choices=("linear", "bandlimited", "hold"), default="linear",
                    help="how the input torque is read between samples (bandlimited for multisines)")
     p.add_argument("--force", action="store_true", help="replace an existing output file")
+    p.add_argument("--json", action="store_true",
+                   help="print the result (output file, rows, duration, plant, RMS and peak of the output) as one "
+                        "JSON object")
 
 
 @dataclass(frozen=True)
@@ -55,6 +60,7 @@ class SimulateRequest:
     force: bool = False
     torque_in_nm: float | None = None
     theta0_deg: float | None = None
+    json: bool = False
 
     def __post_init__(self) -> None:
         from rig.options import require_flag as check
@@ -69,14 +75,35 @@ class SimulateRequest:
     def from_args(cls, args: argparse.Namespace) -> SimulateRequest:
         return cls(plant=args.plant, input=args.input, output=args.output, columns=args.columns,
                    rate_hz=args.rate, current_a=args.current_a, substeps=args.substeps, interp=args.interp,
-                   force=args.force, torque_in_nm=args.torque_in, theta0_deg=args.theta0_deg)
+                   force=args.force, torque_in_nm=args.torque_in, theta0_deg=args.theta0_deg, json=args.json)
 
 
 def run(args: argparse.Namespace) -> int:
-    return simulate(SimulateRequest.from_args(args))
+    from rig.progress import ProgressLine
+
+    req = SimulateRequest.from_args(args)
+    # on a terminal, what it does meanwhile: the models' imports, a long input's reading, simulating and writing
+    with ProgressLine(not req.json) as line:
+        if line.say:
+            line.say("rig simulate: loading models")
+        result = simulate(req, progress=line.say)
+    if req.json:
+        print(json.dumps(result))
+    else:
+        print(_text(result), file=sys.stderr)
+    return 0
 
 
-def simulate(req: SimulateRequest) -> int:
+def _text(r: dict) -> str:
+    what = (f"RMS angle {r['rms_angle_deg']:.4g} deg, peak {r['peak_angle_deg']:.4g} deg" if r["level"] == "system"
+            else f"RMS force {r['rms_force_n']:.4g} N, peak {r['peak_force_n']:.4g} N")
+    return (f"rig simulate: {r['rows']} samples ({r['duration_s']:.6g} s) -> {r['output']} "
+            f"({', '.join(r['columns'][1:])}); {what}")
+
+
+def simulate(req: SimulateRequest, progress=None) -> dict:
+    """Simulate ``req`` and write its output; returns the result's figures (what ``--json`` prints).
+    ``progress(text)``, when given, hears what it is doing."""
     import numpy as np
 
     from models.errors import SimulationError
@@ -99,11 +126,15 @@ def simulate(req: SimulateRequest) -> int:
         raise InputDataError(f"{req.input}: a run log; rig simulate takes a table of inputs (CSV, text or .mat). "
                              f"To set a log against the model: rig replay {req.input} --resimulate --plant "
                              f"{req.plant} --save OUT.rrd")
+    say = progress or (lambda text: None)
     data = None if req.plant in PRESETS else read_params(Path(req.plant))
     level = "system" if data is None else data.get("level", "system")
+    say(f"rig simulate: reading {req.input}")
     cols = _Columns(read_table(req.input), ImportOptions(columns=parse_column_map(req.columns), rate_hz=req.rate_hz,
                                                          current_a=req.current_a))
     t = cols.time()
+    say(f"rig simulate: simulating {t.size} rows of {req.input.name} ({level} model {req.plant})")
+    extra = {}
     if level == "element":
         for flag, value in (("--torque-in", req.torque_in_nm), ("--theta0-deg", req.theta0_deg)):
             if value is not None:
@@ -112,13 +143,26 @@ def simulate(req: SimulateRequest) -> int:
                 raise ConfigError(f"{flag} is for a rig model; {req.plant} is a bench (element) model")
         out = {"t": t, "force": _element(req, data, cols, t)}
     else:
-        out = {"t": t, "theta": _system(req, data, cols, t)}
+        theta, extra["substeps"] = _system(req, data, cols, t, say)
+        out = {"t": t, "theta": theta}
     bad = np.flatnonzero(~np.isfinite(out[list(out)[1]]))
     if bad.size:  # a model that went NaN without saying why
         raise SimulationError(f"the simulation diverged at t = {t[bad[0]]:.6g} s (row {bad[0] + 1}); nothing written")
-    _write_csv_atomically(req.output, out)
-    print(f"rig simulate: {t.size} samples -> {req.output} ({', '.join(list(out)[1:])})", file=sys.stderr)
-    return 0
+    _write_csv_atomically(req.output, out, say)
+    return {"output": str(req.output), "input": str(req.input), "plant": req.plant, "level": level,
+            "columns": list(out), "rows": int(t.size), "duration_s": float(t[-1] - t[0]) if t.size else 0.0,
+            **extra, **_figures(level, out)}
+
+
+def _figures(level: str, out: dict) -> dict:
+    """RMS and peak of the output: the arm's angle in degrees (rig), the force in N (bench)."""
+    import numpy as np
+
+    if level == "system":
+        y, unit = np.degrees(out["theta"]), "angle_deg"
+    else:
+        y, unit = out["force"], "force_n"
+    return {f"rms_{unit}": float(np.sqrt(np.mean(y ** 2))), f"peak_{unit}": float(np.max(np.abs(y)))}
 
 
 def _current(cols, n: int, depends: bool):
@@ -129,7 +173,9 @@ def _current(cols, n: int, depends: bool):
     return np.zeros(n)  # the model has no current dependence: any value gives the same output
 
 
-def _system(req: SimulateRequest, data, cols, t):
+def _system(req: SimulateRequest, data, cols, t, say):
+    import numpy as np
+
     from models.identification.model import Drive, SystemModel, simulate_rows
     from models.simulation import default_substeps
     from rig.plants import load_plant
@@ -147,8 +193,6 @@ def _system(req: SimulateRequest, data, cols, t):
             raise InputDataError(f"{req.input}: no torque_in column (the drum torque [N m] that drives the rig "
                                  f"model); map one with --columns torque_in=NAME, or give a constant one with "
                                  f"--torque-in NM (--torque-in 0 for a free drop)")
-        import numpy as np
-
         torque = np.full(t.size, req.torque_in_nm)
     elif req.torque_in_nm is not None:
         from control.errors import ConfigError
@@ -166,8 +210,10 @@ def _system(req: SimulateRequest, data, cols, t):
         return simulate_rows([(model, drive, theta0)], n, req.interp)[0]
 
     theta = run(substeps)
+    if not np.all(np.isfinite(theta)):
+        say(f"rig simulate: diverged with {substeps} substeps; looking for a count that works")
     _explain_divergence(plant, t, theta, drive.grid.dt_s, substeps, run)
-    return theta
+    return theta, substeps
 
 
 #: Most substeps ``rig simulate`` tries when it looks for a count that works (the flag's own limit).
@@ -242,12 +288,21 @@ def _element(req: SimulateRequest, data, cols, t):
                               f"written") from None
 
 
-def _write_csv_atomically(path: Path, columns: dict) -> None:
+#: Rows written between two progress messages.
+WRITE_BLOCK_ROWS = 50_000
+
+
+def _write_csv_atomically(path: Path, columns: dict, say=lambda text: None) -> None:
     """The whole CSV or nothing: written beside the target, put in place when complete (:mod:`rig.outputs`)."""
+    import itertools
+
     from rig.outputs import written_new_file
 
+    n = len(next(iter(columns.values())))
     with written_new_file(path, what="output file") as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(list(columns))
-        for row in zip(*columns.values()):
-            w.writerow([repr(float(v)) for v in row])
+        rows = zip(*columns.values())
+        for start in range(0, n, WRITE_BLOCK_ROWS):
+            say(f"rig simulate: writing {path}: {100 * start // max(n, 1)} %")
+            w.writerows([repr(float(v)) for v in row] for row in itertools.islice(rows, WRITE_BLOCK_ROWS))
