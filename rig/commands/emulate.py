@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -17,6 +19,7 @@ EXAMPLES = """examples:
   rig run --backend serial --port /dev/pts/N     #   drive it
   rig emulate --serial --faults corrupt=0.01 --torque sine:2,1.66
   rig emulate --can can0 --interface socketcan   # on a real or virtual SocketCAN channel
+  rig emulate --serial --json                    # first line {"port": "/dev/pts/N", ...}; last line its figures
 """
 
 
@@ -36,6 +39,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--realtime", action="store_true",
                    help=f"run the bridge's clock under SCHED_FIFO (priority {EMULATOR_PRIORITY}, below rig run's "
                         f"loop) where the OS permits, so that a busy machine does not hold its samples up")
+    p.add_argument("--json", action="store_true",
+                   help="for a script: the endpoint as one JSON object on the first stdout line, as soon as it "
+                        "serves (port, or interface and channel), and the closing figures as one on the last, "
+                        "when it stops (Ctrl-C, SIGTERM, --run-for); nothing else on stdout")
     p.add_argument("--stop-with-stdin", action="store_true", help=argparse.SUPPRESS)  # the host's lifeline
     p.add_argument("--stats-json", action="store_true", help=argparse.SUPPRESS)  # a last line for the host
     add_option_arguments(p, SimOptions, "emulated rig (sim options)")
@@ -72,42 +79,68 @@ def run(args: argparse.Namespace) -> int:
     emu = options_from_mapping(EmulatorOptions, table, "emulator options")
     faults = FaultInjection.parse(emu.faults)
     watchdog = emu.watchdog_ms * 1e-3
+    text = not args.json  # --json: stdout carries the two objects alone
+    fifo = EMULATOR_PRIORITY if args.realtime else None
     if args.serial:
         path, runner = start_serial_emulator(sim, period, lockstep=False, faults=faults, watchdog_s=watchdog,
-                                             fifo_priority=EMULATOR_PRIORITY if args.realtime else None)
-        print(f"rig emulate: serial rig bridge on {path}", flush=True)
-        print(f"  drive it with: rig run --backend serial --port {path}", flush=True)
+                                             fifo_priority=fifo)
+        endpoint = {"transport": "serial", "port": path, "drive": f"rig run --backend serial --port {path}"}
+        if text:
+            print(f"rig emulate: serial rig bridge on {path}", flush=True)
+            print(f"  drive it with: rig run --backend serial --port {path}", flush=True)
     else:
         if args.interface == "virtual":
             print("rig emulate: note: python-can's virtual interface only connects buses in one process; "
                   "use 'rig run --backend can --emulate' for it", file=sys.stderr)
         runner = start_can_emulator(sim, period, interface=args.interface, channel=args.can, lockstep=False,
-                                    faults=faults, watchdog_s=watchdog,
-                                    fifo_priority=EMULATOR_PRIORITY if args.realtime else None)
-        print(f"rig emulate: CAN rig bridge on {args.interface}:{args.can}", flush=True)
-    t0 = time.monotonic()
-    try:
-        while runner.error is None and not runner.device.disconnected():
-            if args.run_for is not None and time.monotonic() - t0 >= args.run_for:
-                break
-            if args.stop_with_stdin and _closed(sys.stdin):
-                break  # the host is gone; the watchdog has dropped the output to 0 A
-            time.sleep(0.05)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        runner.stop()
+                                    faults=faults, watchdog_s=watchdog, fifo_priority=fifo)
+        endpoint = {"transport": "can", "interface": args.interface, "channel": args.can,
+                    "drive": f"rig run --backend can --interface {args.interface} --channel {args.can}"}
+        if text:
+            print(f"rig emulate: CAN rig bridge on {args.interface}:{args.can}", flush=True)
+    if args.json:
+        print(json.dumps({"event": "ready", **endpoint, "rate_hz": args.rate, "pid": os.getpid()}), flush=True)
+    stopped = _serve(runner, args)
     dev = runner.device
-    print(f"rig emulate: stopped after {dev.now_s:.2f} s of rig time, {runner.received} host messages, "
-          f"{dev.trips} watchdog trips, last command {dev.current_cmd_a:g} A", flush=True)
+    if text:
+        print(f"rig emulate: stopped after {dev.now_s:.2f} s of rig time, {runner.received} host messages, "
+              f"{dev.trips} watchdog trips, last command {dev.current_cmd_a:g} A", flush=True)
+    else:
+        error = None if runner.error is None else f"{type(runner.error).__name__}: {runner.error}"
+        where = {k: v for k, v in endpoint.items() if k != "drive"}
+        print(json.dumps({"event": "stopped", **where, "stopped_by": stopped, "rig_time_s": round(dev.now_s, 6),
+                          **runner.stats, "error": error}), flush=True)
     if args.stats_json:
-        import json
-
         print(json.dumps(runner.stats), flush=True)
     if runner.error is not None:
         print(f"rig emulate: error: {type(runner.error).__name__}: {runner.error}", file=sys.stderr)
         return 1
     return 0
+
+
+def _serve(runner, args) -> str:
+    """Serve until a reason to stop comes; returns it: "interrupt" (Ctrl-C), "terminate" (SIGTERM),
+    "run_for", "host_gone" (stdin closed), "disconnected" (a fault's disconnect) or "error"."""
+    from control.loop import Terminated
+
+    t0 = time.monotonic()
+    try:
+        while True:
+            if runner.error is not None:
+                return "error"
+            if runner.device.disconnected():
+                return "disconnected"
+            if args.run_for is not None and time.monotonic() - t0 >= args.run_for:
+                return "run_for"
+            if args.stop_with_stdin and _closed(sys.stdin):
+                return "host_gone"  # the host is gone; the watchdog has dropped the output to 0 A
+            time.sleep(0.05)
+    except KeyboardInterrupt:
+        return "interrupt"
+    except Terminated:  # rig's SIGTERM handler: an orderly stop, as Ctrl-C is
+        return "terminate"
+    finally:
+        runner.stop()
 
 
 def _closed(stream) -> bool:
