@@ -13,7 +13,10 @@ import numpy as np  # noqa: E402
 
 from models.identification.model import simulate_rows  # noqa: E402
 from rig.figures.saving import save_figure  # noqa: E402
-
+from rig.reports.leads import bound_caption, leads_figure, leads_rows  # noqa: E402
+from rig.reports.shown_tests import shown_sentence, summary_panel, test_grid, worst_tests  # noqa: E402
+from rig.reports.text import (capitalised, change_cell, decision_cell, gain_text, number,  # noqa: E402
+                              paired_text, quantity, round_starts, rule_text)
 
 #: The files a report consists of; a folder that holds one of them holds a report already.
 REPORT_FILES = ("diagnosis.md", "residuals.png", "residual_vs_state.png", "residual_leads.png")
@@ -27,64 +30,126 @@ def write_report(folder: Path, d, train, held, *, force: bool = False) -> Path:
 
     folder = Path(folder)
     check_new_files(folder, REPORT_FILES, force=force, what="report file")
-    from models.identification.fit import estimate_theta0
-    from models.identification.model import SystemModel
-    from rig.plants import plant_from_dict
+    residual = residuals(d, list(train) + list(held))
+    rmse = {t.name: _rms(r) for t, _, r in residual["extended"]}
+    shown = worst_tests(rmse)
+    save_figure(residual_figure(residual, shown, {t.name for t in held}, d.floor_rad), folder / "residuals.png",
+                dpi=100)
+    save_figure(restoring_figure(residual), folder / "residual_vs_state.png", dpi=90)
+    n_leads = sum(t.n for t in held)  # the samples the leads correlate over
+    if d.evidence.get("leads"):
+        save_figure(leads_figure(d.evidence["leads"], n_leads, "correlation with the held-out residual"),
+                    folder / "residual_leads.png", dpi=90)
+    text = markdown(d, shown, len(rmse), n_leads)
+    path = folder / "diagnosis.md"
+    write_new_file(path, lambda tmp: tmp.write_text(text), what="report file")
+    return path
 
-    base = SystemModel(plant_from_dict(_plant_dict(d.baseline["params"], d.extended_model)))
-    models = {"baseline": base, "extended": d.extended_model}
-    tests = train + held
-    residual = {name: [] for name in models}
-    fig, axes = plt.subplots(len(tests), 1, figsize=(9, 1.8 * len(tests)), sharex=True, squeeze=False)
-    for ax, t in zip(axes[:, 0], tests):
-        for name, m in models.items():
-            th0 = estimate_theta0(m, t)
-            sim = simulate_rows([(m, t, th0)], 2)[0]
-            residual[name].append((t, sim, t.theta_rad - sim))
-            ax.plot(t.t_s, np.degrees(t.theta_rad - sim), lw=0.8, label=name)
-        ax.axhline(math.degrees(d.floor_rad), color="k", ls=":", lw=0.6)
-        ax.axhline(-math.degrees(d.floor_rad), color="k", ls=":", lw=0.6)
-        ax.set_ylabel("deg", fontsize=8)
-        ax.set_title(f"{t.name} ({'held out' if t in held else 'training'})", fontsize=8)
-    axes[0, 0].legend(fontsize=7)
-    axes[-1, 0].set_xlabel("time [s]")
-    save_figure(fig, folder / "residuals.png", dpi=100)
-    _restoring_plots(folder / "residual_vs_state.png", residual)
-    md = ["# Diagnosis", "", f"Sensor floor: {math.degrees(d.floor_rad):.4f} deg RMS.", "",
+
+def _deg(x: float) -> str:
+    return f"{math.degrees(x):.4f} deg"
+
+
+def markdown(d, shown: list[str], n_tests: int, n_lead_samples: int) -> str:
+    """The report's text: ``shown`` are the tests the residual figure draws (of ``n_tests``), and
+    ``n_lead_samples`` the held-out samples the residual's leads were correlated over."""
+    from models.identification.acceptance import ALPHA
+    from models.identification.diagnose import MIN_RELATIVE_GAIN
+
+    floor = math.degrees(d.floor_rad)
+    md = ["# Diagnosis", "", f"Sensor floor: {floor:.4f} deg RMS.", "",
           "| model | held-out RMSE [deg] | over floor |", "|---|---|---|"]
     for name, rmse in (("nominal", d.nominal["rmse_held_out"]), ("baseline (refitted)", d.baseline["rmse_held_out"]),
                        ("extended", d.extended["rmse_held_out"])):
         md.append(f"| {name} | {math.degrees(rmse):.4f} | {rmse / d.floor_rad:.2f} |")
     md += ["", "## Findings", ""]
-    md += [f"- **{f.effect}** {f.params}: {math.degrees(f.rmse_before):.4f} -> {math.degrees(f.rmse_after):.4f} deg. "
-           f"{f.evidence}" for f in d.findings] or ["- none: no candidate lowers the held-out error significantly"]
-    md += ["", "## Candidates tried", "", "| round | effect | score (share of the cost it could remove) | "
-                                           "held-out RMSE [deg] | decision |", "|---|---|---|---|---|"]
-    for c in d.candidates:
+    md += [f"- **{f.effect}**: {'; '.join(_value_text(k, v) for k, v in f.params.items())}. "
+           f"{capitalised(gain_text('held-out RMSE', f.rmse_before, f.rmse_after, _deg))}; "
+           f"{paired_text(f.paired, ALPHA)}. {capitalised(f.evidence)}." for f in d.findings] or [
+        "- none: no candidate lowers the held-out error significantly"]
+    starts = round_starts(d.candidates, d.baseline["rmse_held_out"], "rmse_held_out")
+    md += ["", "## Candidates tried", "", rule_text("held-out RMSE", MIN_RELATIVE_GAIN, ALPHA), "",
+           "| round | effect | score (share of the cost it could remove) | held-out RMSE [deg] | "
+           "against the round's start | decision |", "|---|---|---|---|---|---|"]
+    for c, start in zip(d.candidates, starts):
         held_rmse = f"{math.degrees(c['rmse_held_out']):.4f}" if "rmse_held_out" in c else "(not shortlisted)"
-        md.append(f"| {c['round']} | {c['effect']} | {c['score']:.3g} | {held_rmse} | {c.get('decision', '')} |")
-    md += ["", "## Findings as parameters", "", "| effect | parameter | value | unit |", "|---|---|---|---|"]
-    md += [f"| {f.effect} | {k} | {v:.5g} | {_unit(k)} |" for f in d.findings for k, v in f.params.items()] or [
-        "| none | | | |"]
+        md.append(f"| {c['round']} | {c['effect']} | {c['score']:.3g} | {held_rmse} | "
+                  f"{change_cell(start, c.get('rmse_held_out'))} | {decision_cell(c, ALPHA)} |")
+    md += ["", "## Findings as parameters", "", "| effect | parameter | value | unit | meaning |",
+           "|---|---|---|---|---|"]
+    md += [f"| {f.effect} | `{k}` | {number(v, 4, trim=True)} | {_spec(k).unit} | {_spec(k).description} |"
+           for f in d.findings for k, v in f.params.items()] or ["| none | | | | |"]
     leads = d.evidence.get("leads", [])
     if leads:
         from models.identification.residual_leads import describe_lead
 
-        md += ["", "## What the final model's held-out residual still follows", "",
-               "| signal | correlation | lag [ms] |", "|---|---|---|"]
-        md += [f"| {x['signal']} | {x['correlation']:+.2f} | {_lag_ms(x)} |" for x in leads[:6]]
-        md += ["", "Leads: " + "; ".join(describe_lead(x) for x in leads[:3]) + "."]
-        _leads_plot(folder / "residual_leads.png", leads)
-        md += ["", "![residual leads](residual_leads.png)"]
-    md += ["", "## Not testable with these data", ""] + [f"- {u}" for u in d.untestable] + [""]
-    md += [f"**Warning:** {w}" for w in d.warnings]
-    md += ["", "![residuals](residuals.png)", "", "![residual against the state](residual_vs_state.png)", ""]
-    path = folder / "diagnosis.md"
-    write_new_file(path, lambda tmp: tmp.write_text("\n".join(md)), what="report file")
-    return path
+        md += ["", "## What the final model's held-out residual still follows", ""]
+        md += leads_rows(leads[:6], n_lead_samples, lambda x: _lag_ms(x), digits=2)
+        md += ["", "Leads: " + "; ".join(describe_lead(x) for x in leads[:3]) + ". " + bound_caption(n_lead_samples),
+               "", "![residual leads](residual_leads.png)"]
+    if d.untestable:
+        md += ["", "## Not testable with these data", ""] + [_untestable_line(u) for u in d.untestable]
+    if d.warnings:
+        md += ["", "## Warnings", ""] + [f"- {w}" for w in d.warnings]
+    md += ["", "## Figures", "", f"Residuals (measured minus simulated angle) of the baseline and the extended "
+           f"model; dotted: the sensor floor, +-{floor:.4f} deg RMS. {shown_sentence(shown, n_tests, 'RMSE')}", "",
+           "![residuals](residuals.png)", "",
+           "The residual against the simulated velocity, angle and the current, both models (where a missing "
+           "torque lives).", "", "![residual against the state](residual_vs_state.png)", ""]
+    return "\n".join(md)
 
 
-def _restoring_plots(path: Path, residual: dict) -> None:
+def _untestable_line(u) -> str:
+    """``- **current_lag**: no test switches ...`` from the diagnosis's ``"current_lag: reason"``."""
+    name, _, why = str(u).partition(": ")
+    return f"- **{name}**: {why}" if why else f"- {u}"
+
+
+def _rms(r: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(r)))) if np.all(np.isfinite(r)) else math.inf
+
+
+def residuals(d, tests) -> dict[str, list]:
+    """Per model (baseline, extended): (test, simulated angle, residual) of every test, each test's initial
+    angle estimated from its start."""
+    from models.identification.fit import estimate_theta0
+    from models.identification.model import SystemModel
+    from rig.plants import plant_from_dict
+
+    base = SystemModel(plant_from_dict(_plant_dict(d.baseline["params"], d.extended_model)))
+    out = {}
+    for name, m in (("baseline", base), ("extended", d.extended_model)):
+        sims = simulate_rows([(m, t, estimate_theta0(m, t)) for t in tests], 2)
+        out[name] = [(t, sim, t.theta_rad - sim) for t, sim in zip(tests, sims)]
+    return out
+
+
+def residual_figure(residual: dict, shown: list[str], held: set[str], floor_rad: float):
+    """The residual of each model over time on the ``shown`` tests; with more tests than shown, a first panel
+    of every test's RMSE."""
+    items = {name: {t.name: (t, r) for t, _, r in rows} for name, rows in residual.items()}
+    names = list(items["extended"])
+    fig, top, grid = test_grid(9, len(shown), 1, summary=len(shown) < len(names))
+    floor = math.degrees(floor_rad)
+    if top is not None:
+        summary_panel(top, names, {m: [math.degrees(_rms(items[m][n][1])) for n in names] for m in items},
+                      "residual RMS [deg]", held, (floor, f"sensor floor {floor:.4f} deg"))
+    for k, n in enumerate(shown):
+        ax = fig.add_subplot(grid[k, 0])
+        for m in items:
+            t, r = items[m][n]
+            ax.plot(t.t_s, np.degrees(r), lw=0.8, label=f"{m} model")
+        ax.axhline(floor, color="k", ls=":", lw=0.6, label=f"sensor floor +-{floor:.4f} deg RMS")
+        ax.axhline(-floor, color="k", ls=":", lw=0.6)
+        ax.set_ylabel("residual angle [deg]", fontsize=8)
+        ax.set_xlabel("time [s]", fontsize=8)
+        ax.set_title(f"{n} ({'held out' if n in held else 'training'})", fontsize=8)
+        if k == 0:
+            ax.legend(fontsize=7)
+    return fig
+
+
+def restoring_figure(residual: dict):
     """Residual against velocity, angle and current (where a missing force lives), both models."""
     fig, axes = plt.subplots(len(residual), 3, figsize=(12, 3.2 * len(residual)), squeeze=False)
     for row, (name, items) in zip(axes, residual.items()):
@@ -92,31 +157,34 @@ def _restoring_plots(path: Path, residual: dict) -> None:
         a = np.concatenate([sim for _, sim, _ in items])
         i = np.concatenate([t.current_a for t, _, _ in items])
         r = np.degrees(np.concatenate([res for _, _, res in items]))
-        for ax, x, label in zip(row, (v, np.degrees(a), i), ("velocity [rad/s]", "angle [deg]", "current [A]")):
+        for ax, x, label in zip(row, (v, np.degrees(a), i),
+                                ("simulated velocity [rad/s]", "simulated angle [deg]", "current [A]")):
             ax.plot(x, r, ".", ms=0.8, alpha=0.5)
             ax.set_xlabel(label)
-            ax.set_ylabel(f"{name} residual [deg]")
+            ax.set_ylabel(f"{name} model: residual angle [deg]", fontsize=8)
             ax.grid(alpha=0.3)
-    save_figure(fig, path, dpi=90)
+    return fig
 
 
 def _lag_ms(lead: dict) -> str:
-    return "" if lead["lag_s"] is None else f"{1e3 * lead['lag_s']:.0f}"
+    return "" if lead["lag_s"] is None else f"{1e3 * lead['lag_s']:.0f} ms"
 
 
-def _unit(name: str) -> str:
-    """The unit in a parameter's name (``..._nm_per_rad3`` -> N m/rad^3), else from the known delays."""
-    units = {"_nm_per_rad3": "N m/rad^3", "_nm_per_rad": "N m/rad", "_rad_s": "rad/s", "_nm": "N m", "_s": "s"}
-    return next((u for suffix, u in units.items() if name.endswith(suffix)), "1")
+def _spec(name: str):
+    """The parameter's declaration (unit, meaning): a mechanism's or the base model's."""
+    from models.identification.mechanisms import RIG_MECHANISMS
+    from models.identification.params import ParamSpec
+    from models.identification.rig_params import BASE
+
+    specs = {p.name: p for m in RIG_MECHANISMS for p in m.params} | dict(zip(BASE.names, BASE.specs))
+    return specs.get(name) or ParamSpec(name, "1", 0.0, 1.0, description="")
 
 
-def _leads_plot(path: Path, leads: list[dict]) -> None:
-    fig, ax = plt.subplots(figsize=(7, 3))
-    labels = [x["signal"] + ("" if not x["lag_s"] else f" ({1e3 * x['lag_s']:+.0f} ms)") for x in leads]
-    ax.barh(labels[::-1], [x["correlation"] for x in leads][::-1])
-    ax.set_xlabel("correlation with the held-out residual")
-    ax.axvline(0, color="k", lw=0.6)
-    save_figure(fig, path, dpi=90)
+def _value_text(name: str, value: float) -> str:
+    """``"friction level `extensions.coulomb_friction_nm` = 0.100 N m"``."""
+    spec = _spec(name)
+    what = f"{spec.description} " if spec.description else ""
+    return f"{what}`{name}` = {quantity(value, spec.unit)}"
 
 
 def _plant_dict(base_params: dict, extended) -> dict:
