@@ -15,25 +15,14 @@ import numpy as np  # noqa: E402
 from models.identification.element_fit import BURN_IN, simulate_on_test  # noqa: E402
 from rig.figures.saving import save_figure  # noqa: E402
 from rig.importing.command_unit import prose_text, rows_in, shared_command_unit  # noqa: E402
-
-
-def _fmt(v) -> str:
-    if v is None:
-        return ""
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return str(v)
+from rig.reports.leads import bound_caption, leads_figure, leads_rows  # noqa: E402
+from rig.reports.shown_tests import shown_sentence, summary_panel, test_grid, worst_tests  # noqa: E402
+from rig.reports.text import (capitalised, change_cell, decision_cell, gain_text, number,  # noqa: E402
+                              paired_text, param_table, round_starts, rule_text)
 
 
 def _lag(lag_s) -> str:
     return "" if lag_s is None else f"{1e3 * lag_s:+.0f} ms"
-
-
-def param_table(rows) -> list[str]:
-    """Markdown rows of a parameter table (name, value, unit, meaning)."""
-    out = ["| parameter | value | unit | meaning |", "|---|---|---|---|"]
-    out += [f"| `{r['name']}` | {_fmt(r['value'])} | {r['unit']} | {r.get('description', '')} |" for r in rows]
-    return out
 
 
 def repeatability_section(rep: dict) -> list[str]:
@@ -42,7 +31,8 @@ def repeatability_section(rep: dict) -> list[str]:
         return []
     md = ["## Repeatability", ""]
     if not rep.get("judged"):
-        return md + [f"Not judged: {rep.get('reason')}.", ""]
+        why = str(rep.get("reason"))  # most reasons say already that it could not be judged
+        return md + [capitalised(why if "judged" in why else f"not judged: {why}") + ".", ""]
     md += ["Each test's force level is the least-squares scale of its measured force against the final model's "
            "(both centred), over its group of tests at equal inputs; the spread is max - min over the group's "
            "mean, beside the spread's sd that the force noise explains.", "",
@@ -59,9 +49,15 @@ def repeatability_section(rep: dict) -> list[str]:
     return md
 
 
-def markdown(model: str, d, train_names, held_names, command: str = "A") -> str:
-    """The report's text; units per ``command`` (the tests' command unit: A, or V for a voltage)."""
+def markdown(model: str, d, train_names, held_names, command: str = "A", shown: list[str] | None = None,
+             n_lead_samples: int | None = None) -> str:
+    """The report's text; units per ``command`` (the tests' command unit: A, or V for a voltage). ``shown``
+    are the tests the residual figure draws (default: all), ``n_lead_samples`` the samples the residual's
+    leads were correlated over (default: none given, no bound)."""
+    from models.identification.acceptance import ALPHA, MIN_GAIN
+
     b, e = d.baseline, d.extended
+    n_tests = len(train_names) + len(held_names)
     md = [f"# Element diagnosis: {model}", "",
           f"NRMSE = force RMSE over its standard deviation after a {100 * BURN_IN:.0f} % burn-in per test; "
           "figures over several tests are the RMS of the per-test values.", "",
@@ -73,9 +69,11 @@ def markdown(model: str, d, train_names, held_names, command: str = "A") -> str:
         md += ["None: no mechanism of the library lowers the held-out error clearly.", ""]
     for f in d.findings:
         title = f["effect"] if f["form"] == f["effect"] else f"{f['effect']} ({f['form']})"
-        md += [f"### {title}", "", f"{f['description']}.", "",
-               f"{f['how'].capitalize()}; held-out NRMSE {f['nrmse_before']:.4f} -> {f['nrmse_after']:.4f}. "
-               f"{f['verdict']}", ""]
+        paired = _accepted_test(d.candidates, f["key"]) if f["how"] == "fitted" else None
+        judged = f"; {paired_text(paired, ALPHA)}" if paired else ""
+        md += [f"### {title}", "", f"{capitalised(f['description'])}.", "",
+               f"{capitalised(f['how'])}; {gain_text('held-out NRMSE', f['nrmse_before'], f['nrmse_after'])}"
+               f"{judged}.", ""]
         if f.get("replaces"):
             md += [f"Replaces the earlier finding {', '.join(f['replaces'])} (it contains it).", ""]
         md += param_table(rows_in(f["table"], command)) + [""]
@@ -86,24 +84,44 @@ def markdown(model: str, d, train_names, held_names, command: str = "A") -> str:
     md += [f"- **{a['effect']}**: {a['reason']}" for a in d.absorbed]
     md += ["", "## What the residual still follows", "",
            "Correlation of the final model's residual (each test over its force spread) with candidate "
-           "signals; a strong one is a lead for a mechanism outside the library.", "",
-           "| signal | correlation | lag |", "|---|---|---|"]
-    md += [f"| {c['signal']} | {c['correlation']:+.3f} | {_lag(c['lag_s'])} |" for c in d.residual_correlations]
+           "signals; a strong one is a lead for a mechanism outside the library.", ""]
+    if n_lead_samples:
+        md += leads_rows(d.residual_correlations, n_lead_samples, lambda c: _lag(c["lag_s"]), digits=3)
+        md += ["", bound_caption(n_lead_samples)]
+    else:
+        md += ["| signal | correlation | lag |", "|---|---|---|"]
+        md += [f"| {c['signal']} | {c['correlation']:+.3f} | {_lag(c['lag_s'])} |" for c in d.residual_correlations]
     md += [""] + [f"> {w}" for w in d.warnings] + [""]
     md += reversal_section(d.reversals)
     md += ["## Per test", "", "| test | role | baseline NRMSE | after |", "|---|---|---|---|"]
     for role, key, names in (("training", "nrmse_train", train_names), ("held out", "nrmse_held_out", held_names)):
         md += [f"| {n} | {role} | {b[key][n]:.4f} | {e[key][n]:.4f} |" for n in names]
-    md += ["", "## Candidates tried", "", "| round | candidate | score | held-out NRMSE | verdict |",
-           "|---|---|---|---|---|"]
-    for c in d.candidates:
-        md.append(f"| {c['round']} | {c['key']} | {_fmt(c.get('score'))} | {_fmt(c.get('nrmse_held_out'))} | "
-                  f"{c.get('verdict', c.get('note', ''))} |")
+    first = next((f["nrmse_after"] for f in reversed(d.findings) if f["how"] != "fitted"), b["nrmse_held_out_rms"])
+    starts = round_starts(d.candidates, first, "nrmse_held_out")
+    md += ["", "## Candidates tried", "", "Round 0 applies what the data show directly (measured, not fitted). "
+           + rule_text("held-out NRMSE", MIN_GAIN, ALPHA), "",
+           "| round | candidate | score | held-out NRMSE | against the round's start | verdict |",
+           "|---|---|---|---|---|---|"]
+    for c, start in zip(d.candidates, starts):
+        change = change_cell(start, c.get("nrmse_held_out")) if c["round"] > 0 else ""
+        md.append(f"| {c['round']} | {c['key']} | {number(c.get('score'), 4)} | {number(c.get('nrmse_held_out'), 4)} "
+                  f"| {change} | {decision_cell(c, ALPHA)} |")
     md += ["", "## The extended model", ""] + param_table(rows_in(e["table"], command))
-    md += ["", "![loops and residuals](element_residuals.png)", "", "![residual leads](element_leads.png)", ""]
+    md += ["", "## Figures", "", "Left: the measured force against the velocity (dots) and the extended model's "
+           "(line). Right: the force residual, measured minus modelled, of the baseline and the extended model. "
+           + shown_sentence(shown if shown is not None else list(train_names) + list(held_names), n_tests, "NRMSE"),
+           "", "![loops and residuals](element_residuals.png)", "",
+           "The residual's correlation with each lead; shaded: the 99 % bound of a white residual.", "",
+           "![residual leads](element_leads.png)", ""]
     if (d.reversals.get("extended") or {}).get("worst"):
         md += ["![the worst window at a velocity reversal](element_reversal.png)", ""]
     return prose_text("\n".join(md), command)  # every level and "per ampere" in the command's unit
+
+
+def _accepted_test(candidates: list[dict], key: str) -> dict | None:
+    """The paired test of the trial that made ``key`` a finding."""
+    return next((c.get("paired_test") for c in reversed(candidates)
+                 if c.get("key") == key and c.get("decision") == "accepted"), None)
 
 
 def _pct(x: float) -> str:
@@ -161,38 +179,48 @@ def _figure_reversal(path: Path, d, tests) -> None:
     save_figure(fig, path, dpi=90)
 
 
-def _figure_loops(path: Path, d, train, held) -> None:
-    tests = list(train) + list(held)
-    fig, axes = plt.subplots(len(tests), 2, figsize=(11, 2.0 * len(tests)), squeeze=False)
+def error_by_test(d, train, held) -> dict[str, float]:
+    """The extended model's NRMSE of every test, training then held out."""
+    e = d.extended
+    return {**{t.name: e["nrmse_train"][t.name] for t in train}, **{t.name: e["nrmse_held_out"][t.name] for t in held}}
+
+
+def loops_figure(d, train, held, shown: list[str]):
+    """Force loop and residual of each ``shown`` test; with more tests than shown, a first panel of every
+    test's NRMSE (baseline and extended)."""
+    tests = {t.name: t for t in list(train) + list(held)}
     held_names = {t.name for t in held}
-    for (a_loop, a_res), t in zip(axes, tests):
+    fig, top, grid = test_grid(11, len(shown), 2, summary=len(shown) < len(tests))
+    if top is not None:
+        names = list(tests)
+        nrmse = {label: [s["nrmse_held_out"].get(n, s["nrmse_train"].get(n)) for n in names]
+                 for label, s in (("baseline", d.baseline), ("extended", d.extended))}
+        summary_panel(top, names, nrmse, "NRMSE", held_names)
+    for k, n in enumerate(shown):
+        t = tests[n]
+        a_loop, a_res = fig.add_subplot(grid[k, 0]), fig.add_subplot(grid[k, 1])
         base = simulate_on_test(d.baseline_model, t)
         ext = simulate_on_test(d.extended_model, t)
         a_loop.plot(t.velocity, t.force, ".", ms=1, color="k", label="measured")
-        a_loop.plot(t.velocity, ext, lw=0.8, label="model")
-        a_loop.set_title(f"{t.name} ({'held out' if t.name in held_names else 'training'})", fontsize=8)
+        a_loop.plot(t.velocity, ext, lw=0.8, label="extended model")
+        a_loop.set_title(f"{t.name} ({'held out' if n in held_names else 'training'})", fontsize=8)
         a_loop.set_xlabel("velocity [m/s]", fontsize=7)
         a_loop.set_ylabel("force [N]", fontsize=7)
-        a_res.plot(t.t_s, t.force - base, lw=0.6, label="baseline")
+        a_res.plot(t.t_s, t.force - base, lw=0.6, label="baseline model")
         if d.findings:
-            a_res.plot(t.t_s, t.force - ext, lw=0.6, label="extended")
-        a_res.set_ylabel("residual [N]", fontsize=7)
+            a_res.plot(t.t_s, t.force - ext, lw=0.6, label="extended model")
+        a_res.set_ylabel("force residual [N]", fontsize=7)
         a_res.set_xlabel("time [s]", fontsize=7)
-    axes[0, 0].legend(fontsize=7)
-    axes[0, 1].legend(fontsize=7)
-    save_figure(fig, path, dpi=90)
+        if k == 0:
+            a_loop.legend(fontsize=7)
+            a_res.legend(fontsize=7)
+    return fig
 
 
-def _figure_leads(path: Path, d) -> None:
-    fig, ax = plt.subplots(figsize=(7, 3))
-    corr = d.residual_correlations
-    labels = [c["signal"] + ("" if not c["lag_s"] else f" ({1e3 * c['lag_s']:+.0f} ms)") for c in corr]
-    ax.barh(np.arange(len(corr)), [c["correlation"] for c in corr], color="tab:blue")
-    ax.set_yticks(np.arange(len(corr)), labels, fontsize=7)
-    ax.axvline(0.0, color="k", lw=0.5)
-    ax.set_xlabel("correlation with the final residual", fontsize=8)
-    ax.invert_yaxis()
-    save_figure(fig, path, dpi=90)
+def _samples_correlated(tests) -> int:
+    """The samples :func:`~models.identification.element_evidence.residual_correlations` uses: each test
+    after its burn-in."""
+    return sum(t.t_s.size - int(BURN_IN * t.t_s.size) for t in tests)
 
 
 #: The files an element report consists of.
@@ -201,17 +229,22 @@ REPORT_FILES = ("diagnosis.md", "element_residuals.png", "element_leads.png", "e
 
 def write_element_report(folder: Path, model: str, d, train, held, *, force: bool = False) -> Path:
     """Write ``diagnosis.md`` and its figures (:data:`REPORT_FILES`; the reversal figure when the held-out
-    tests have reversals) into ``folder``; returns the markdown file's path. A folder that holds a report already is refused unless ``force``."""
+    tests have reversals) into ``folder``; returns the markdown file's path. A folder that holds a report
+    already is refused unless ``force``. The residual figure draws at most
+    :data:`~rig.reports.shown_tests.MOST_SHOWN` tests (the worst) beside a panel of every test."""
     from rig.outputs import check_new_files, write_new_file
 
     folder = Path(folder)
     check_new_files(folder, REPORT_FILES, force=force, what="report file")
-    _figure_loops(folder / "element_residuals.png", d, train, held)
-    _figure_leads(folder / "element_leads.png", d)
+    shown = worst_tests(error_by_test(d, train, held))
+    save_figure(loops_figure(d, train, held, shown), folder / "element_residuals.png", dpi=90)
+    n_leads = _samples_correlated(list(train) + list(held))
+    save_figure(leads_figure(d.residual_correlations, n_leads, "correlation with the final residual"),
+                folder / "element_leads.png", dpi=90)
     if (d.reversals.get("extended") or {}).get("worst"):
         _figure_reversal(folder / "element_reversal.png", d, held)
     path = folder / "diagnosis.md"
     text = markdown(model, d, [t.name for t in train], [t.name for t in held],
-                    shared_command_unit(list(train) + list(held)))
+                    shared_command_unit(list(train) + list(held)), shown=shown, n_lead_samples=n_leads)
     write_new_file(path, lambda tmp: tmp.write_text(text), what="report file")
     return path
