@@ -35,6 +35,7 @@ def _resonance(res):
     for i, row, pr in zip(res.currents_a, res.peak_deg, res.peak_ratios):
         (line,) = ax.plot(res.ratios, row, label=f"{i:.2f} A (peak at r = {pr:.2f})")
         ax.axvline(pr, color=line.get_color(), ls=":", lw=0.8)
+    ax.plot([], [], color="0.4", ls=":", lw=0.8, label="dotted: where each current's curve peaks")
     cross = res.zero_current_best_above
     if cross is not None:
         ax.axvline(cross, color="k", ls="--", lw=1, label=f"0 A best above r = {cross:.2f}")
@@ -110,7 +111,9 @@ def _controllers(res):
     for b, k in zip(bars, names):
         ax.text(b.get_x() + b.get_width() / 2, b.get_height(), f"{res.broadband_mean_current_a[k]:.2f} A",
                 ha="center", va="bottom", fontsize=7)
-    ax.axhline(min(res.broadband_rms_deg[lo_name], res.broadband_rms_deg[hi_name]), color="0.3", lw=0.8, ls=":")
+    ax.axhline(min(res.broadband_rms_deg[lo_name], res.broadband_rms_deg[hi_name]), color="0.3", lw=0.8, ls=":",
+               label="the better passive setting")
+    ax.legend(fontsize=7)
     ax.set_xticks(range(len(names)), names, rotation=45, ha="right", fontsize=7)
     ax.set_ylabel("RMS arm angle [deg] (label: mean current)")
     road = res.road
