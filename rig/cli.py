@@ -26,6 +26,7 @@ COMMANDS = {
     "plot": "rig.commands.plot",
     "fit": "rig.commands.fit",
     "diagnose": "rig.commands.diagnose",
+    "compare": "rig.commands.compare",
     "simulate": "rig.commands.simulate",
     "experiment": "rig.commands.experiment",
     "sweep": "rig.commands.sweep",

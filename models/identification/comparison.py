@@ -59,7 +59,11 @@ class Comparison:
 
     @property
     def fit_percent(self) -> float | None:
-        return None if self.diverged_at_s is not None else fit_percent(self.measured, self.predicted)
+        """MATLAB's fit (:func:`fit_percent`); None where the simulation diverged or the measured output is
+        constant (a test where nothing moved: there is no variation to explain)."""
+        if self.diverged_at_s is not None or np.ptp(self.measured) == 0:
+            return None
+        return fit_percent(self.measured, self.predicted)
 
     @property
     def rmse(self) -> float | None:
