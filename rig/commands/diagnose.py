@@ -33,6 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", type=Path, default=None,
                    help="write the extended model as a parameter file (for rig simulate, rig run --plant, "
                         "the compensator)")
+    p.add_argument("--compare", type=Path, default=None, metavar="FILE.png",
+                   help="draw measured against the extended model for every test, fit %% in each title (rig "
+                        "compare's figure)")
 
 
 #: Off a terminal (a log file, a pipe) the diagnosis's progress comes as whole lines, this often at most [s].
@@ -74,6 +77,7 @@ def run_element(args, data, split) -> int:
         write_params(args.output, level="element", model=args.model,
                      payload=bench_payload(d.extended_model, command), report=out, force=args.force)
         out["output"] = str(args.output)
+    _draw_compare(args, out, "element", d.extended_model, train, held)
     if args.json:
         print(json.dumps(out, default=float))
         return 0
@@ -106,16 +110,29 @@ def run_element(args, data, split) -> int:
     for k in ("report", "output"):
         if k in out:
             print(f"  {k}: {out[k]}")
+    if "compare" in out:
+        print(f"  compare figure: {out['compare']['figure']}")
     return 0
 
 
+def _draw_compare(args, out: dict, level: str, model, train, held) -> None:
+    """``--compare``: the extended model against every test (the diagnosis's own simulation settings)."""
+    if args.compare:
+        from rig.commands.compare import draw_for
+
+        out["compare"] = draw_for(level, model, train, held, args.compare,
+                                  title=f"rig diagnose: the extended {args.model} model")
+
+
 def run(args: argparse.Namespace) -> int:
+    from rig.commands.compare import check_figure
     from rig.commands.measured_args import MeasuredRequest, check_outputs, load_split
     from rig.reports.diagnosis import REPORT_FILES
     from rig.reports.element_diagnosis import REPORT_FILES as ELEMENT_REPORT_FILES
 
     data = MeasuredRequest.from_args(args)
     check_outputs(data)  # the report's files are checked once the level is known
+    check_figure(args.compare, data, args.force, "--compare")
     level, split = load_split(data)
     check_outputs(data, ELEMENT_REPORT_FILES if level == "element" else REPORT_FILES)
     if level == "element":
@@ -163,6 +180,7 @@ def run_system(args: argparse.Namespace, data, split) -> int:
                      payload={"plant": m.plant, "actuator_delay_s": m.actuator_delay_s,
                               "sensor_delay_s": m.sensor_delay_s}, report=out, force=args.force)
         out["output"] = str(args.output)
+    _draw_compare(args, out, "system", d.extended_model, train, held)  # the diagnosis fits with 1 substep
     if args.json:
         print(json.dumps(out, default=float))
     else:
@@ -197,4 +215,6 @@ def render(d: dict) -> str:
     for k in ("report", "output"):
         if d.get(k):
             lines.append(f"  {k}: {d[k]}")
+    if d.get("compare"):
+        lines.append(f"  compare figure: {d['compare']['figure']}")
     return "\n".join(lines)

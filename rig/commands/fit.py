@@ -37,18 +37,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_renamed(p, "--start", "--plant")
     p.add_argument("--free", default=None, help="comma-separated parameters to fit, the others stay at the start "
                                                 "(default: the model's usual set; delta and gamma stay fixed)")
+    add_system_simulation_arguments(p, "chosen from the data")
+    p.add_argument("-o", "--output", type=Path, default=None, help="write the parameter file here (JSON)")
+    p.add_argument("--compare", type=Path, default=None, metavar="FILE.png",
+                   help="draw measured against the fitted model for every test, fit %% in each title (rig compare's "
+                        "figure)")
+
+
+def add_system_simulation_arguments(p: argparse.ArgumentParser, substeps_default: str) -> None:
+    """--interp and --substeps: how a rig test is simulated (``rig fit`` and ``rig compare``)."""
     p.add_argument("--interp", choices=("linear", "bandlimited", "hold"), default="linear",
                    help="system level: how a torque_in column is read between samples")
     p.add_argument("--substeps", type=int, default=None,
-                   help="system level: integrator substeps per sample (default: chosen from the data)")
-    p.add_argument("-o", "--output", type=Path, default=None, help="write the parameter file here (JSON)")
+                   help=f"system level: integrator substeps per sample (default: {substeps_default})")
 
 
 def run(args: argparse.Namespace) -> int:
+    from rig.commands.compare import check_figure
     from rig.commands.measured_args import MeasuredRequest, check_outputs, load_split
 
     data = MeasuredRequest.from_args(args)
     check_outputs(data)
+    check_figure(args.compare, data, args.force, "--compare")
     level, split = load_split(data)
     if level == "element":
         from rig.commands.fit_element import run_element
@@ -59,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_system(args: argparse.Namespace, data, split) -> int:
     from control.errors import ConfigError
-    from models.identification.fit import SystemFit, default_free
+    from models.identification.fit import SystemFit, default_free, spec
     from models.identification.model import SystemModel
     from models.identification.start import choose_substeps, find_start
     from rig.commands.measured_args import announce_split, system_floor
@@ -98,6 +108,7 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
         "rmse_held_out_rad": held_rmse, "sensor_floor_rad": floor.floor, "sensor_floor": floor.to_dict(),
         "rmse_train_over_floor": rep.rmse_train_rad / floor.floor,
         "rmse_held_out_over_floor": {k: v / floor.floor for k, v in held_rmse.items()},
+        "units": {k: spec(k).unit for k in fit.free},
         "theta0_rad": rep.theta0_rad, "evaluations": rep.nfev, "success": rep.success, "at_bounds": fit.at_bounds_,
         "split": split.to_dict(), "time_grids": {t.name: t.grid.describe() for t in train + held},
         "unit_warnings": rig_unit_warnings(train + held, rep.identifiable),
@@ -107,6 +118,11 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
                      payload={"plant": fit.model_.plant, "actuator_delay_s": fit.model_.actuator_delay_s,
                               "sensor_delay_s": fit.model_.sensor_delay_s}, report=result, force=args.force)
         result["output"] = str(args.output)
+    if args.compare:
+        from rig.commands.compare import draw_for
+
+        result["compare"] = draw_for("system", fit.model_, train, held, args.compare, substeps=substeps,
+                                     interp=args.interp, title=f"rig fit: {args.model} plant")
     if args.json:
         print(json.dumps(result, default=float))
     else:
@@ -134,9 +150,9 @@ def correlation_table(fit) -> dict:
 def _print_system(r: dict) -> None:
     print(f"rig fit: {r['model']} plant, {len(r['split']['train'])} training and {len(r['split']['held_out'])} "
           f"held-out tests")
-    print("  parameter                        value        std. error")
+    print("  parameter                        value        std. error  unit")
     for k, v in r["params"].items():
-        print(f"  {k:30s} {v:12.5g}  {r['stderr'].get(k, float('nan')):12.3g}")
+        print(f"  {k:30s} {v:12.5g}  {r['stderr'].get(k, float('nan')):12.3g}  {r['units'].get(k, '')}")
     for k, why in r["unidentified"].items():
         print(f"  NOT IDENTIFIED {k}: {why}")
     print(f"  start: {r['start']}; {r['substeps']} integrator substep(s) per sample")
@@ -155,3 +171,5 @@ def _print_system(r: dict) -> None:
         print("  no held-out figure (see the split above)")
     if "output" in r:
         print(f"  parameters written to {r['output']}")
+    if "compare" in r:
+        print(f"  compare figure: {r['compare']['figure']}")

@@ -38,6 +38,7 @@ def _start(args):
 
 def run_element(args, data, split) -> int:
     from models.identification.element_fit import ElementFit
+    from models.identification.element_stderr import element_stderr
     from rig.bench_params import bench_payload
     from rig.commands.measured_args import announce_split, force_floor
     from rig.importing.command_unit import rows_in, shared_command_unit
@@ -55,7 +56,9 @@ def run_element(args, data, split) -> int:
         held_scores = fit.check(held)  # raises FitError: nothing below runs, no file is written
     command = shared_command_unit(train + held)
     table = rows_in(fit.model_.rows(), command)  # per volt when the command was a voltage
-    result = {"level": "element", "model": args.model, "params": fit.params(), "table": table,
+    stderr = element_stderr(fit)
+    table = [{**row, "stderr": stderr.get(row["name"])} for row in table]
+    result = {"level": "element", "model": args.model, "params": fit.params(), "table": table, "stderr": stderr,
               "command_unit": command, "nrmse_train": fit.nrmse_train_,
               "nrmse_held_out": held_scores, "nrmse_start": fit.nrmse_start_, "at_bounds": fit.at_bounds_,
               "split": split.to_dict(), "force_floor": floor, "unit_warnings": bench_unit_warnings(train + held),
@@ -64,14 +67,17 @@ def run_element(args, data, split) -> int:
         write_params(args.output, level="element", model=args.model, payload=bench_payload(fit.model_, command),
                      report=result, force=args.force)
         result["output"] = str(args.output)
+    if getattr(args, "compare", None):
+        from rig.commands.compare import draw_for
+
+        result["compare"] = draw_for("element", fit.model_, train, held, args.compare,
+                                     title=f"rig fit: {args.model} element")
     if args.json:
         print(json.dumps(result, default=float))
         return 0
     print(f"rig fit: {args.model} element, {len(train)} training and {len(held)} held-out bench tests "
           f"(command in {command})")
-    units = {r["name"]: r["unit"] for r in table}
-    for k, v in fit.params().items():
-        print(f"  {k:20s} {v:12.5g}  {units.get(k, '')}" if isinstance(v, float) else f"  {k:20s} {v}")
+    print(_parameter_table(table, fit.params()))
     for name, scores in (("training", fit.nrmse_train_), ("held out", held_scores)):
         for k, v in scores.items():
             print(f"  NRMSE {name:9s} {k:18s} {v:.4f}")
@@ -83,4 +89,21 @@ def run_element(args, data, split) -> int:
         print(f"rig fit: WARNING: {text}", file=sys.stderr)
     if "output" in result:
         print(f"  parameters written to {result['output']}")
+    if "compare" in result:
+        print(f"  compare figure: {result['compare']['figure']}")
     return 0
+
+
+def _parameter_table(table: list[dict], params: dict) -> str:
+    """The fitted parameters with their standard errors and units, then the element's own form of them
+    (its dataclass fields the table does not hold: Bouc-Wen's beta and gamma from the two loop shapes)."""
+    lines = ["  parameter                 value    std. error  unit"]
+    for r in table:
+        sd = r.get("stderr")
+        sd_text = f"{sd:12.3g}" if sd is not None else f"{'fixed':>12s}"
+        lines.append(f"  {r['name']:20s} {r['value']:12.5g}  {sd_text}  {r['unit']}")
+    fitted = {r["name"] for r in table}
+    derived = [f"{k} = {v:.5g}" if isinstance(v, float) else f"{k} = {v}" for k, v in params.items() if k not in fitted]
+    if derived:
+        lines.append("  as the element's parameters: " + ", ".join(derived))
+    return "\n".join(lines)
