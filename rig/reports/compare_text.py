@@ -5,7 +5,7 @@ from __future__ import annotations
 ROLE_TEXT = {"train": "train", "held_out": "held out", None: "-"}
 
 
-def _width(names, least: int, most: int = 40) -> int:
+def _width(names, least: int, most: int = 60) -> int:
     return max(least, min(most, max((len(n) for n in names), default=least)))
 
 

@@ -150,6 +150,30 @@ def test_roles_come_from_the_split_recorded_in_the_parameter_file(tmp_path, caps
     assert [rows[a.stem]["role"], rows[b.stem]["role"]] == ["train", "held_out"]
     # the fit's own held-out RMSE is the comparison's (the same initial-angle estimate, the same simulation)
     assert rows[b.stem]["rmse_rad"] == pytest.approx(fit["rmse_held_out_rad"][b.stem], rel=1e-6)
+    # pooled: one correlation over both logs, their samples summed
+    assert main(["compare", str(a), str(b), "--plant", str(fitted), "--resid", "pooled", "--json"]) == 0
+    pooled = _json(capsys)
+    assert list(pooled["resid"]["by"]) == ["pooled"]
+    assert pooled["resid"]["by"]["pooled"]["n_samples"] == sum(x["n_samples"] for x in pooled["tests"])
+
+
+def test_the_utfsm_bench_data_against_a_bingham_fit(shared_data, tmp_path, capsys):
+    files = sorted(map(str, (shared_data / "mr-damper-utfsm").glob("*.txt")))
+    fitted = tmp_path / "bingham.json"
+    assert main(["fit", *files, "--model", "bingham", "-o", str(fitted), "--json"]) == 0
+    fit = _json(capsys)
+    assert main(["compare", *files, "--plant", str(fitted), "--resid", "--json"]) == 0
+    r = _json(capsys)
+    scores = {**fit["nrmse_train"], **fit["nrmse_held_out"]}
+    for row in r["tests"]:  # the roles of the fit's split; fit % = 100 (1 - NRMSE) of the fit's own scores
+        assert row["role"] == ("train" if row["name"] in fit["nrmse_train"] else "held_out")
+        assert row["fit_percent"] == pytest.approx(100 * (1 - scores[row["name"]]), rel=1e-9)
+        # a memoryless model misses the loop: an error far above the sensor floor, so not white
+        assert not r["resid"]["by"][row["name"]]["autocorrelation"]["within"]
+        assert r["resid"]["by"][row["name"]]["cross"]["current"] is None  # one current per test
+    # the tests are sampled at 1 kHz and 200 Hz: a lag in samples is not one time, so no pooling
+    assert main(["compare", *files, "--plant", str(fitted), "--resid", "pooled"]) == 4
+    assert "one sample step" in capsys.readouterr().err
 
 
 def test_refusals_are_one_line(bench, tmp_path, capsys):
