@@ -105,6 +105,22 @@ def test_against_the_true_model_the_bench_residual_is_white_noise(bench, capsys)
     assert s["max_lag"] == 25 and s["bound"] == pytest.approx(2.58 / math.sqrt(s["n_samples"]))
     for what in (s["autocorrelation"], s["cross"]["current"], s["cross"]["velocity"]):
         assert what["within"], what
+    assert main(["compare", str(csv_path), "--plant", str(truth), "--resid"]) == 0
+    fit_row, resid_row = [line for line in capsys.readouterr().out.splitlines() if line.startswith("  push ")]
+    assert resid_row.split()[1:] == ["6801", "0.031", "inside", "inside", "inside"]  # 8001 less the burn-in
+
+
+def test_a_manifest_gives_the_roles_even_all_held_out(bench, tmp_path, capsys):
+    csv_path, nominal, _, _ = bench
+    manifest = tmp_path / "tests.toml"
+    manifest.write_text(f'[[test]]\nfile = "{csv_path}"\nname = "push_a"\nrole = "held_out"\n\n'
+                        f'[[test]]\nfile = "{csv_path}"\nname = "push_b"\nrole = "held_out"\n')
+    assert main(["compare", "--tests", str(manifest), "--plant", str(nominal), "--json"]) == 0
+    r = _json(capsys)
+    assert [(x["name"], x["role"]) for x in r["tests"]] == [("push_a", "held_out"), ("push_b", "held_out")]
+    assert r["roles_from"] == str(manifest)
+    assert main(["compare", "--tests", str(manifest), "--columns", "x=x", "--plant", str(nominal)]) == 3
+    assert "does not apply with --tests" in capsys.readouterr().err
 
 
 def test_compare_on_an_mcap_log_scores_the_sensor_noise_and_text_names_roles(tmp_path, capsys):
