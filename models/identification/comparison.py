@@ -115,8 +115,8 @@ def residual_correlations(comparisons: Sequence[Comparison], max_lag: int, *, po
 
     usable = [c for c in comparisons if c.diverged_at_s is None]
     if not pooled:
-        return {c.name: residual_correlation([c.residual], {k: [v] for k, v in c.inputs.items()}, max_lag, c.dt_s)
-                for c in usable}
+        return {c.name: residual_correlation([c.residual], {k: [v] for k, v in c.inputs.items()}, max_lag, c.dt_s,
+                                             [c.name]) for c in usable}
     if not usable:
         return {}
     steps = {round(c.dt_s, 9) for c in usable}
@@ -126,4 +126,5 @@ def residual_correlations(comparisons: Sequence[Comparison], max_lag: int, *, po
                              f"correlations need one sample step (a lag is a number of samples); correlate per test")
     names = [k for k in usable[0].inputs if all(k in c.inputs for c in usable)]
     return {"pooled": residual_correlation([c.residual for c in usable],
-                                           {k: [c.inputs[k] for c in usable] for k in names}, max_lag, usable[0].dt_s)}
+                                           {k: [c.inputs[k] for c in usable] for k in names}, max_lag, usable[0].dt_s,
+                                           [c.name for c in usable])}

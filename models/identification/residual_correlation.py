@@ -119,7 +119,8 @@ class ResidualCorrelation:
 
 
 def residual_correlation(residuals: Sequence[np.ndarray], inputs: Mapping[str, Sequence[np.ndarray]],
-                         max_lag: int, dt_s: float | None = None) -> ResidualCorrelation:
+                         max_lag: int, dt_s: float | None = None,
+                         names: Sequence[str] | None = None) -> ResidualCorrelation:
     """The correlations of the residual segments ``residuals`` with each input's segments (module doc).
 
     Parameters
@@ -132,6 +133,8 @@ def residual_correlation(residuals: Sequence[np.ndarray], inputs: Mapping[str, S
         Largest lag L in samples; every segment needs more than L samples.
     dt_s : float, optional
         The segments' common sample step, for lags in seconds.
+    names : sequence of str, optional
+        The segments' names (their tests'), for the messages.
 
     Examples
     --------
@@ -148,19 +151,21 @@ def residual_correlation(residuals: Sequence[np.ndarray], inputs: Mapping[str, S
     segments = [np.asarray(e, dtype=float) for e in residuals]
     if not segments:
         raise InputDataError("no residual to correlate")
-    for k, e in enumerate(segments):
+    names = list(names) if names is not None else [f"residual segment {k + 1}" for k in range(len(segments))]
+    for name, e in zip(names, segments):
         if e.ndim != 1 or e.size <= max_lag:
-            raise InputDataError(f"residual segment {k + 1}: {e.size} samples, the lags need more than {max_lag}")
+            raise InputDataError(f"{name}: {e.size} samples, the lags need more than {max_lag} (give fewer --lags)")
         if not np.all(np.isfinite(e)):
-            raise InputDataError(f"residual segment {k + 1}: not finite (a diverged simulation)")
-        for name, parts in inputs.items():
-            if len(parts) != len(segments) or np.asarray(parts[k]).shape != e.shape:
-                raise InputDataError(f"input {name!r}, segment {k + 1}: not of the residual's length {e.size}")
+            raise InputDataError(f"{name}: the residual is not finite (a diverged simulation)")
+        for signal, parts in inputs.items():
+            if len(parts) != len(segments) or np.asarray(parts[names.index(name)]).shape != e.shape:
+                raise InputDataError(f"{name}: input {signal!r} is not of the residual's length {e.size}")
     centred = [e - e.mean() for e in segments]
     ee = sum(float(e @ e) for e in centred)
     lags = np.arange(-max_lag, max_lag + 1)
     if ee <= 0:
-        raise InputDataError("the residual is constant: its correlation is undefined")
+        raise InputDataError(f"{', '.join(names)}: the residual is constant (the model reproduces the output "
+                             f"exactly): its correlation is undefined")
     auto = sum(_lagged_sums(e, e, max_lag) for e in centred) / ee
     cross: dict[str, np.ndarray | None] = {}
     for name, parts in inputs.items():

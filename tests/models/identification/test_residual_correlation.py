@@ -109,7 +109,9 @@ def test_pooled_correlations_sum_over_tests_without_joining_them():
 def test_a_constant_input_has_no_correlation_and_short_or_diverged_residuals_are_refused():
     r = residual_correlation([np.random.default_rng(1).normal(size=200)], {"current": [np.full(200, 0.5)]}, 5)
     assert r.cross["current"] is None and r.summary()["cross"]["current"] is None
-    with pytest.raises(InputDataError, match="more than 50"):
-        residual_correlation([np.zeros(40) + np.arange(40)], {}, 50)
+    with pytest.raises(InputDataError, match="short: 40 samples, the lags need more than 50"):
+        residual_correlation([np.zeros(40) + np.arange(40)], {}, 50, names=["short"])
     with pytest.raises(InputDataError, match="not finite"):
         residual_correlation([np.r_[np.arange(20.0), np.nan]], {}, 5)
+    with pytest.raises(InputDataError, match="exact: the residual is constant"):
+        residual_correlation([np.zeros(20)], {}, 5, names=["exact"])
