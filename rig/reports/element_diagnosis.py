@@ -4,6 +4,7 @@ residuals."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import matplotlib
@@ -91,21 +92,23 @@ def markdown(model: str, d, train_names, held_names, command: str = "A", shown: 
     else:
         md += ["| signal | correlation | lag |", "|---|---|---|"]
         md += [f"| {c['signal']} | {c['correlation']:+.3f} | {_lag(c['lag_s'])} |" for c in d.residual_correlations]
-    md += [""] + [f"> {w}" for w in d.warnings] + [""]
+    md += [""]
+    if d.warnings:
+        md += ["## Warnings", ""] + [f"- {w}" for w in d.warnings] + [""]
     md += reversal_section(d.reversals)
     md += ["## Per test", "", "| test | role | baseline NRMSE | after |", "|---|---|---|---|"]
     for role, key, names in (("training", "nrmse_train", train_names), ("held out", "nrmse_held_out", held_names)):
         md += [f"| {n} | {role} | {b[key][n]:.4f} | {e[key][n]:.4f} |" for n in names]
-    first = next((f["nrmse_after"] for f in reversed(d.findings) if f["how"] != "fitted"), b["nrmse_held_out_rms"])
-    starts = round_starts(d.candidates, first, "nrmse_held_out")
+    starts = round_starts(d.candidates, b["nrmse_held_out_rms"], "nrmse_held_out",
+                          applied=lambda c: _measured_outcome(c) == "applied")
     md += ["", "## Candidates tried", "", "Round 0 applies what the data show directly (measured, not fitted). "
            + rule_text("held-out NRMSE", MIN_GAIN, ALPHA), "",
            "| round | candidate | score | held-out NRMSE | against the round's start | verdict |",
            "|---|---|---|---|---|---|"]
     for c, start in zip(d.candidates, starts):
-        change = change_cell(start, c.get("nrmse_held_out")) if c["round"] > 0 else ""
+        verdict = _measured_outcome(c) or decision_cell(c, ALPHA, d.warnings)
         md.append(f"| {c['round']} | {c['key']} | {number(c.get('score'), 4)} | {number(c.get('nrmse_held_out'), 4)} "
-                  f"| {change} | {decision_cell(c, ALPHA)} |")
+                  f"| {change_cell(start, c.get('nrmse_held_out'))} | {verdict} |")
     md += ["", "## The extended model", ""] + param_table(rows_in(e["table"], command))
     md += ["", "## Figures", "", "Left: the measured force against the velocity (dots) and the extended model's "
            "(line). Right: the force residual, measured minus modelled, of the baseline and the extended model. "
@@ -116,6 +119,13 @@ def markdown(model: str, d, train_names, held_names, command: str = "A", shown: 
     if (d.reversals.get("extended") or {}).get("worst"):
         md += ["![the worst window at a velocity reversal](element_reversal.png)", ""]
     return prose_text("\n".join(md), command)  # every level and "per ampere" in the command's unit
+
+
+def _measured_outcome(c: dict) -> str | None:
+    """What became of a form measured from the data (``applied``, or why not), without the NRMSE its verdict
+    repeats (the table has it); None for a fitted candidate."""
+    m = re.search(r"held-out NRMSE [\d.]+ -> [\d.]+: (.*)$", c.get("verdict", "")) if c["round"] == 0 else None
+    return m.group(1) if m else None
 
 
 def _accepted_test(candidates: list[dict], key: str) -> dict | None:

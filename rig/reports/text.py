@@ -79,15 +79,18 @@ def capitalised(text: str) -> str:
     return text[:1].upper() + text[1:]
 
 
-def round_starts(candidates: list[dict], first: float, held_key: str) -> list[float]:
+def round_starts(candidates: list[dict], first: float, held_key: str, applied=lambda c: False) -> list[float]:
     """The current model's held-out error when each candidate's round began (what the candidate's own figure
-    compares with): ``first`` for the first round, then the figure of each round's accepted candidate."""
+    compares with): ``first`` for the first round, then the figure of each round's accepted candidate. A
+    candidate ``applied`` at once (a form measured from the data) moves it for the next candidate already."""
     starts, start, pending, round_no = [], first, None, None
     for c in candidates:
         if c["round"] != round_no:
             start, pending, round_no = (start if pending is None else pending), None, c["round"]
         starts.append(start)
-        if c.get("decision") == "accepted":
+        if applied(c):
+            start = c[held_key]
+        elif c.get("decision") == "accepted":
             pending = c[held_key]
     return starts
 
@@ -101,14 +104,15 @@ def change_cell(before: float, after) -> str:
     return f"{pct:.{digits}f} % lower" if pct >= 0 else f"{-pct:.{digits}f} % higher"
 
 
-def decision_cell(c: dict, alpha: float) -> str:
-    """A candidate's decision and its paired test, or the note of one that was not judged."""
+def decision_cell(c: dict, alpha: float, warned=()) -> str:
+    """A candidate's decision and its paired test, or the note of one that was not judged; a reason among
+    the report's ``warned`` sentences is pointed to, not said again."""
     if "paired_test" not in c:
         return c.get("verdict", c.get("note", ""))
     parts = [c["decision"]] if c.get("decision") else []
     why = _NEEDS.sub("", c.get("verdict", ""))
     if why and "paired blocks" not in why:  # a plausibility rule's reason, or too few blocks to test
-        parts.append(why)
+        parts.append("the reason is under Warnings" if why in warned else why)
     parts.append(paired_text(c["paired_test"], alpha, short=True))
     return "; ".join(p for p in parts if p)
 

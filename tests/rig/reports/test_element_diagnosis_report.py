@@ -47,10 +47,14 @@ def report(tmp_path_factory):
 
 
 def sentences(md: str) -> list[str]:
-    """The prose's sentences and clauses (split at . ; :), lower case; tables, headings and images left out."""
-    prose = " ".join(line for line in md.splitlines() if line and line[0] not in "|#!>")
-    parts = re.split(r"(?<=[.;:])\s+", prose)
-    return [p.strip(" .;:").lower() for p in parts if len(p.split()) >= 3]
+    """The sentences and clauses (split at . ; :) of the prose and of the tables' cells, lower case, of four
+    words or more; headings, images and parameter rows left out (the extended model's table lists the
+    findings' parameters again, on purpose)."""
+    lines = [line for line in md.splitlines() if line and line[0] not in "#!" and not line.startswith("| `")]
+    text = [cell for line in lines if line[0] == "|" for cell in line.split("|")]
+    text += [line for line in lines if line[0] != "|"]
+    parts = [p for t in text for p in re.split(r"(?<=[.;:])\s+", t)]
+    return [p.strip(" .;:").lower() for p in parts if len(p.split()) >= 4]
 
 
 def test_the_diagnosis_finds_the_late_velocity_and_the_offset(report):
@@ -60,6 +64,16 @@ def test_the_diagnosis_finds_the_late_velocity_and_the_offset(report):
 def test_no_sentence_is_said_twice(report):
     repeated = {s: n for s, n in Counter(sentences(report.md)).items() if n > 1}
     assert not repeated, repeated
+
+
+def test_a_refused_candidates_reason_is_said_once_under_warnings():
+    from rig.reports.text import decision_cell
+
+    why = "shear_thinning: shear_velocity fitted at 0.0107 m/s: it acts as a second yield level; not accepted"
+    entry = {"round": 1, "decision": "refused", "verdict": why,
+             "paired_test": {"n_blocks": 49, "p_value": 4.4e-11, "text": why}}
+    assert decision_cell(entry, 0.01, warned=[why]) == "refused; the reason is under Warnings; p = 4.4e-11"
+    assert why in decision_cell(entry, 0.01, warned=[])  # a report without the warning keeps it in the table
 
 
 def test_every_gain_is_the_nrmse_before_and_after_and_how_much_lower(report):
