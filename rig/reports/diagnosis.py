@@ -132,7 +132,7 @@ def residual_figure(residual: dict, shown: list[str], held: set[str], floor_rad:
     fig, top, grid = test_grid(9, len(shown), 1, summary=len(shown) < len(names))
     floor = math.degrees(floor_rad)
     if top is not None:
-        summary_panel(top, names, {m: [math.degrees(_rms(items[m][n][1])) for n in names] for m in items},
+        summary_panel(top, names, {f"{m} model": [math.degrees(_rms(items[m][n][1])) for n in names] for m in items},
                       "residual RMS [deg]", held, (floor, f"sensor floor {floor:.4f} deg"))
     for k, n in enumerate(shown):
         ax = fig.add_subplot(grid[k, 0])

@@ -204,7 +204,7 @@ def loops_figure(d, train, held, shown: list[str]):
     if top is not None:
         names = list(tests)
         nrmse = {label: [s["nrmse_held_out"].get(n, s["nrmse_train"].get(n)) for n in names]
-                 for label, s in (("baseline", d.baseline), ("extended", d.extended))}
+                 for label, s in (("baseline model", d.baseline), ("extended model", d.extended))}
         summary_panel(top, names, nrmse, "NRMSE", held_names)
     for k, n in enumerate(shown):
         t = tests[n]
