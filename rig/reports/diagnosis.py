@@ -63,7 +63,7 @@ def markdown(d, shown: list[str], n_tests: int, n_lead_samples: int) -> str:
                        ("extended", d.extended["rmse_held_out"])):
         md.append(f"| {name} | {math.degrees(rmse):.4f} | {rmse / d.floor_rad:.2f} |")
     md += ["", "## Findings", ""]
-    md += [f"- **{f.effect}**: {'; '.join(_value_text(k, v) for k, v in f.params.items())}. "
+    md += [f"- **{f.effect}**: {'; '.join(value_text(k, v) for k, v in f.params.items())}. "
            f"{capitalised(gain_text('held-out RMSE', f.rmse_before, f.rmse_after, _deg))}; "
            f"{paired_text(f.paired, ALPHA)}. {capitalised(f.evidence)}." for f in d.findings] or [
         "- none: no candidate lowers the held-out error significantly"]
@@ -77,7 +77,7 @@ def markdown(d, shown: list[str], n_tests: int, n_lead_samples: int) -> str:
                   f"{change_cell(start, c.get('rmse_held_out'))} | {decision_cell(c, ALPHA)} |")
     md += ["", "## Findings as parameters", "", "| effect | parameter | value | unit | meaning |",
            "|---|---|---|---|---|"]
-    md += [f"| {f.effect} | `{k}` | {number(v, 4, trim=True)} | {_spec(k).unit} | {_spec(k).description} |"
+    md += [f"| {f.effect} | `{k}` | {number(v, 4, trim=True)} | {param_spec(k).unit} | {param_spec(k).description} |"
            for f in d.findings for k, v in f.params.items()] or ["| none | | | | |"]
     leads = d.evidence.get("leads", [])
     if leads:
@@ -170,7 +170,7 @@ def _lag_ms(lead: dict) -> str:
     return "" if lead["lag_s"] is None else f"{1e3 * lead['lag_s']:.0f} ms"
 
 
-def _spec(name: str):
+def param_spec(name: str):
     """The parameter's declaration (unit, meaning): a mechanism's or the base model's."""
     from models.identification.mechanisms import RIG_MECHANISMS
     from models.identification.params import ParamSpec
@@ -180,9 +180,9 @@ def _spec(name: str):
     return specs.get(name) or ParamSpec(name, "1", 0.0, 1.0, description="")
 
 
-def _value_text(name: str, value: float) -> str:
+def value_text(name: str, value: float) -> str:
     """``"friction level `extensions.coulomb_friction_nm` = 0.100 N m"``."""
-    spec = _spec(name)
+    spec = param_spec(name)
     what = f"{spec.description} " if spec.description else ""
     return f"{what}`{name}` = {quantity(value, spec.unit)}"
 
