@@ -10,6 +10,7 @@ grid. White noise and quantisation are added last; the diagnosis is told neither
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -31,6 +32,16 @@ class Motion:
     x: Callable[[np.ndarray], np.ndarray]
     v: Callable[[np.ndarray], np.ndarray]
     current: Callable[[np.ndarray], np.ndarray]
+    #: (x, v) at one instant, in plain floats: what an ODE solver's right-hand side calls a million times
+    #: (numpy on one-element arrays costs 20 us a call); None where only the array forms exist
+    at: Callable[[float], tuple[float, float]] | None = None
+
+    def x_v(self, t: float) -> tuple[float, float]:
+        """(x, v) at one instant."""
+        if self.at is not None:
+            return self.at(t)
+        arr = np.array([t])
+        return float(self.x(arr)[0]), float(self.v(arr)[0])
 
 
 def _ramp(t, t_ramp):
@@ -39,6 +50,12 @@ def _ramp(t, t_ramp):
     g = 0.5 * (1.0 - np.cos(np.pi * s))
     dg = np.where(t < t_ramp, 0.5 * np.pi / t_ramp * np.sin(np.pi * s), 0.0)
     return g, dg
+
+
+def _ramp_scalar(t: float, t_ramp: float) -> tuple[float, float]:
+    """:func:`_ramp` at one instant."""
+    s = min(max(t / t_ramp, 0.0), 1.0)
+    return 0.5 * (1.0 - math.cos(math.pi * s)), (0.5 * math.pi / t_ramp * math.sin(math.pi * s) if t < t_ramp else 0.0)
 
 
 def sine(amplitude_m: float, frequency_hz: float, current: float | Callable, cycles: float,
@@ -55,9 +72,14 @@ def sine(amplitude_m: float, frequency_hz: float, current: float | Callable, cyc
         g, dg = _ramp(t, t_ramp)
         return amplitude_m * (dg * np.sin(w * t) + g * w * np.cos(w * t))
 
+    def at(t):
+        g, dg = _ramp_scalar(t, t_ramp)
+        sn, cs = math.sin(w * t), math.cos(w * t)
+        return amplitude_m * g * sn, amplitude_m * (dg * sn + g * w * cs)
+
     cur = current if callable(current) else (lambda t, c=float(current): np.full_like(t, c))
     label = name or f"{amplitude_m * 1e3:g}mm{frequency_hz:g}Hz{'' if callable(current) else f'{current:g}A'}"
-    return Motion(label, cycles / frequency_hz, x, v, cur)
+    return Motion(label, cycles / frequency_hz, x, v, cur, at)
 
 
 def steps(levels: Sequence[float], duration_s: float) -> Callable[[np.ndarray], np.ndarray]:
@@ -91,8 +113,14 @@ def multisine(rms_m: float, f_max_hz: float, duration_s: float, current: float |
         c = np.cos(np.outer(t, w) + ph) @ (amp * w)
         return dg * s + g * c
 
+    def at(t):
+        g, dg = _ramp_scalar(t, t_ramp)
+        phase = w * t + ph
+        s, c = float(np.sin(phase) @ amp), float(np.cos(phase) @ (amp * w))
+        return g * s, dg * s + g * c
+
     cur = current if callable(current) else (lambda t, c=float(current): np.full_like(t, c))
-    return Motion(name, duration_s, x, v, cur)
+    return Motion(name, duration_s, x, v, cur, at)
 
 
 def bench_programme(switching: bool = True) -> tuple[list[Motion], list[Motion]]:

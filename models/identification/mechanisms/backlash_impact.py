@@ -62,12 +62,15 @@ def _apply_backlash(values, structure, structure_values, inputs, mods) -> np.nda
     return out
 
 
-#: Starting points, paired by position (a grid of four gaps by four frequencies): the cost is narrow in
+#: Starting points, paired by position (a grid of four gaps by six frequencies): the cost is narrow in
 #: the gap (it sets each impact's instant) and multimodal in the frequency (a ringing out of phase costs
 #: more than none, so a fit started far off damps it away); the screening scores every pair, one
-#: simulation each, and the fit starts from the best.
-_GAP_STARTS = tuple(g for g in (6e-5, 1.5e-4, 3.5e-4, 8e-4) for _ in range(4))
-_FREQUENCY_STARTS = (150.0, 280.0, 500.0, 900.0) * 4
+#: simulation each, and the fit starts from the best. The frequencies are 1.45x apart: with four, 1.8x
+#: apart, a 411 Hz ringing started from 500 Hz was damped away (a damping ratio of 0.89 for 0.03, the gap
+#: 15 % short) on one numerical library's release and found on another's; from 460 Hz it is found to 0.5 %.
+_FREQUENCIES = (150.0, 220.0, 320.0, 460.0, 660.0, 950.0)
+_GAP_STARTS = tuple(g for g in (6e-5, 1.5e-4, 3.5e-4, 8e-4) for _ in _FREQUENCIES)
+_FREQUENCY_STARTS = _FREQUENCIES * 4
 
 MECHANISM = Mechanism(
     "backlash_impact",

@@ -3,7 +3,7 @@ impact, each checked against scipy's solve_ivp of its own equations (written her
 kernels) and hidden in bench data that solve_ivp generates.
 
 The data: a Bouc-Wen damper of the UTFSM damper's size (forces 100 N to 1.5 kN) under the standard
-programme's sines and random motions at 0, 0.5 and 1 A, integrated by solve_ivp (Radau or LSODA, dense
+programme's sines and random motions at 0, 0.5 and 1 A, integrated by solve_ivp (LSODA, dense
 output read at the samples), recorded at 100 Hz (the shaking table's rate) or 1 kHz (the friction damper's), with white force
 noise, a force quantum and a load-cell offset the diagnosis is not told. The offset is a real effect of
 the record: ``force_offset`` may be named beside the hidden mechanism, nothing else may.
@@ -63,9 +63,7 @@ def reference(motion, current: float, effect: str | None):
     t_end = motion.duration_s
     c, a, delta, gamma, beta = _parts(current)
 
-    def motion_at(tt):
-        arr = np.array([tt])
-        return float(motion.x(arr)[0]), float(motion.v(arr)[0])
+    motion_at = motion.x_v
 
     if effect is None:
         def rhs(tt, y):
@@ -79,7 +77,8 @@ def reference(motion, current: float, effect: str | None):
         def rhs(tt, y):
             v_d = (k_s * (motion_at(tt)[0] - y[0]) - a * y[1]) / c
             return [v_d, _z_rate(v_d, y[1], delta, gamma, beta)]
-        sol = solve_ivp(rhs, (0.0, t_end), [0.0, 0.0], method="Radau", dense_output=True, rtol=1e-9,
+        # LSODA (stiff when it must be): Radau gave the same force to 2e-7 of its spread, 13x slower
+        sol = solve_ivp(rhs, (0.0, t_end), [0.0, 0.0], method="LSODA", dense_output=True, rtol=1e-9,
                         atol=[1e-12, 1e-9], max_step=2e-4)
         return lambda t: k_s * (motion.x(t) - sol.sol(t)[0])
     m = BACKLASH["backlash_mass"]
