@@ -189,6 +189,9 @@ def run_system(args: argparse.Namespace, data, split) -> int:
 
 
 def render(d: dict) -> str:
+    from rig.reports.diagnosis import param_spec
+    from rig.reports.text import quantity
+
     f = d["sensor_floor_rad"]
 
     def deg(x):
@@ -201,7 +204,7 @@ def render(d: dict) -> str:
              "  (parameter drift is not a structural cause)"]
     if d["findings"]:
         for x in d["findings"]:
-            params = ", ".join(f"{k.split('.')[-1]} = {v:.4g}" for k, v in x["params"].items())
+            params = ", ".join(f"{k.split('.')[-1]} = {quantity(v, param_spec(k).unit, 4)}" for k, v in x["params"].items())
             lines.append(f"  FOUND {x['effect']}: {params}; held-out RMSE {math.degrees(x['rmse_before']):.4f} -> "
                          f"{math.degrees(x['rmse_after']):.4f} deg")
             lines.append(f"        evidence: {x['evidence']}")
