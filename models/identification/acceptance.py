@@ -192,8 +192,10 @@ def paired_gain(mse_before: np.ndarray, mse_after: np.ndarray, *, alpha: float =
         test = ttest_1samp(log_ratio, 0.0, alternative="less")
         statistic, p = float(test.statistic), float(test.pvalue)
     significant = bool(p < alpha and gain >= min_relative_gain)
-    change = (f"held-out error {100 * gain:.1f} % lower" if gain >= 0
-              else f"held-out error {-100 * gain:.1f} % higher")
+    # the test is on squared errors; the RMS change beside it is the figure the tables print
+    rms = 1.0 - math.sqrt(max(0.0, 1.0 - gain))
+    change = (f"held-out mean squared error {100 * gain:.1f} % lower (RMS {100 * rms:.1f} % lower)" if gain >= 0
+              else f"held-out mean squared error {-100 * gain:.1f} % higher (RMS {-100 * rms:.1f} % higher)")
     if significant:
         verdict = f"significant (p = {p:.2g} < {alpha:g})"
     elif p >= alpha:
@@ -238,8 +240,13 @@ class Verdict:
     n_blocks: int
     text: str
 
+    @property
+    def rms_relative_gain(self) -> float:
+        """1 - (held-out RMS error after) / (before): the gain in the unit the reports' tables use."""
+        return 1.0 - math.sqrt(max(0.0, 1.0 - self.relative_gain)) if math.isfinite(self.relative_gain) else math.nan
+
     def to_dict(self) -> dict:
-        return asdict(self)
+        return {**asdict(self), "rms_relative_gain": self.rms_relative_gain}
 
 
 def block_length(test) -> float:

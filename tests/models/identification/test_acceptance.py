@@ -170,3 +170,15 @@ def test_few_long_blocks_use_a_t_test_that_can_still_decide():
         a = rng.chisquare(40, 6) / 40
         alarms += paired_gain(b, a, min_relative_gain=0.0).significant
     assert alarms / 2000 < 0.02
+
+
+def test_a_verdict_states_the_squared_and_the_rms_gain_consistently():
+    from models.identification.acceptance import judge
+
+    rng = np.random.default_rng(4)
+    before = {"a": rng.normal(size=20000)}
+    v = judge(before, {"a": 0.7 * before["a"]}, {"a": 1e-3}, {"a": 0.5})
+    # residuals 0.7 times as large: the squared error is 51 % lower and the RMS error 30 % lower
+    assert v.relative_gain == pytest.approx(0.51, abs=1e-9)
+    assert v.to_dict()["rms_relative_gain"] == pytest.approx(0.30, abs=1e-9)
+    assert "mean squared error 51.0 % lower (RMS 30.0 % lower)" in v.text, v.text
