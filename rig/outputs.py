@@ -151,7 +151,23 @@ def write_new_file(path: Path | str, write: Callable[[Path], object], *, what: s
     return Path(path)
 
 
+def _umask() -> int:
+    """The process's umask, read without changing it where Linux tells it (``/proc/self/status``)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)  # elsewhere: the only portable way, set back at once
+    os.umask(mask)
+    return mask
+
+
 def _put_in_place(tmp: Path, path: Path, what: str) -> None:
+    # mkstemp makes the file 0600 whatever the umask; an output is made as open() would make it
+    os.chmod(tmp, 0o666 & ~_umask())
     with open(tmp, "rb+") as f:  # on disk before it has a name: a crash leaves the old file or the new one
         os.fsync(f.fileno())
     try:

@@ -152,3 +152,16 @@ def test_replay_save_into_a_missing_folder_is_refused(tmp_path, a_log, capsys):
 def test_simulate_refuses_an_output_format_it_does_not_write(tmp_path, sim_inputs, capsys, name):
     assert main([*sim_inputs, "-o", str(tmp_path / name)]) == 3
     assert "writes CSV" in capsys.readouterr().err and not (tmp_path / name).exists()
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_an_output_gets_the_mode_the_umask_gives_a_new_file(tmp_path, umask, mode):
+    # written through a temporary file (made 0600 whatever the umask), put in place as open() would make it
+    before = os.umask(umask)
+    try:
+        out = write_new_file(tmp_path / "figure.png", lambda p: p.write_bytes(b"png"))
+        plain = tmp_path / "plain.txt"
+        plain.write_text("x")
+    finally:
+        os.umask(before)
+    assert out.stat().st_mode & 0o777 == mode == plain.stat().st_mode & 0o777
