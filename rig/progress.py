@@ -1,4 +1,4 @@
-"""The one status line of the long commands (fit, diagnose, run), rewritten in place on the terminal.
+"""The one status line of the long commands (fit, diagnose, run, simulate), rewritten in place on the terminal.
 
 Only on a terminal: piped or captured output gets no carriage-return clutter, and ``--json`` output stays a
 single JSON object. A caller that reports often (the control loop, every tick) asks for a rate limit
@@ -12,7 +12,8 @@ import os
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 WIDTH = 72
 
@@ -48,6 +49,7 @@ class ProgressLine:
         self._last = -float("inf")
         self._shown = False
         self._writer = _Writer(self.stream) if self.enabled and background and not self._plain else None
+        self._lock = threading.Lock()  # a ticking stage's thread says too
 
     @property
     def say(self) -> Callable[[str], None] | None:
@@ -59,21 +61,51 @@ class ProgressLine:
         """True when a line would be shown now (lets a caller skip formatting one that would be dropped)."""
         return self.enabled and self._clock() - self._last >= self.every_s
 
-    def _say(self, msg: str) -> None:
-        now = self._clock()
-        if now - self._last < self.every_s:
+    def _say(self, msg: str, *, now: bool = False) -> None:
+        with self._lock:
+            t = self._clock()
+            if not now and t - self._last < self.every_s:
+                return
+            self._last = t
+            if self._plain:
+                print(msg, file=self.stream, flush=True)
+                return
+            self._shown = True  # before the write: a Ctrl-C inside it must still leave a line to clear
+            self._write(f"\r{msg[:WIDTH]:{WIDTH}s}")
+
+    @contextmanager
+    def ticking(self, msg: str, every_s: float = 1.0) -> Iterator[None]:
+        """Show ``msg`` now and, while the block runs, again with the seconds it has taken so far, once per
+        ``every_s`` (off a terminal, at most once per ``lines_every_s``): a stage that reports nothing
+        itself (one long computation, an import) still shows that it is alive.
+
+        >>> import io
+        >>> with ProgressLine(stream=io.StringIO()).ticking("simulating"):  # not a terminal: nothing
+        ...     pass
+        """
+        if not self.enabled:
+            yield
             return
-        self._last = now
-        if self._plain:
-            print(msg, file=self.stream, flush=True)
-            return
-        self._shown = True  # before the write: a Ctrl-C inside it must still leave a line to clear
-        self._write(f"\r{msg[:WIDTH]:{WIDTH}s}")
+        self._say(msg, now=True)
+        start, stop = self._clock(), threading.Event()
+
+        def beat() -> None:
+            while not stop.wait(every_s):
+                self._say(f"{msg}, {self._clock() - start:.0f} s", now=not self._plain)
+
+        thread = threading.Thread(target=beat, name="progress-ticking", daemon=True)
+        thread.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            thread.join()
 
     def clear(self) -> None:
-        if self._shown:
-            self._write("\r" + " " * WIDTH + "\r")
-            self._shown = False
+        with self._lock:
+            if self._shown:
+                self._write("\r" + " " * WIDTH + "\r")
+                self._shown = False
         if self._writer is not None:
             self._writer.close()
 

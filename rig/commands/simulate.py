@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
     with ProgressLine(not req.json) as line:
         if line.say:
             line.say("rig simulate: loading models")
-        result = simulate(req, progress=line.say)
+        result = simulate(req, progress=line)
     if req.json:
         print(json.dumps(result))
     else:
@@ -103,8 +103,10 @@ def _text(r: dict) -> str:
 
 def simulate(req: SimulateRequest, progress=None) -> dict:
     """Simulate ``req`` and write its output; returns the result's figures (what ``--json`` prints).
-    ``progress(text)``, when given, hears what it is doing."""
+    ``progress`` (a :class:`rig.progress.ProgressLine`), when given, shows what it is doing."""
     import numpy as np
+
+    from rig.progress import ProgressLine
 
     from models.errors import SimulationError
     from rig.importing.columns import parse_column_map
@@ -126,14 +128,14 @@ def simulate(req: SimulateRequest, progress=None) -> dict:
         raise InputDataError(f"{req.input}: a run log; rig simulate takes a table of inputs (CSV, text or .mat). "
                              f"To set a log against the model: rig replay {req.input} --resimulate --plant "
                              f"{req.plant} --save OUT.rrd")
-    say = progress or (lambda text: None)
+    line = progress or ProgressLine(False)
+    say = line.say or (lambda text: None)
     data = None if req.plant in PRESETS else read_params(Path(req.plant))
     level = "system" if data is None else data.get("level", "system")
-    say(f"rig simulate: reading {req.input}")
-    cols = _Columns(read_table(req.input), ImportOptions(columns=parse_column_map(req.columns), rate_hz=req.rate_hz,
-                                                         current_a=req.current_a))
-    t = cols.time()
-    say(f"rig simulate: simulating {t.size} rows of {req.input.name} ({level} model {req.plant})")
+    with line.ticking(f"rig simulate: reading {req.input}"):
+        cols = _Columns(read_table(req.input), ImportOptions(columns=parse_column_map(req.columns),
+                                                             rate_hz=req.rate_hz, current_a=req.current_a))
+        t = cols.time()
     extra = {}
     if level == "element":
         for flag, value in (("--torque-in", req.torque_in_nm), ("--theta0-deg", req.theta0_deg)):
@@ -141,10 +143,12 @@ def simulate(req: SimulateRequest, progress=None) -> dict:
                 from control.errors import ConfigError
 
                 raise ConfigError(f"{flag} is for a rig model; {req.plant} is a bench (element) model")
-        out = {"t": t, "force": _element(req, data, cols, t)}
-    else:
-        theta, extra["substeps"] = _system(req, data, cols, t, say)
-        out = {"t": t, "theta": theta}
+    with line.ticking(f"rig simulate: simulating {t.size} rows ({level} model {req.plant})"):
+        if level == "element":
+            out = {"t": t, "force": _element(req, data, cols, t)}
+        else:
+            theta, extra["substeps"] = _system(req, data, cols, t, say)
+            out = {"t": t, "theta": theta}
     bad = np.flatnonzero(~np.isfinite(out[list(out)[1]]))
     if bad.size:  # a model that went NaN without saying why
         raise SimulationError(f"the simulation diverged at t = {t[bad[0]]:.6g} s (row {bad[0] + 1}); nothing written")
