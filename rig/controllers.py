@@ -44,6 +44,8 @@ class CompensatorModel:
     source: str
     level: str = "system"
     unused: tuple[str, ...] = ()
+    #: Effects of the damper the file holds and the compensator's inverse does not (its plain damper's).
+    ignored: tuple[str, ...] = ()
 
     def compensator(self, kind: str):
         ext = self.plant.extensions
@@ -56,6 +58,9 @@ class CompensatorModel:
             text += " (element level; the arm's inertia and spring are the paper's)"
         if self.unused:
             text += f"; not used by the compensator: {', '.join(self.unused)}"
+        if self.ignored:
+            text += (f"; WARNING: the damper's fitted {', '.join(self.ignored)} "
+                     f"{'is' if len(self.ignored) == 1 else 'are'} not in the compensator's inverse")
         return text
 
 
@@ -86,9 +91,72 @@ def _element_file(spec: str):
     return None
 
 
-def _from_element_file(data: dict, spec: str) -> CompensatorModel:
+#: Mechanisms of a bench model that belong to the bench, not to the damper a compensator inverts on the rig.
+BENCH_ARTEFACTS = frozenset({"force_offset", "inertia", "measurement_filter", "sensor_delay", "actuator_delay",
+                             "stiffness", "free_play", "backlash_impact", "series_compliance",
+                             "command_dependent_mass"})
+#: Damper structures with a compensator (an inverse): the rest are refused by name.
+_INVERTIBLE = {"bouc-wen", "dahl", "lugre"}
+
+
+def _from_bench_model(data: dict, spec: str) -> CompensatorModel:
+    """The compensator's model from a file that ``rig fit`` or ``rig diagnose`` wrote on bench data: the
+    structure's damper with its fitted current bends; every other mechanism found is named, as a bench artefact
+    left out or as a damper effect the inverse does not hold, never dropped silently."""
+    from rig.bench_params import bench_model_from_params
+
+    where = f"compensator plant {spec!r} (element level)"
+    model = bench_model_from_params(data, spec)
+    if model.structure not in _INVERTIBLE:
+        raise ConfigError(f"{where}: a {model.structure} damper has no compensator here (the compensators invert "
+                          f"{', '.join(sorted(_INVERTIBLE))} dampers; fit one with rig fit --model bouc-wen)")
+    values = model.all_values()
+    names = [c.mechanism.name for c in model.candidates]
+    damper, cq, aq = _bent(model.damper(), values.get("alpha_bend", 0.0), values.get("c_bend", 0.0), 0.0, 0.0,
+                           where)
+    unused = tuple(n for n in names if n in BENCH_ARTEFACTS)
+    ignored = tuple(n for n in names if n not in BENCH_ARTEFACTS and n != "current_nonlinearity")
+    return CompensatorModel(_paper_arm(damper, cq, aq, where), spec, "element", unused, ignored)
+
+
+def _bent(damper, a_bend: float, c_bend: float, cq: float, aq: float, where: str):
+    """(damper, c_quadratic, alpha_quadratic) with a bent current dependence (``current_nonlinearity``) as
+    the quadratic one the compensators hold."""
     from models.identification.element_inputs import bent_quadratic
 
+    if isinstance(damper, BoucWenDamper):
+        if a_bend:
+            _, damper_a2, q = bent_quadratic(damper.alpha1, damper.alpha2, a_bend)
+            damper, aq = dataclasses.replace(damper, alpha2=damper_a2), aq + q
+        if c_bend:
+            _, damper_c2, q = bent_quadratic(damper.c1, damper.c2, c_bend)
+            damper, cq = dataclasses.replace(damper, c2=damper_c2), cq + q
+    elif isinstance(damper, DahlDamper):
+        if a_bend:
+            _, kwb, q = bent_quadratic(damper.k_wa, damper.k_wb, a_bend)
+            damper, aq = dataclasses.replace(damper, k_wb=kwb), aq + q
+        if c_bend or cq:
+            raise ConfigError(f"{where}: a current-dependent viscous term (c_bend {c_bend:g}, c_quadratic {cq:g}) "
+                              f"is not in the Dahl compensator")
+    elif a_bend or c_bend:
+        raise ConfigError(f"{where}: a bent current dependence (alpha_bend {a_bend:g}, c_bend {c_bend:g}) is not in "
+                          f"the {type(damper).__name__} compensator")
+    return damper, cq, aq
+
+
+def _paper_arm(damper, cq: float, aq: float, where: str) -> SASPlant:
+    """The fitted damper on the paper's arm (a bench knows nothing of the arm's inertia and spring)."""
+    paper = SASPlant.paper_bouc_wen()
+    try:
+        return SASPlant(J_kgm2=paper.J_kgm2, k1_nm_per_rad=paper.k1_nm_per_rad, damper=damper,
+                        extensions=PlantExtensions(c_quadratic=cq, alpha_quadratic=aq))
+    except ValueError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def _from_element_file(data: dict, spec: str) -> CompensatorModel:
+    if "bench_model" in data:  # what rig fit and rig diagnose write today
+        return _from_bench_model(data, spec)
     where = f"compensator plant {spec!r} (element level)"
     params = data.get("damper")
     if not isinstance(params, dict) or not params:
@@ -105,28 +173,9 @@ def _from_element_file(data: dict, spec: str) -> CompensatorModel:
     cq = float(extra.pop("c_quadratic", 0.0))
     aq = float(extra.pop("alpha_quadratic", 0.0))
     a_bend, c_bend = float(extra.pop("alpha_bend", 0.0)), float(extra.pop("c_bend", 0.0))
-    if isinstance(damper, BoucWenDamper):
-        if a_bend:
-            _, damper_a2, q = bent_quadratic(damper.alpha1, damper.alpha2, a_bend)
-            damper, aq = dataclasses.replace(damper, alpha2=damper_a2), aq + q
-        if c_bend:
-            _, damper_c2, q = bent_quadratic(damper.c1, damper.c2, c_bend)
-            damper, cq = dataclasses.replace(damper, c2=damper_c2), cq + q
-    elif isinstance(damper, DahlDamper):
-        if a_bend:
-            _, kwb, q = bent_quadratic(damper.k_wa, damper.k_wb, a_bend)
-            damper, aq = dataclasses.replace(damper, k_wb=kwb), aq + q
-        if c_bend or cq:
-            raise ConfigError(f"{where}: a current-dependent viscous term (c_bend {c_bend:g}, c_quadratic {cq:g}) "
-                              f"is not in the Dahl compensator")
-    paper = SASPlant.paper_bouc_wen()
-    try:
-        plant = SASPlant(J_kgm2=paper.J_kgm2, k1_nm_per_rad=paper.k1_nm_per_rad, damper=damper,
-                         extensions=PlantExtensions(c_quadratic=cq, alpha_quadratic=aq))
-    except ValueError as exc:
-        raise ConfigError(f"{where}: {exc}") from None
+    damper, cq, aq = _bent(damper, a_bend, c_bend, cq, aq, where)
     # Bench artefacts (load-cell offset, moving mass, filters, delays, a bench spring) are not the damper's.
-    return CompensatorModel(plant, spec, "element", tuple(sorted(extra)))
+    return CompensatorModel(_paper_arm(damper, cq, aq, where), spec, "element", tuple(sorted(extra)))
 
 
 def _model(spec: str | CompensatorModel) -> CompensatorModel:

@@ -111,3 +111,50 @@ def test_rig_run_accepts_an_element_file_and_the_new_laws(tmp_path, capsys):
                      "--theta0-deg", "0", "--duration", "2", "--log-dir", str(tmp_path / "logs"), "--json"]) == 0
         out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
         assert out, controller
+
+
+def _bench_file(path, model):
+    from rig.bench_params import bench_payload
+
+    return write_params(path, level="element", model=model.structure, payload=bench_payload(model), report={})
+
+
+def test_a_file_rig_fit_writes_today_keeps_its_bends_and_names_every_other_mechanism(tmp_path):
+    # the bench_model format (structure, values, active mechanisms): the compensator used to read only its
+    # plain 'damper' table and drop every fitted mechanism without a word
+    from models.identification.element_synthetic import utfsm_like_bouc_wen
+
+    model = (utfsm_like_bouc_wen().with_candidate("current_nonlinearity", {"alpha_bend": 0.1, "c_bend": -0.2})
+             .with_candidate("force_offset").with_candidate("current_lag"))
+    m = load_compensator_model(str(_bench_file(tmp_path / "bench.json", model)))
+    assert m.level == "element" and m.unused == ("force_offset",) and m.ignored == ("current_lag",)
+    text = m.describe()
+    assert "not used by the compensator: force_offset" in text and "WARNING" in text and "current_lag" in text
+    d = model.damper()
+    comp = m.compensator("bouc-wen")
+    comp.reset(0.0)
+    comp.update(0.01)
+    z, v = comp.z, 0.3
+    for u in (0.0, 0.25, 0.5, 1.0):  # the fitted bends, as the bench model has them
+        want = bent_affine(d.c1, d.c2, -0.2, np.array(u)) * v + bent_affine(d.alpha1, d.alpha2, 0.1, np.array(u)) * z
+        assert comp.torque_nm(v, u) == pytest.approx(float(want), rel=1e-9)
+
+
+def test_a_plain_bench_model_file_is_its_damper(tmp_path):
+    from models.identification.element_synthetic import utfsm_like_bouc_wen
+
+    model = utfsm_like_bouc_wen()
+    m = load_compensator_model(str(_bench_file(tmp_path / "bench.json", model)))
+    assert m.plant.damper == model.damper() and m.unused == () and m.ignored == ()
+    assert "WARNING" not in m.describe()
+
+
+def test_a_structure_without_an_inverse_is_refused_by_name(tmp_path):
+    from models.identification.element_model import BenchModel
+
+    spencer = BenchModel("spencer", {"alpha_a": 3e5, "alpha_b": 1.9e6, "c0a": 825.0, "c0b": 8200.0, "c1a": 1.39e4,
+                                     "c1b": 1.1e5, "k0": 60.0, "k1": 466.0, "x0": 0.0, "shape_loading": 4.4e6,
+                                     "shape_unloading": 3.46e8})
+    f = _bench_file(tmp_path / "spencer.json", spencer)
+    with pytest.raises(ConfigError, match="a spencer damper has no compensator here"):
+        load_compensator_model(str(f))
