@@ -22,6 +22,7 @@ EXAMPLES = """examples:
   rig run --backend serial --emulate             # the serial protocol against an emulated rig on a pty
   rig run --backend can --emulate --json
   rig run --backend serial --port /dev/ttyACM0 --schedule "step:0@0,0.5@2" --duration 5
+  rig run --backend serial --emulate --schedule file:logs/20261213T101500Z_sim_run.mcap   # replay a run's current
   rig run --controller skyhook --torque drum:10,1.66 --theta0-deg 0 --duration 20
   rig run --controller damping:3 --compensator dahl --plant dahl --torque drum:6,1.66
   rig run --controller scheduled --torque drum:2,2.0 --theta0-deg 0 --duration 20
