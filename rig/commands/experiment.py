@@ -63,6 +63,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from rig.progress import ProgressLine
+
+    # the models' imports, the experiment's simulations and the figure each take seconds: the line says which
+    with ProgressLine(not args.json) as line:
+        with line.ticking(f"rig experiment {args.name}: loading models"):
+            from models import experiments  # noqa: F401 - imported here for the line's sake
+        return _run(args, line)
+
+
+def _run(args: argparse.Namespace, line) -> int:
     from models import experiments
     from rig.figures import experiments as figures
     from rig.reports import experiment_text
@@ -86,9 +96,18 @@ def run(args: argparse.Namespace) -> int:
         from rig.outputs import check_new_files
 
         (figure,) = check_new_files(args.out_dir, [f"{args.name}.png"], force=args.force, what="figure")
-    result = runners[args.name]()
+    if args.name == "controllers":  # it forks workers: no ticking thread across a fork (it may hold a lock)
+        line.say(f"rig experiment {args.name}: simulating")
+        result = runners[args.name]()
+    else:
+        with line.ticking(f"rig experiment {args.name}: simulating"):
+            result = runners[args.name]()
     if args.name == "controllers":  # --json prints the comparison's numbers and nothing else
-        path = figures.plot(args.name, result, figure) if figure is not None else None
+        path = None
+        if figure is not None:
+            with line.ticking(f"rig experiment {args.name}: drawing {figure}"):
+                path = figures.plot(args.name, result, figure)
+        line.clear()
         if args.json:
             print(json.dumps(result.summary()))
         else:
@@ -99,8 +118,10 @@ def run(args: argparse.Namespace) -> int:
         return 0
     summary = result.summary()
     if figure is not None:
-        path = figures.plot(args.name, result, figure)
+        with line.ticking(f"rig experiment {args.name}: drawing {figure}"):
+            path = figures.plot(args.name, result, figure)
         summary["figure"] = str(path)
+    line.clear()
     if args.json:
         print(json.dumps(summary))
     else:
