@@ -97,7 +97,8 @@ def _run(args: argparse.Namespace, line) -> int:
 
         (figure,) = check_new_files(args.out_dir, [f"{args.name}.png"], force=args.force, what="figure")
     if args.name == "controllers":  # it forks workers: no ticking thread across a fork (it may hold a lock)
-        line.say(f"rig experiment {args.name}: simulating")
+        if line.say is not None:
+            line.say(f"rig experiment {args.name}: simulating")
         result = runners[args.name]()
     else:
         with line.ticking(f"rig experiment {args.name}: simulating"):
