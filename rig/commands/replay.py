@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -38,23 +39,37 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the result as one JSON object (the last line)")
 
 
-def run(args: argparse.Namespace) -> int:
+#: --speed bounds: slower than 1/1000 a replay of a second would take 17 minutes (and at 1e-300 the wait
+#: overflowed); faster than a million times recorded speed is --speed max.
+MIN_SPEED, MAX_SPEED = 1e-3, 1e6
+
+
+def _speed(text: str) -> float | None:
+    """The --speed factor (None: max, all at once); a ConfigError names the value and the range."""
+    import math
+
     from control.errors import ConfigError
+
+    if text == "max":
+        return None
+    try:
+        speed = float(text)
+    except ValueError:
+        speed = math.nan
+    if not MIN_SPEED <= speed <= MAX_SPEED:
+        raise ConfigError(f"--speed {text!r}: expected max or a factor from {MIN_SPEED:g} to {MAX_SPEED:g} "
+                          f"(1 is recorded speed)")
+    return speed
+
+
+def run(args: argparse.Namespace) -> int:
     from rig.commands.window_args import resimulated, window_of, windowed
     from rig.recording.reader import read_log
 
     window = window_of(args)
     if args.speed is None:
         args.speed = "max" if args.save else "1"
-    if args.speed == "max":
-        speed = None
-    else:
-        try:
-            speed = float(args.speed)
-        except ValueError:
-            raise ConfigError(f"--speed {args.speed!r}: expected a positive number or max") from None
-        if not speed > 0:
-            raise ConfigError(f"--speed {args.speed!r}: expected a positive number or max")
+    speed = _speed(args.speed)
     from rig.viewing.viewer import check_view, parse_view
 
     if args.save:
@@ -124,8 +139,6 @@ def _play(args, logs, sims, target, speed) -> None:
 
 
 def _send(args, logs, sims, prefixes, rec, speed, target) -> None:
-    import numpy as np
-
     from rig.viewing import dashboard
 
     multi = len(logs) > 1
@@ -133,38 +146,34 @@ def _send(args, logs, sims, prefixes, rec, speed, target) -> None:
     for log, prefix in zip(logs, prefixes):
         dashboard.log_static(rec, prefix, label=prefix)
 
-    # Play in slices of 50 ms of log time, from the window's first row; at --speed max everything goes at once.
-    t_end = max(float(log.state["t_s"][-1]) if log.ticks else 0.0 for log in logs)
-    t_start = min((float(log.state["t_s"][0]) for log in logs if log.ticks), default=0.0)
-    step = t_end - t_start + 1.0 if speed is None else 0.05
+    # Play in slices of 50 ms of log time, from the first row or event; at --speed max everything goes at
+    # once. The slices step over stretches with nothing to send, so the loop runs at most once per row or
+    # event whatever span the times cover (and the wall clock waits out such a stretch in one sleep).
+    plays = [_Cursor(log) for log in logs]
+    starts = [c.next_time() for c in plays if c.next_time() is not None]
+    t_start = min(starts, default=0.0)
+    step = math.inf if speed is None else 0.05
     t0_wall = time.monotonic()
-    sent_events = [0] * len(logs)
     t = t_start
-    while t <= t_end:
-        for k, (log, prefix) in enumerate(zip(logs, prefixes)):
-            ts = log.state["t_s"]
-            sl = (ts >= t) & (ts < t + step)
-            if sl.any():
-                cols = {name: col[sl] for name, col in log.state.items()}
+    while True:
+        pending = [c.next_time() for c in plays if c.next_time() is not None]
+        if not pending:
+            break
+        if speed is not None and min(pending) >= t + step:  # a stretch with nothing in it
+            t = t_start + math.floor((min(pending) - t_start) / step) * step
+            _wait_until(t0_wall + (t - t_start) / speed)
+        for cursor, prefix in zip(plays, prefixes):
+            rows = cursor.rows_before(t + step)
+            if rows.stop > rows.start:
+                cols = {name: col[rows] for name, col in cursor.log.state.items()}
                 dashboard.send_rows(rec, cols, prefix)
                 if prefix in sims:
-                    sim = sims[prefix]
-                    base = f"{prefix}/" if prefix else ""
-                    for entity, values in (("angle/simulated_deg", sim.theta_sim_rad[sl]),
-                                           ("residual/theta_deg", sim.residual_rad[sl])):
-                        ok = np.isfinite(values)  # the closing row has no measured angle
-                        if ok.any():
-                            rec.send_columns(f"{base}{entity}", indexes=[dashboard.time_column(ts[sl][ok])],
-                                             columns=dashboard.rr.Scalars.columns(scalars=np.degrees(values[ok])))
-            while sent_events[k] < len(log.events) and log.events[sent_events[k]]["t_s"] < t + step:
-                ev = log.events[sent_events[k]]
+                    _send_simulated(rec, sims[prefix], cols["t_s"], rows, prefix)
+            for ev in cursor.events_before(t + step):
                 dashboard.send_event(rec, ev["t_s"], ev["kind"], ev["detail"], prefix)
-                sent_events[k] += 1
         t += step
         if speed is not None:
-            wait = t0_wall + (t - t_start) / speed - time.monotonic()
-            if wait > 0:
-                time.sleep(wait)
+            _wait_until(t0_wall + (t - t_start) / speed)
     try:
         rec.flush()
     except Exception as exc:  # noqa: BLE001 - rerun raises RuntimeError when the viewer is gone
@@ -174,3 +183,55 @@ def _send(args, logs, sims, prefixes, rec, speed, target) -> None:
         if target.kind == "save":
             raise StorageError(f"cannot write {str(args.save)!r}: {why}") from None
         raise ViewerError(f"the viewer did not take the replay ({why})") from None
+
+
+class _Cursor:
+    """How far a log has been sent: its rows (in time order, as the reader checks) and its events, by time."""
+
+    def __init__(self, log):
+        self.log = log
+        self.t = log.state["t_s"]
+        self.events = sorted(log.events, key=lambda e: e["t_s"])
+        self.row = self.event = 0
+
+    def next_time(self) -> float | None:
+        times = []
+        if self.row < self.t.size:
+            times.append(float(self.t[self.row]))
+        if self.event < len(self.events):
+            times.append(float(self.events[self.event]["t_s"]))
+        return min(times) if times else None
+
+    def rows_before(self, t: float) -> slice:
+        import numpy as np
+
+        end = max(int(np.searchsorted(self.t, t, side="left")), self.row)
+        rows, self.row = slice(self.row, end), end
+        return rows
+
+    def events_before(self, t: float) -> list[dict]:
+        start = self.event
+        while self.event < len(self.events) and self.events[self.event]["t_s"] < t:
+            self.event += 1
+        return self.events[start:self.event]
+
+
+def _send_simulated(rec, sim, t_s, rows: slice, prefix: str) -> None:
+    import numpy as np
+
+    from rig.viewing import dashboard
+
+    base = f"{prefix}/" if prefix else ""
+    for entity, values in (("angle/simulated_deg", sim.theta_sim_rad[rows]),
+                           ("residual/theta_deg", sim.residual_rad[rows])):
+        ok = np.isfinite(values)  # the closing row has no measured angle
+        if ok.any():
+            rec.send_columns(f"{base}{entity}", indexes=[dashboard.time_column(t_s[ok])],
+                             columns=dashboard.rr.Scalars.columns(scalars=np.degrees(values[ok])))
+
+
+def _wait_until(deadline: float) -> None:
+    """Sleep until the monotonic clock reaches ``deadline``, in pieces of at most a second (a single
+    sleep of a huge wait overflows the platform's time type)."""
+    while (wait := deadline - time.monotonic()) > 0:
+        time.sleep(min(wait, 1.0))

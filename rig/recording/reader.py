@@ -8,23 +8,28 @@ A log changed after it was written is *damaged*, not cut: a chunk whose CRC or c
 packed-row attachment whose CRC fails (the mcap library writes that CRC but does not check it on reading),
 is an error naming the record and the byte, never rows read as if they were the run's. An MCAP file of
 another program (no ``/sas/state`` channel, another writer) is named as such.
+
+A file built by hand is held to what a log can hold (:mod:`rig.recording.log_checks`: rows, events and
+JSON texts, each refused in one line naming the record and field) and read within its own size
+(:mod:`rig.recording.mcap_io`: no read, buffer or index walk sized by a field beyond the file).
 """
 
 from __future__ import annotations
 
-import json
 import struct
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from mcap.records import Channel, Footer, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
 
 from control.errors import ConfigError
 from models.errors import InputDataError
+from rig.recording import log_checks as checks
 from rig.recording import log_format as lf
+from rig.recording import mcap_io
+from rig.recording.mcap_io import BoundedFile
 
 
 @dataclass
@@ -66,45 +71,40 @@ DAMAGED = "damaged: "
 
 def iter_records(path: Path):
     """Yield (record, None) for each record, then (None, error text) if the file ends in the middle; the text
-    starts with :data:`DAMAGED` when a complete chunk fails its CRC or its decompression."""
+    starts with :data:`DAMAGED` when a complete chunk fails its CRC, its decompression or its records, or
+    the data section fails its CRC. No read or buffer is sized beyond the file (:mod:`rig.recording.mcap_io`)."""
     from mcap.stream_reader import CRCValidationError
 
-    with open(path, "rb") as f:
-        reader = StreamReader(f, skip_magic=False, validate_crcs=True)
+    with open(path, "rb") as raw:
+        f = BoundedFile(raw)
         try:
-            for record in reader.records:
+            for record in mcap_io.records(f):
                 yield record, None
-        except CRCValidationError as exc:
+        except (CRCValidationError, mcap_io.Damaged) as exc:
             yield None, f"{DAMAGED}{exc} (the record ending near byte {f.tell()})"
         except Exception as exc:  # noqa: BLE001 - a cut file ends with whatever the parser hits
             text = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
-            if any(k in type(exc).__module__ + type(exc).__name__ for k in ("zstd", "Zstd", "lz4", "LZ4")):
-                text = f"{DAMAGED}a chunk does not decompress ({text}; the record ending near byte {f.tell()})"
             yield None, text
 
 
 def chunk_damage(path: Path) -> str | None:
-    """Why a chunk of the complete file ``path`` is damaged (its CRC or its decompression fails), or None.
-    The indexed reader takes the rows from the attachment, so without this a damaged chunk would go
-    unnoticed (every chunk is decompressed once: about 6 ms per MB of log)."""
-    from mcap.records import Chunk
-    from mcap.stream_reader import get_chunk_data_stream
-
-    with open(path, "rb") as f:
-        records = enumerate(StreamReader(f, skip_magic=False, emit_chunks=True).records)
+    """Why a chunk of the complete file ``path`` is damaged (its CRC, its decompression or its records
+    fail), or None. The indexed reader takes the rows from the attachment, so without this a damaged chunk
+    would go unnoticed (every chunk is decompressed once: about 6 ms per MB of log)."""
+    with open(path, "rb") as raw:
+        f = BoundedFile(raw)
+        chunks = enumerate(mcap_io.chunks(f), start=1)
         while True:
             try:
-                k, record = next(records)
+                k, chunk = next(chunks)
             except StopIteration:
                 return None
             except Exception as exc:  # noqa: BLE001 - a record the parser cannot read (a changed length, text)
                 return f"the record ending near byte {f.tell()} cannot be read ({type(exc).__name__}: {exc})"
-            if not isinstance(record, Chunk):
-                continue
             try:
-                get_chunk_data_stream(record, validate_crc=True)
-            except Exception as exc:  # noqa: BLE001 - a CRC mismatch or whatever the decompressor raises
-                return f"the chunk at record {k} (ending near byte {f.tell()}) fails: {type(exc).__name__}: {exc}"
+                mcap_io.chunk_records(chunk)
+            except mcap_io.Damaged as exc:
+                return f"chunk {k} (ending near byte {f.tell()}) fails: {exc}"
 
 
 def check_attachment_crc(f, index) -> str | None:
@@ -136,24 +136,34 @@ def read_log(path: Path | str) -> RunLog:
 
 
 def _read_indexed(path: Path) -> RunLog | None:
-    from mcap.reader import make_reader
-
     try:
-        with open(path, "rb") as f:
-            reader = make_reader(f)
-            summary = reader.get_summary()
+        with open(path, "rb") as raw:
+            f = BoundedFile(raw)
+            summary = mcap_io.read_summary(f)
             if summary is None or not summary.attachment_indexes:
                 return None
-            for index in summary.attachment_indexes:
-                if index.name.startswith(lf.ROWS_ATTACHMENT_STEM) and (why := check_attachment_crc(f, index)):
+            row_indexes = [i for i in summary.attachment_indexes if i.name.startswith(lf.ROWS_ATTACHMENT_STEM)]
+            if not (mcap_io.spans_fit(f, row_indexes) and mcap_io.spans_fit(f, summary.metadata_indexes)):
+                return None  # indexes pointing outside the file or at one record twice: read the records in order
+            for index in row_indexes:
+                if why := check_attachment_crc(f, index):
                     raise InputDataError(f"{str(path)!r}: damaged: {why}; the file was changed after it was "
                                          f"written (a cut log is recovered with rig recover, a damaged one cannot be)")
-            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            metadata = {}
+            for index in summary.metadata_indexes:
+                record = mcap_io.indexed_record(f, index, Metadata)
+                if record is None:
+                    return None
+                metadata[record.name] = dict(record.metadata)
             if "events" not in metadata:
                 return None
-            blocks = sorted(((a.name.rpartition("/")[2], lf.rows_layout(a.name), a.data)
-                             for a in reader.iter_attachments() if a.name.startswith(lf.ROWS_ATTACHMENT_STEM)),
-                            key=lambda b: b[0])  # by first tick (the name's last part)
+            blocks = []
+            for index in row_indexes:
+                a = mcap_io.indexed_record(f, index, Attachment)
+                if a is None:
+                    return None
+                blocks.append((a.name.rpartition("/")[2], lf.rows_layout(a.name), a.data))
+            blocks.sort(key=lambda b: b[0])  # by first tick (the name's last part)
             counts = {c.topic: summary.statistics.channel_message_counts.get(c.id, 0)
                       for c in summary.channels.values()} if summary.statistics else {}
     except InputDataError:
@@ -167,9 +177,15 @@ def _read_indexed(path: Path) -> RunLog | None:
     if why is not None:
         raise InputDataError(f"{str(path)!r}: damaged: {why}; the file was changed after it was written (a cut log "
                              f"is recovered with rig recover, a damaged one cannot be)")
+    checks.check_state(path, state)
+    checks.check_model(path, metadata)
     state["lateness_us"] = state.pop("lateness_s") * 1e6
     state["compute_us"] = state.pop("compute_s") * 1e6
-    events = json.loads(metadata.pop("events")["json"])
+    text = metadata.pop("events").get("json")
+    if text is None:
+        raise checks.not_a_log(path, "the events metadata record has no 'json' entry")
+    events = checks.check_events(path, checks.json_value(path, "the events metadata record", text),
+                                 "the events metadata record")
     return RunLog(path, metadata, state, events, counts, truncated=False)
 
 
@@ -193,7 +209,7 @@ def _packed_columns(blocks: list[tuple[str, tuple[str, ...] | None, bytes]]) -> 
     state = {}
     for name, cols in parts.items():  # the integer fields are in every layout
         col = cols[0] if len(cols) == 1 else np.concatenate(cols) if cols else np.array([], dtype=float)
-        state[name] = col.astype(np.int64 if name in ("tick", "flags", "seq") else float)
+        state[name] = col.astype(np.int64 if name in checks.INTEGER_FIELDS else float)
     return state
 
 
@@ -225,15 +241,13 @@ def _read_stream(path: Path) -> RunLog:
             topic = channels[record.channel_id].topic if record.channel_id in channels else "?"
             counts[topic] = counts.get(topic, 0) + 1
             if topic == lf.STATE_TOPIC:
-                msg = _json_message(path, topic, counts[topic], record.data)
+                where = f"{topic} message {counts[topic]}"
+                msg = checks.json_object(path, where, record.data)
                 for name in rows:
-                    v = msg.get(name)
-                    if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
-                        raise InputDataError(f"{str(path)!r}: {topic} message {counts[topic]}: field {name!r} is "
-                                             f"{v!r}, not a number; not a sas-rig run log")
-                    rows[name].append(v)
+                    rows[name].append(checks.row_value(path, where, name, msg.get(name)))
             elif topic == lf.EVENT_TOPIC:
-                events.append(_json_message(path, topic, counts[topic], record.data))
+                where = f"{topic} message {counts[topic]}"
+                events.append(checks.check_event(path, checks.json_object(path, where, record.data), where))
         elif isinstance(record, Footer):
             footer_seen = True
     metadata.pop("events", None)  # the complete list is only there when the file is complete
@@ -243,19 +257,9 @@ def _read_stream(path: Path) -> RunLog:
     if lf.STATE_TOPIC not in topics and "run" not in metadata and (channels or footer_seen):
         raise InputDataError(f"{str(path)!r}: an MCAP file of another program (topics: {', '.join(topics) or 'none'}; "
                              f"a run log has {lf.STATE_TOPIC}); not a sas-rig run log")
-    state = {name: np.array([np.nan if v is None else v for v in vals], dtype=float) for name, vals in rows.items()}
-    for name in ("tick", "flags", "seq"):
-        state[name] = state[name].astype(np.int64) if state[name].size else state[name].astype(np.int64)
+    state = {name: np.array(vals, dtype=np.int64 if name in checks.INTEGER_FIELDS else float)
+             for name, vals in rows.items()}
+    checks.check_state(path, state)
+    checks.check_model(path, metadata)
     return RunLog(path, metadata, state, events, counts, truncated=not footer_seen or problem is not None,
                   problem=problem, schemas=schemas)
-
-
-def _json_message(path: Path, topic: str, number: int, data: bytes) -> dict:
-    try:
-        msg = json.loads(data)
-    except (UnicodeDecodeError, json.JSONDecodeError):
-        raise InputDataError(f"{str(path)!r}: {topic} message {number} is not JSON; not a sas-rig run log") from None
-    if not isinstance(msg, dict):
-        raise InputDataError(f"{str(path)!r}: {topic} message {number} is a JSON {type(msg).__name__}, not an "
-                             f"object; not a sas-rig run log")
-    return msg
