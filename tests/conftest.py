@@ -17,7 +17,36 @@ def pytest_addoption(parser):
                      help="run tests that need the physical SAS rig")
 
 
+#: Test modules whose checks depend on wall-clock timing or on real-time processes (QEMU, the emulated
+#: bridge's own process, signals to process groups, live viewers, the wall-clock loop). Under pytest-xdist they
+#: form one group (``--dist loadgroup``): one worker runs them one after another while the other worker runs the
+#: CPU-bound rest, so no two timing tests ever share the machine with each other. A new module of that kind
+#: belongs here.
+WALL_CLOCK_MODULES = frozenset({
+    "tests/control/test_loop.py", "tests/control/test_pacer.py", "tests/control/test_phase_lock.py",
+    "tests/firmware/test_qemu_bridge.py",
+    "tests/rig/backends/test_emulated_rig_start.py", "tests/rig/backends/test_end_to_end.py",
+    "tests/rig/backends/test_handshake_window.py", "tests/rig/backends/test_phase_lock_over_serial.py",
+    "tests/rig/backends/test_realtime_faults.py", "tests/rig/backends/test_safety_over_serial.py",
+    "tests/rig/recording/test_run_logs.py",
+    "tests/rig/sweep/test_sweep_ctrl_c.py",
+    "tests/rig/test_cli_run.py", "tests/rig/test_emulate_json.py", "tests/rig/test_first_hour.py",
+    "tests/rig/test_measured_data_cli.py", "tests/rig/test_progress_ticking.py", "tests/rig/test_run_progress.py",
+    "tests/rig/viewing/test_rerun_views.py",
+    "tests/robustness/test_robust_faults_and_stale.py", "tests/robustness/test_robust_kill.py",
+    "tests/robustness/test_robust_log_truth.py", "tests/robustness/test_robust_shutdown_signals.py",
+    "tests/robustness/test_robust_viewer.py",
+})
+
+_ROOT = Path(__file__).resolve().parents[1]
+
+
 def pytest_collection_modifyitems(config, items):
+    for item in items:
+        where = Path(str(item.fspath)).resolve()
+        if where.is_relative_to(_ROOT) and where.relative_to(_ROOT).as_posix() in WALL_CLOCK_MODULES:
+            item.add_marker(pytest.mark.wallclock)
+            item.add_marker(pytest.mark.xdist_group("wallclock"))
     if config.getoption("--hardware"):
         return
     skip = pytest.mark.skip(reason="needs the physical rig: enable with --hardware")
