@@ -10,6 +10,10 @@ from __future__ import annotations
 
 import importlib
 
+from models import numba_cache as _numba_cache
+
+_numba_cache.use_user_cache()  # before any kernel module defines a cached kernel (not into the source tree)
+
 #: Public name -> the module that defines it.
 _EXPORTS = {
     "BoucWenDamper": "models.elements", "DahlDamper": "models.elements", "LuGreDamper": "models.elements",

@@ -67,6 +67,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--view", nargs="?", const="spawn", default=None, metavar="MODE",
                    help="live view in Rerun: spawn[=HOST:PORT] (default: open a viewer listening on 127.0.0.1), "
                         "connect[=URL] (a running viewer) or save=FILE.rrd (no window)")
+    p.add_argument("--view-bind-any", action="store_true", help="allow --view spawn=HOST:PORT off loopback")
     p.add_argument("--force", action="store_true", help="replace an existing --view save=FILE.rrd")
     p.add_argument("--name", default="run", help="name in the log file's name (default run)")
     p.add_argument("--log-dir", type=Path, default=Path("logs"), help="folder of the run logs (default logs)")
@@ -189,7 +190,7 @@ def resolve(args: argparse.Namespace):
         from rig.viewing.viewer import check_view, parse_view
 
         target = parse_view(args.view)
-        check_view(target, force=args.force)  # before the run: a view that cannot work is an error now
+        check_view(target, force=args.force, bind_any=args.view_bind_any)  # before the run: fail now, not later
         view = target.mode
     elif args.force:
         raise ConfigError("--force replaces an existing --view save=FILE.rrd; there is none (a log is never "

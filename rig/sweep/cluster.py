@@ -48,21 +48,33 @@ def dask_client(scheduler: str | None = None, workers: int = 2, timeout_s: float
         finally:
             client.close()
         return
+    import shutil
+    import tempfile
+
+    import dask
+
+    # the scheduler's and workers' scratch space (spilled data, locks) in a folder of this run's own, removed
+    # at the end: by default each leaves a dask-scratch-space folder in the temporary folder for good
+    scratch = tempfile.mkdtemp(prefix="rig-dask-")
     try:
-        # Ctrl-C reaches the workers too, but this process closes them: they never take it (see worker_signals)
-        with _ctrl_c_held():
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   silence_logs=logging.ERROR, preload=["rig.sweep.worker_signals"])
-    except (OSError, TimeoutError) as exc:
-        raise ClusterError(f"cannot start a local Dask cluster of {workers} workers: {exc}") from None
-    try:
-        client = Client(cluster)
         try:
-            yield client
+            # Ctrl-C reaches the workers too, but this process closes them: they never take it (see worker_signals)
+            with _ctrl_c_held(), dask.config.set({"temporary-directory": scratch}):
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.ERROR,
+                                       preload=["rig.sweep.worker_signals"], local_directory=scratch)
+        except (OSError, TimeoutError) as exc:
+            raise ClusterError(f"cannot start a local Dask cluster of {workers} workers: {exc}") from None
+        try:
+            client = Client(cluster)
+            try:
+                yield client
+            finally:
+                client.close()
         finally:
-            client.close()
+            cluster.close()
     finally:
-        cluster.close()
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 @contextlib.contextmanager

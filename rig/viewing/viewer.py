@@ -2,7 +2,17 @@
 before anything starts; and a Rerun viewer that listens on 127.0.0.1 unless told otherwise.
 
 rerun-sdk's ``spawn()`` starts a viewer whose gRPC server listens on 0.0.0.0 (every interface) and has no
-option to change that (rerun-io/rerun#5882), so the viewer is started here with ``--bind``.
+option to change that (rerun-io/rerun#5882), so the viewer is started here with ``--bind``. A host other
+than a loopback address (``--view spawn=0.0.0.0:9876``) lets anyone on the network connect to that viewer,
+so it is refused unless the command was told so (``rig run --view-bind-any``).
+
+Nothing goes beyond the machine: a viewer sends usage analytics to Rerun's servers (a DNS query for their
+host from its second start on) and writes ``~/.config/rerun/analytics.json`` and
+``~/.local/share/rerun/analytics/``. Rerun's documented opt-out, ``rerun analytics disable``, changes the
+user's own configuration; per process, its analytics pipeline is off when the environment has ``CI`` set
+(``re_analytics``: "Analytics disabled on CI"; rerun 0.47 then writes neither file nor queries anything), so
+a viewer spawned here gets ``CI=1`` and never ``FORCE_RERUN_ANALYTICS``, and the user's configuration is
+left as it is. (The SDK in this process sends nothing: it only writes the .rrd or talks to the viewer.)
 """
 
 from __future__ import annotations
@@ -101,9 +111,30 @@ def listening(host: str, port: int, timeout_s: float = 0.5) -> bool:
         return False
 
 
-def check_view(target: ViewTarget, *, force: bool = False, inputs=()) -> None:
+def is_loopback(host: str) -> bool:
+    """True for an address only this machine reaches (127.0.0.0/8, ::1, localhost).
+
+    >>> [is_loopback(h) for h in ("127.0.0.1", "127.1.2.3", "::1", "localhost", "0.0.0.0", "10.0.0.2", "rig-pc")]
+    [True, True, True, True, False, False, False]
+    """
+    import ipaddress
+
+    if host.lower() == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:  # a host name: it may resolve to any interface
+        return False
+
+
+def check_view(target: ViewTarget, *, force: bool = False, inputs=(), bind_any: bool = False) -> None:
     """Everything that can be known before a run: the .rrd may be written, the viewer is there, a viewer
-    can be shown at all. Raises OutputExistsError, StorageError or ViewerError with one line."""
+    can be shown at all, a spawned viewer listens on a loopback address unless ``bind_any``. Raises
+    ConfigError, OutputExistsError, StorageError or ViewerError with one line."""
+    if target.kind == "spawn" and not bind_any and not is_loopback(target.host):
+        raise ConfigError(f"--view {target.mode}: a viewer listening on {target.host} takes connections from "
+                          f"other machines (anyone who reaches it can send it data and read what it shows); give "
+                          f"--view-bind-any to mean that, or leave out the host for {DEFAULT_BIND}")
     if target.kind == "save":
         from rig.outputs import check_new_file
 
@@ -128,6 +159,20 @@ def viewer_executable() -> str | None:
     return shutil.which("rerun")
 
 
+def viewer_environment(base: dict[str, str] | None = None) -> dict[str, str]:
+    """The environment of a spawned viewer: ``base`` (this process's) with Rerun's analytics off for that
+    process only (``CI=1``, no ``FORCE_RERUN_ANALYTICS``; see the module's docstring) and the viewer told
+    it is an app of ours (``RERUN_APP_ONLY``: no first-run prompts).
+
+    >>> env = viewer_environment({"FORCE_RERUN_ANALYTICS": "1", "PATH": "/bin"})
+    >>> env["CI"], "FORCE_RERUN_ANALYTICS" in env, env["PATH"]
+    ('1', False, '/bin')
+    """
+    env = dict(os.environ if base is None else base, RERUN_APP_ONLY="true", CI="1")
+    env.pop("FORCE_RERUN_ANALYTICS", None)
+    return env
+
+
 def spawn_viewer(host: str = DEFAULT_BIND, port: int = DEFAULT_PORT, *, memory_limit: str = "25%",
                  executable: str | None = None, timeout_s: float = 15.0) -> int | None:
     """Start a Rerun viewer listening on ``host:port`` (127.0.0.1 by default), detached from this process
@@ -141,7 +186,7 @@ def spawn_viewer(host: str = DEFAULT_BIND, port: int = DEFAULT_PORT, *, memory_l
     import tempfile
 
     cmd = [exe, "--bind", host, "--port", str(port), "--memory-limit", memory_limit]
-    env = dict(os.environ, RERUN_APP_ONLY="true")
+    env = viewer_environment()
     with tempfile.TemporaryFile() as errors:  # a file, not a pipe: the viewer outlives this function
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=errors,
                                 start_new_session=True, env=env)
