@@ -60,7 +60,7 @@ def test_a_spawned_viewer_runs_with_analytics_off_for_its_process_only(fake_reru
         env = _environ(pid)
         argv = [a.decode() for a in Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0") if a]
     finally:
-        os.killpg(pid, signal.SIGKILL)
+        os.kill(pid, signal.SIGKILL)
     assert env.get("CI") == "1" and "FORCE_RERUN_ANALYTICS" not in env, env
     assert env.get("RERUN_APP_ONLY") == "true"
     assert argv[-6:] == ["--bind", "127.0.0.1", "--port", str(port), "--memory-limit", "25%"], argv
@@ -82,8 +82,8 @@ def test_the_real_viewer_with_that_environment_writes_no_analytics_and_queries_n
     for _ in range(2):
         proc = subprocess.Popen([exe, "--serve-grpc", "--bind", "127.0.0.1", "--port", str(_free_port())], env=env,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-        time.sleep(3.0)
-        os.killpg(proc.pid, signal.SIGTERM)
+        time.sleep(3.0)  # it is up and would have written its config by now (about 0.5 s without CI=1)
+        proc.terminate()
         proc.wait(10)
     assert not [p for p in home.rglob("*") if "rerun" in str(p)], sorted(map(str, home.rglob("*")))
 
