@@ -153,8 +153,14 @@ class SystemFit:
     def residuals_for(self, model: SystemModel) -> np.ndarray:
         """The training residual (as :attr:`residuals_`) of another model, the initial angles held at the
         fit's: what the score test screens candidates with."""
-        rows = [(model, t, th) for t, th in zip(self.tests_, self.theta0_)]
-        return self._stack(simulate_rows(rows, self.substeps, self.torque_interp))
+        return self.residuals_for_many([model])[0]
+
+    def residuals_for_many(self, models: Sequence[SystemModel]) -> list[np.ndarray]:
+        """:meth:`residuals_for` of each model, every test of every model in one batched simulation."""
+        rows = [(model, t, th) for model in models for t, th in zip(self.tests_, self.theta0_)]
+        sims = simulate_rows(rows, self.substeps, self.torque_interp)
+        nt = len(self.tests_)
+        return [self._stack(sims[k * nt:(k + 1) * nt]) for k in range(len(models))]
 
     def _model(self, z: np.ndarray) -> SystemModel:
         vals = [sp.from_z(zi) for sp, zi in zip(self.specs, z[: len(self.free)])]

@@ -28,15 +28,27 @@ def basis(fit) -> np.ndarray | None:
 def score(current, q: np.ndarray | None, model) -> float:
     """Fraction of the current cost that ``model`` (the current model with a candidate at some values)
     can remove beyond what the current parameters can."""
-    r = current.residuals_
-    d = current.residuals_for(model) - r
+    return _score(current.residuals_, q, current.residuals_for(model))
+
+
+def scores(current, q: np.ndarray | None, models) -> list[float]:
+    """:func:`score` of each model, the same numbers; their simulations in one batch where the fit can
+    (``residuals_for_many(models)``), so the batch fills every core."""
+    many = getattr(current, "residuals_for_many", None)
+    moved = many(list(models)) if many is not None else [current.residuals_for(m) for m in models]
+    return [_score(current.residuals_, q, r_model) for r_model in moved]
+
+
+def _score(r0: np.ndarray, q: np.ndarray | None, r_model: np.ndarray) -> float:
+    r = r0
+    d = r_model - r
     if not np.all(np.isfinite(d)):
         return 0.0
     if q is not None:
         d = d - q @ (q.T @ d)
         r = r - q @ (q.T @ r)
     den = float(d @ d)
-    total = float(current.residuals_ @ current.residuals_)
+    total = float(r0 @ r0)
     if den <= 0 or total <= 0:
         return 0.0
     return float((d @ r) ** 2 / den / total)
