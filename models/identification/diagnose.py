@@ -15,24 +15,36 @@
    (:func:`~models.identification.search.greedy_search`); the library is the rig side of the one
    registry (:mod:`models.identification.mechanisms`). The floor is a report: warn when the result still
    sits well above it (the cause may lie outside the library).
+
+On every core: a batch of simulations is cut into one block of rows per core, each on a thread
+(:mod:`models.identification.kernel_threads`, not numba's thread pool, which a forked child may not enter);
+the score test's simulations of every start of every candidate are one such batch; the shortlist's refits
+run in forked workers, each refit whole on one core. The whole diagnosis runs with one BLAS thread
+(:mod:`models.identification.blas_threads`). With ``workers=1`` everything runs here in order, on one core,
+to the same findings and values.
 """
 
 from __future__ import annotations
 
 
-from collections.abc import Callable
+import copy
+from collections.abc import Callable, Sequence
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from models.elements import BoucWenDamper
+from models.identification.blas_threads import one_blas_thread
 from models.identification.data import SystemTest
 from models.identification.fit import DEFAULT_FREE, SystemFit
+from models.identification.kernel_threads import kernel_on_threads
 from models.identification.model import SystemModel
+from models.identification.parallel import at_most, default_workers, forked_map
 from models.identification.rig_mechanism import RigMechanism
 from models.identification.mechanisms import RIG_MECHANISMS
 from models.identification.residual_leads import describe_lead, residual_leads
-from models.identification.score_test import basis, score
+from models.identification.score_test import basis, scores
 from models.identification.search import Screened, Trial, greedy_search, lowest_held
 
 #: Acceptance (the rule both levels use, :func:`models.identification.acceptance.judge`): a candidate must
@@ -161,17 +173,26 @@ class _RigLevel:
 
     def screen(self, e: RigMechanism, round_no: int) -> Screened | None:
         """The score test of the mechanism at each of its starts against the current model (one batched
-        simulation each); None when it was found already."""
-        if any(f.effect == e.name for f in self.findings):
-            return None
+        simulation); None when it was found already."""
+        return self.screen_many([e], round_no)[0]
+
+    def screen_many(self, pool: Sequence[RigMechanism], round_no: int) -> list[Screened | None]:
+        """:meth:`screen` of each, every start of every mechanism in one batched simulation (the same scores)."""
+        todo = [e for e in pool if not any(f.effect == e.name for f in self.findings)]
         if self._basis[0] is not self.current:  # the current model's own directions, once per round
             self._basis = (self.current, basis(self.current))
-        self.say(f"round {round_no}: screening {e.name}")
-        scored = [(score(self.current, self._basis[1], self.current.model_.with_values(e.param_names, start)),
-                   start) for start in e.start_points()]
-        sc, start = max(scored, key=lambda x: x[0])
-        entry = {"round": round_no, "effect": e.name, "score": sc, "start": dict(zip(e.param_names, start))}
-        return Screened(e, -sc, entry, state=start)
+        if todo:
+            self.say(f"round {round_no}: screening {', '.join(e.name for e in todo)}")
+        starts = {e.name: e.start_points() for e in todo}
+        models = [self.current.model_.with_values(e.param_names, start) for e in todo for start in starts[e.name]]
+        values = iter(scores(self.current, self._basis[1], models))
+        out = {}
+        for e in todo:
+            scored = [(next(values), start) for start in starts[e.name]]
+            sc, start = max(scored, key=lambda x: x[0])
+            entry = {"round": round_no, "effect": e.name, "score": sc, "start": dict(zip(e.param_names, start))}
+            out[e.name] = Screened(e, -sc, entry, state=start)
+        return [out.get(e.name) for e in pool]
 
     def refit(self, s: Screened) -> Trial:
         """The mechanism's own parameters from its best start (the current model frozen), then every
@@ -192,6 +213,29 @@ class _RigLevel:
                         "rmse_held_out": held, "params": {p: f.model_.get(p) for p in e.param_names}})
         return Trial(s, held, f, self._by_name(res), per_test=per_test)
 
+    def refit_many(self, screened: Sequence[Screened]) -> list[Trial]:
+        """:meth:`refit` of each, in forked workers on every core (the same trials as one after another)."""
+        if len(screened) < 2 or default_workers() <= 1:
+            return [self.refit(s) for s in screened]
+        self.say(f"round {screened[0].entry['round']}: fitting "
+                 f"{', '.join(s.candidate.name for s in screened)} nested on the baseline, in parallel")
+        trials = forked_map([lambda s=s: self._refit_in_worker(s) for s in screened])
+        for s, t in zip(screened, trials):  # the parent's own objects back in, with what the worker found
+            s.entry.update(t.screened.entry)
+            t.screened, t.fit.tests_, t.fit.progress = s, self.train, self.progress
+        return trials
+
+    def _refit_in_worker(self, s: Screened) -> Trial:
+        """:meth:`refit` in a forked worker, on its own core and without progress (the parent reports); the
+        trial goes back without what the parent has (the tests, the candidate, the progress callback)."""
+        quiet = copy.copy(self)
+        quiet.progress, quiet.say = None, (lambda text: None)
+        with at_most(1):
+            t = quiet.refit(s)
+        t.screened = Screened(None, s.rank, s.entry)
+        t.fit.tests_, t.fit.progress = None, None
+        return t
+
     pick = staticmethod(lowest_held)
 
     def accept(self, t: Trial) -> None:
@@ -204,8 +248,21 @@ class _RigLevel:
 
 def diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: SystemModel, floor_rad: float,
              *, library: tuple[RigMechanism, ...] = RIG_MECHANISMS, max_effects: int = 2,
-             progress: Callable[[str], None] | None = None) -> Diagnosis:
-    """Run the whole diagnosis; see the module doc."""
+             progress: Callable[[str], None] | None = None, workers: int | None = None) -> Diagnosis:
+    """Run the whole diagnosis; see the module doc.
+
+    ``workers`` caps the cores: the processes of the shortlist's refits and the threads of a batch (default:
+    every core, or a cap :func:`~models.identification.parallel.at_most` set around the call; 1: everything
+    here, in order, with the same result).
+    """
+    with at_most(workers) if workers is not None else nullcontext(), one_blas_thread(), kernel_on_threads():
+        return _diagnose(train, held_out, nominal, floor_rad, library=library, max_effects=max_effects,
+                         progress=progress)
+
+
+def _diagnose(train: list[SystemTest], held_out: list[SystemTest], nominal: SystemModel, floor_rad: float, *,
+              library: tuple[RigMechanism, ...], max_effects: int, progress: Callable[[str], None] | None
+              ) -> Diagnosis:
     say = progress or (lambda s: None)
     free = _free_for(nominal)
     # 1. nominal and refitted baseline
