@@ -7,10 +7,7 @@ behind ``publish``, which the application points at a queue feeding other proces
 from __future__ import annotations
 
 import math
-import signal
-import threading
 from collections.abc import Callable
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 from control.backend import Backend, Sample, SampleFlag, flag_names
@@ -18,6 +15,7 @@ from control.controller import ControlOutput, Controller
 from control.errors import BackendError, SensorTimeout
 from control.estimators import VelocityEstimator
 from control.pacing import Pacer, TimingSummary
+from control.signals import StopSignals
 from control.supervisor import StopReason, Supervisor
 
 
@@ -59,26 +57,9 @@ class RunResult:
 
 
 class Terminated(BaseException):
-    """Raised in the loop's thread by the SIGTERM handler. A BaseException, like KeyboardInterrupt, so
-    that the loop's catch-all around the controller does not mistake it for a controller bug."""
-
-
-@contextmanager
-def stop_on_signals():
-    """Turn SIGTERM into :class:`Terminated` (Ctrl-C already raises KeyboardInterrupt) while the loop
-    runs; only possible in the main thread, elsewhere this does nothing."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def on_term(signum, frame):
-        raise Terminated()
-
-    previous = signal.signal(signal.SIGTERM, on_term)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    """SIGTERM as an exception, outside the loop (the CLI's handler before and after a run). A BaseException,
+    like KeyboardInterrupt, so that the loop's catch-all around the controller does not mistake it for a
+    controller bug."""
 
 
 def run_loop(
@@ -90,6 +71,7 @@ def run_loop(
     publish: Callable[[TickRow], None] | None = None,
     on_event: Callable[[float, str, str], None] | None = None,
     on_start: Callable[[float], None] | None = None,
+    signals: StopSignals | None = None,
 ) -> RunResult:
     """Run ``controller`` on the (already open) ``backend`` for ``duration_s`` at the pacer's rate.
 
@@ -106,13 +88,20 @@ def run_loop(
     read. After the stop, ``publish`` gets one closing row: the next tick's number and nominal time, the
     0 A command, no sample (angle and the other measurements NaN) and the flag ``SampleFlag.FINAL``; the
     stop event follows at the same time.
+
+    SIGINT and SIGTERM (Ctrl-C, a service manager) are noted, never raised (:mod:`control.signals`): the loop
+    stops at its next tick, and a signal that comes while it stops changes nothing, whatever the first reason
+    was. Pass ``signals`` to hold them past the loop, through the caller's own shutdown (the caller releases
+    it); without it they are held until this function returns.
     """
     period = pacer.period_s
     n_ticks = int(round(duration_s / period)) + 1
     estimator = VelocityEstimator(period)
     controller.reset()
     clock = pacer.clock
-    reason, detail = StopReason.COMPLETED, ""
+    reason, detail = None, ""  # None until a stop is decided: the first reason wins
+    own_signals = signals is None
+    signals = (signals or StopSignals()).arm()
     last_seq = 0
     attempted = -1  # the last tick whose row went to publish (even if publishing it failed)
     lateness = behind = 0.0  # of the current tick: behind its deadline, and behind the one it was due at
@@ -120,70 +109,89 @@ def run_loop(
     try:
         if on_start is not None:
             on_start(start)
-        with stop_on_signals():
-            first = True
-            while True:
-                if not first:
-                    missed = pacer.missed
-                    lateness = pacer.wait_next()
-                    behind = lateness + (pacer.missed - missed) * period  # the deadlines skipped included
-                first = False
-                tick = pacer.tick
-                if tick >= n_ticks:  # deadlines skipped after an overrun count towards the duration
-                    break
-                woke = pacer.woke_at
+        first = True
+        while True:
+            if not first:
+                missed = pacer.missed
+                lateness = pacer.wait_next()
+                behind = lateness + (pacer.missed - missed) * period  # the deadlines skipped included
+            first = False
+            if signals.received:  # Ctrl-C or SIGTERM since the last tick
+                reason, detail = signals.take()
+                break
+            tick = pacer.tick
+            if tick >= n_ticks:  # deadlines skipped after an overrun count towards the duration
+                break
+            woke = pacer.woke_at
+            try:
+                sample: Sample = backend.read()
+            except SensorTimeout as exc:
+                reason, detail = StopReason.SENSOR_TIMEOUT, str(exc)
+                break
+            except BackendError as exc:
+                reason, detail = StopReason.BACKEND_ERROR, str(exc)
+                break
+            got = clock.now()
+            last_seq = sample.seq
+            if getattr(backend, "free_running", False):
+                pacer.follow(sample.t_s)  # wake the next ticks just before their samples are due
+            stop = supervisor.check_sample(sample, clock.now())
+            if stop is not None:
+                reason, detail = stop, _sample_detail(stop, sample, clock.now(), backend)
+                break
+            omega = estimator.update(sample.theta_rad)
+            # Schedules see the tick's nominal time, so a run is the same whatever the jitter.
+            t_run = pacer.tick * period
+            try:
+                out: ControlOutput = controller.compute(sample, t_run, omega)
+            except Exception as exc:  # noqa: BLE001 - any controller bug must end at 0 A
+                reason, detail = StopReason.CONTROLLER_ERROR, f"{type(exc).__name__}: {exc}"
+                break
+            if not math.isfinite(out.current_a):
+                reason, detail = StopReason.NON_FINITE_COMMAND, f"controller returned {out.current_a!r}"
+                break
+            if out.note is not None and on_event is not None:
+                on_event(t_run, "controller", out.note)
+            current = supervisor.clamp(out.current_a)
+            try:
+                backend.command(current)
+            except BackendError as exc:
+                reason, detail = StopReason.BACKEND_ERROR, str(exc)
+                break
+            compute = clock.now() - woke
+            pacer.record(lateness, compute, got - sample.t_s)
+            if publish is not None:
+                attempted = tick
                 try:
-                    sample: Sample = backend.read()
-                except SensorTimeout as exc:
-                    reason, detail = StopReason.SENSOR_TIMEOUT, str(exc)
+                    publish(TickRow(tick, t_run, sample.theta_rad, omega, current, sample.current_a,
+                                    out.torque_request_nm, sample.damper_torque_nm, lateness, compute,
+                                    int(sample.flags), sample.device_time_s, sample.seq))
+                except Exception as exc:  # noqa: BLE001 - an unlogged run must not go on commanding current
+                    reason, detail = StopReason.LOG_FAILED, f"{type(exc).__name__}: {exc}"
                     break
-                except BackendError as exc:
-                    reason, detail = StopReason.BACKEND_ERROR, str(exc)
-                    break
-                got = clock.now()
-                last_seq = sample.seq
-                if getattr(backend, "free_running", False):
-                    pacer.follow(sample.t_s)  # wake the next ticks just before their samples are due
-                stop = supervisor.check_sample(sample, clock.now())
-                if stop is not None:
-                    reason, detail = stop, _sample_detail(stop, sample, clock.now(), backend)
-                    break
-                omega = estimator.update(sample.theta_rad)
-                # Schedules see the tick's nominal time, so a run is the same whatever the jitter.
-                t_run = pacer.tick * period
-                try:
-                    out: ControlOutput = controller.compute(sample, t_run, omega)
-                except Exception as exc:  # noqa: BLE001 - any controller bug must end at 0 A
-                    reason, detail = StopReason.CONTROLLER_ERROR, f"{type(exc).__name__}: {exc}"
-                    break
-                if not math.isfinite(out.current_a):
-                    reason, detail = StopReason.NON_FINITE_COMMAND, f"controller returned {out.current_a!r}"
-                    break
-                if out.note is not None and on_event is not None:
-                    on_event(t_run, "controller", out.note)
-                current = supervisor.clamp(out.current_a)
-                try:
-                    backend.command(current)
-                except BackendError as exc:
-                    reason, detail = StopReason.BACKEND_ERROR, str(exc)
-                    break
-                compute = clock.now() - woke
-                pacer.record(lateness, compute, got - sample.t_s)
-                if publish is not None:
-                    attempted = tick
-                    try:
-                        publish(TickRow(tick, t_run, sample.theta_rad, omega, current, sample.current_a,
-                                        out.torque_request_nm, sample.damper_torque_nm, lateness, compute,
-                                        int(sample.flags), sample.device_time_s, sample.seq))
-                    except Exception as exc:  # noqa: BLE001 - an unlogged run must not go on commanding current
-                        reason, detail = StopReason.LOG_FAILED, f"{type(exc).__name__}: {exc}"
-                        break
-    except KeyboardInterrupt:
-        reason, detail = StopReason.INTERRUPTED, "Ctrl-C"
+    except KeyboardInterrupt:  # raised by code (a controller, a thread that is not the main one)
+        if reason is None:
+            reason, detail = StopReason.INTERRUPTED, "Ctrl-C"
     except Terminated:
-        reason, detail = StopReason.TERMINATED, "SIGTERM"
-    finally:
+        if reason is None:
+            reason, detail = StopReason.TERMINATED, "SIGTERM"
+    except BaseException:  # a bug on its way out: 0 A, and the signals back (a caller's gate is its own)
         _command_zero(backend)
+        if own_signals:
+            signals.release()
+        raise
+    _command_zero(backend)
+    try:
+        return _finish(reason or StopReason.COMPLETED, detail, backend, supervisor, pacer, publish, on_event,
+                       attempted, last_seq, behind)
+    finally:
+        if own_signals:
+            signals.release()
+
+
+def _finish(reason, detail, backend, supervisor, pacer, publish, on_event, attempted, last_seq, behind) -> RunResult:
+    """After the stop and the 0 A command: the closing row, the stop event, the result."""
+    period = pacer.period_s
     ticks = pacer.summary().ticks
     final_tick = max(pacer.tick, attempted + 1)  # the first tick with no row: where the loop stopped
     if publish is not None:

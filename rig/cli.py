@@ -44,6 +44,11 @@ EPILOG = """examples:
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line usage errors: ``rig run: error: ... (see rig run --help)``, exit 2."""
 
+    def _get_value(self, action, arg_string):
+        if action.type in (int, float) and "_" in arg_string:  # Python reads 0_5 as 0.5 and 1_0 as 10: refused
+            raise argparse.ArgumentError(action, f"invalid {action.type.__name__} value: {arg_string!r}")
+        return super()._get_value(action, arg_string)
+
     def error(self, message: str):
         m = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
         if m:  # a mistyped subcommand or choice: the nearest one, as for a mistyped option
@@ -143,7 +148,8 @@ def main(argv: list[str] | None = None) -> int:
               f"where)", file=sys.stderr)
         return 1
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if signal.getsignal(signal.SIGTERM) is on_term:  # not over a stopped run's hold (rig run: SIG_IGN)
+            signal.signal(signal.SIGTERM, previous)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -23,6 +23,7 @@ from control.controller import Controller
 from control.loop import RunResult, TickRow, run_loop
 from control.pacing import Pacer
 from control.realtime import RealtimeStatus, realtime
+from control.signals import StopSignals
 from control.supervisor import SafetyLimits, Supervisor
 from rig import __version__
 from rig.backends.registry import create_backend
@@ -65,6 +66,7 @@ class RunOutcome:
     log_problem: str | None = None  # the recorder failed: what happened and what was rebuilt
     view_problem: str | None = None  # the live view failed (the run itself went on)
     link: dict = dataclasses.field(default_factory=dict)  # fault accounting of the backend (and emulator)
+    signals_held: tuple[str, ...] = ()  # SIGINT/SIGTERM that came while the run stopped (held, not acted on)
 
     @property
     def exit_code(self) -> int:
@@ -82,9 +84,15 @@ def _jsonable(obj) -> str:
     return json.dumps(obj, default=str)
 
 
-def run_session(req: RunRequest, on_row: Callable[[TickRow], None] | None = None) -> RunOutcome:
+def run_session(req: RunRequest, on_row: Callable[[TickRow], None] | None = None,
+                signals: StopSignals | None = None) -> RunOutcome:
     """Run the loop as ``req`` says and leave a complete log; returns how it ended. ``on_row`` sees every
     row after the log has it (the command's progress line); it must be cheap and must not raise.
+
+    From the first tick, SIGINT and SIGTERM are requests to stop (:mod:`control.signals`): the first one
+    stops the loop, and any that come while the run stops (the backend's close, the result record, the
+    recorder's finish) are held, so that nothing is cut and the first stop reason stays. They are held until
+    this returns, or, with ``signals``, until the caller releases it (the command, after its summary).
 
     A run that fails before its first tick (the backend cannot open, the emulator does not start) raises
     and leaves no log. Once the loop runs, every way out ends at 0 A with a log that holds every tick, the
@@ -92,7 +100,6 @@ def run_session(req: RunRequest, on_row: Callable[[TickRow], None] | None = None
     (LOG_FAILED) and the log is rebuilt here up to the cut and completed from what this process kept.
     """
     from rig.log_naming import create_log_file
-    from rig.recording.recorder import RecorderError
 
     period = 1.0 / req.rate_hz
     clock = VirtualClock() if req.clock == "virtual" else WallClock()
@@ -102,6 +109,18 @@ def run_session(req: RunRequest, on_row: Callable[[TickRow], None] | None = None
     except BaseException:
         _remove(path)
         raise
+    gate = signals or StopSignals()
+    try:
+        return _run(req, on_row, gate, clock, period, path, recorder)
+    finally:
+        if signals is None:
+            gate.release()
+
+
+def _run(req: RunRequest, on_row, gate: StopSignals, clock, period: float, path: Path, recorder) -> RunOutcome:
+    """The run itself, its recorder started (see :func:`run_session`)."""
+    from rig.recording.recorder import RecorderError
+
     sent_metadata: dict[str, dict] = {}
     events: list[dict] = []
     timebase = {"base_ns": 0}
@@ -170,7 +189,8 @@ def run_session(req: RunRequest, on_row: Callable[[TickRow], None] | None = None
         with backend:
             with realtime(req.realtime) as rt_status:
                 result = run_loop(backend, req.controller, Supervisor(req.limits, period), Pacer(period, clock),
-                                  req.duration_s, publish=publish, on_event=on_event, on_start=on_start)
+                                  req.duration_s, publish=publish, on_event=on_event, on_start=on_start,
+                                  signals=gate)
         if emulator is not None:
             emulator.stop()  # after the backend's close (0 A), so that it has the last word
         link = _link_stats(backend, emulator)
@@ -202,7 +222,8 @@ def run_session(req: RunRequest, on_row: Callable[[TickRow], None] | None = None
             reason = why(exc) if isinstance(exc, OSError) else f"{type(exc).__name__}: {exc}"
             log_problem += f"; rebuilding the log failed too ({reason}); try: rig recover {path}"
     return RunOutcome(result, path, rt_status, recorder.rows_sent, viewer.rows_dropped if viewer else 0,
-                      log_problem=log_problem, view_problem=view_problem, link=link)
+                      log_problem=log_problem, view_problem=view_problem, link=link,
+                      signals_held=tuple(gate.held()))
 
 
 def _utc(unix_ns: int) -> str:

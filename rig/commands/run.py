@@ -217,26 +217,32 @@ def resolve(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    from control.signals import StopSignals
     from rig.session import run_session
 
     # the models' imports and the backend's start take seconds before the first tick: the line says so
     what = f"{args.backend} backend" + (" and emulator" if args.emulate else "")
-    with run_progress(args, starting=f"rig run: loading models, starting the {what}") as progress:
-        req, ident = resolve(args)
-        if not ident:
-            outcome = run_session(req, on_row=progress)
-    if ident:
-        return _run_ident(req, args)
-    try:
-        _report(req, args, outcome)
-    except Exception as exc:  # noqa: BLE001 - a bug in the summary must not hide the run's log and exit code
-        import os
+    # from the first tick a Ctrl-C or SIGTERM stops the run; any more are held until the summary is out
+    with StopSignals() as signals:
+        with run_progress(args, starting=f"rig run: loading models, starting the {what}") as progress:
+            req, ident = resolve(args)
+            if not ident:
+                outcome = run_session(req, on_row=progress, signals=signals)
+        if ident:
+            return _run_ident(req, args)
+        try:
+            _report(req, args, outcome)
+        except Exception as exc:  # noqa: BLE001 - a bug in the summary must not hide the run's log and exit code
+            import os
 
-        if os.environ.get("RIG_TRACEBACK"):
-            raise
-        print(f"rig run: internal error in the summary: {type(exc).__name__}: {exc} (set RIG_TRACEBACK=1 to see "
-              f"where); the run ended {outcome.result.reason.name.lower()}, log: {outcome.log}", file=sys.stderr)
-    return outcome.exit_code
+            if os.environ.get("RIG_TRACEBACK"):
+                raise
+            print(f"rig run: internal error in the summary: {type(exc).__name__}: {exc} (set RIG_TRACEBACK=1 to "
+                  f"see where); the run ended {outcome.result.reason.name.lower()}, log: {outcome.log}",
+                  file=sys.stderr)
+        if signals.received:  # told to stop: nothing may change the exit code on the way out
+            signals.release(ignore=True)
+        return outcome.exit_code
 
 
 def _report(req, args, outcome) -> None:
@@ -262,6 +268,7 @@ def _report(req, args, outcome) -> None:
         "view": args.view,
         "view_problem": outcome.view_problem,
         "rows_not_viewed": outcome.rows_not_viewed,
+        "signals_held": list(outcome.signals_held),
         **_motion_figures(outcome.log),
     }
     if args.json:
@@ -433,6 +440,9 @@ def _print_summary(s: dict) -> None:
             print(f"  view: WARNING: {s['view_problem']}")
         elif s["rows_not_viewed"]:
             print(f"  view: {s['rows_not_viewed']} rows not shown (the viewer was too slow)")
+    if s["signals_held"]:
+        names = ", ".join(f"{n} x{s['signals_held'].count(n)}" for n in dict.fromkeys(s["signals_held"]))
+        print(f"  held while stopping: {names} (the run was already stopping; its stop reason stands)")
     print(f"  log: {s['log']}" + (f" (FAILED: {s['log_problem']})" if s["log_problem"] else ""))
 
 
