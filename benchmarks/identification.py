@@ -9,9 +9,13 @@ fit with numba's thread pool and OpenBLAS's default threads; the diagnosis with
 result to the last digit. CPU seconds are this process's plus its reaped workers', so that a ratio made
 noisy by a loaded machine can be read against the work done; and the cores this run could have at all are
 measured, by the wall time of two forked busy loops against one (the scheduler shares the cores between
-sessions, so on a shared machine a second process of ours may get no second core).
+sessions, so on a shared machine a second process of ours may get no second core). For that case the wall
+time on two free cores is also estimated from CPU seconds: the serial run's, with each round's refits (their
+CPU seconds read at the serial run's progress lines) replaced by the time two workers take over them, taking
+them in order as the process pool does, plus what the parallel run spent beyond the serial one (forks, the
+trials sent back).
 
-Run:  python benchmarks/identification.py [--repeat N]
+Run:  python benchmarks/identification.py [--repeat N]      (about 40 s at load; --repeat 3 keeps the fastest of three)
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import json
 import math
 import multiprocessing
 import os
+import re
 import resource
 import time
 
@@ -68,6 +73,35 @@ def cores_available() -> float:
     return 2 * walls[0] / walls[1]
 
 
+class RefitClock:
+    """A progress callback that notes the CPU seconds at each line of a serial diagnosis (all in this process)."""
+
+    def __init__(self):
+        self.marks: list[tuple[float, str]] = []
+
+    def __call__(self, text: str) -> None:
+        if not text.startswith("fit:"):
+            self.marks.append((time.process_time(), text))
+
+    def refits(self, end_cpu_s: float) -> list[list[float]]:
+        """The CPU seconds of each refit, by round (a refit lasts until the next line, the last until the end)."""
+        rounds: dict[int, list[float]] = {}
+        for (cpu, text), (cpu_next, _) in zip(self.marks, self.marks[1:] + [(end_cpu_s, "")]):
+            m = re.match(r"round (\d+): fitting \S+ nested", text)
+            if m:
+                rounds.setdefault(int(m[1]), []).append(cpu_next - cpu)
+        return [rounds[k] for k in sorted(rounds)]
+
+
+def makespan(jobs: list[float], workers: int) -> float:
+    """The time ``workers`` take over ``jobs`` taken in order, each by the first free worker (as Pool.map)."""
+    free = [0.0] * workers
+    for job in jobs:
+        k = free.index(min(free))
+        free[k] += job
+    return max(free)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=1, help="runs of each diagnosis (the fastest is kept)")
@@ -91,18 +125,21 @@ def main() -> None:
     with one_blas_thread(), kernel_on_threads():
         fit, t_fit, _, _ = _timed(lambda: SystemFit(nominal, free).fit(train))
     cores = [cores_available()]
-    runs = {}
+    runs, clocks = {}, {}
     for label, workers in (("serial", 1), ("parallel", None)) * args.repeat:
-        d, wall, cpu, cpu_workers = _timed(lambda: diagnose(train, held, nominal, floor, workers=workers))
+        clock = RefitClock()
+        d, wall, cpu, cpu_workers = _timed(lambda: diagnose(train, held, nominal, floor, workers=workers,
+                                                            progress=clock))
         if label not in runs or wall < runs[label][1]:
-            runs[label] = (d, wall, cpu, cpu_workers)
+            runs[label], clocks[label] = (d, wall, cpu, cpu_workers, time.process_time()), clock
     cores.append(cores_available())
     load_after = os.getloadavg()[0]
-    (d_ser, t_ser, cpu_ser, _), (d_par, t_par, cpu_par_own, cpu_par_workers) = runs["serial"], runs["parallel"]
+    (d_ser, t_ser, cpu_ser, _, end_ser), (d_par, t_par, cpu_par_own, cpu_par_workers, _) = \
+        runs["serial"], runs["parallel"]
     cpu_par = cpu_par_own + cpu_par_workers
-    # with two free cores: this process's own work (it waits while the workers refit), then the workers' work
-    # shared by two (perfect balance assumed: a lower bound)
-    t_two_free = cpu_par_own + cpu_par_workers / 2
+    refits = clocks["serial"].refits(end_ser)
+    t_two_free = (cpu_ser - sum(map(sum, refits)) + sum(makespan(r, 2) for r in refits)
+                  + max(0.0, cpu_par - cpu_ser))
     same = (json.dumps(d_ser.to_dict(), default=float, sort_keys=True)
             == json.dumps(d_par.to_dict(), default=float, sort_keys=True))
     print("standard experiment: 8 tests x 4 s at 1 kHz (4 training, 4 held out)")
@@ -118,8 +155,9 @@ def main() -> None:
           f"{d_par.extended['rmse_held_out'] / floor:.2f}x the floor; the same result: {same}")
     print(f"  load average (1 min) {load_before:.2f} before, {load_after:.2f} after, on {os.cpu_count()} cores; "
           f"two busy processes of this run got {cores[0]:.2f} and {cores[1]:.2f} cores (before, after)")
-    print(f"  from the CPU seconds, on two free cores: serial {cpu_ser:.1f} s, parallel at least {t_two_free:.1f} s "
-          f"({cpu_ser / t_two_free:.2f}x at most)")
+    print(f"  from the CPU seconds, on two free cores: serial {cpu_ser:.1f} s, parallel about {t_two_free:.1f} s "
+          f"({cpu_ser / t_two_free:.2f}x; refits of the serial run by round, CPU s: "
+          f"{'; '.join(', '.join(f'{x:.2f}' for x in r) for r in refits)})")
     print(f"targets: fit < 2 s ({t_fit:.2f}), diagnosis < 10 s ({t_par:.1f}), 1.7x on two cores "
           f"({t_ser / t_par:.2f}x) (issue #23)")
     print(json.dumps({"simulate_8_tests_ms": round(1e3 * one, 2), "baseline_fit_s": round(t_fit, 3),
@@ -131,7 +169,8 @@ def main() -> None:
                       "diagnosis_parallel_own_cpu_s": round(cpu_par_own, 2),
                       "diagnosis_parallel_workers_cpu_s": round(cpu_par_workers, 2),
                       "parallel_speedup_ratio": round(t_ser / t_par, 3),
-                      "two_free_cores_speedup_bound_ratio": round(cpu_ser / t_two_free, 3), "same_result": same,
+                      "two_free_cores_parallel_estimate_s": round(t_two_free, 2),
+                      "two_free_cores_speedup_estimate_ratio": round(cpu_ser / t_two_free, 3), "same_result": same,
                       "workers": default_workers(), "cores_available_before": round(cores[0], 2),
                       "cores_available_after": round(cores[1], 2), "load_average_1min_before": round(load_before, 2),
                       "load_average_1min_after": round(load_after, 2)}))
