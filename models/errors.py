@@ -48,3 +48,10 @@ class FitError(SimulationError):
     """A fit's result is unusable: its simulation diverges on a test, or it ended worse than its start."""
 
     exit_code = 13
+
+
+class WorkerError(RigError, ChildProcessError):
+    """A worker process of a parallel fit or diagnosis died (a signal, the out-of-memory killer) before it
+    returned its job's result; the run stops instead of waiting for a result that will never come."""
+
+    exit_code = 14

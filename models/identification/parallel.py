@@ -17,9 +17,12 @@ import multiprocessing
 import os
 import signal
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from typing import Any
+
+from models.errors import WorkerError
 
 #: The jobs of the running :func:`forked_map`, read by the forked workers (set only around the fork).
 _JOBS: tuple[Callable[[], Any], ...] = ()
@@ -79,19 +82,26 @@ def forked_map(jobs: Sequence[Callable[[], Any]], workers: int | None = None) ->
     if n <= 1 or "fork" not in multiprocessing.get_all_start_methods():
         return [job() for job in jobs]
     _JOBS = jobs
-    pool = multiprocessing.get_context("fork").Pool(n, initializer=_quiet_worker)
+    # concurrent.futures, not multiprocessing.Pool: a Pool replaces a worker that dies (a signal, the OOM
+    # killer, a library that ends a forked child) and waits for ever for its job; the executor breaks
+    pool = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork"), initializer=_quiet_worker)
     try:
         # one job at a time per worker, in order: the shortlist's fits differ in length by a few times
-        out = pool.map(_run, range(len(jobs)), chunksize=1)
+        return list(pool.map(_run, range(len(jobs))))
+    except BrokenProcessPool:
+        raise WorkerError(f"a worker process died before it returned its result ({len(jobs)} jobs on {n} "
+                          f"workers); nothing was lost but this run's result: run again, or with one worker") from None
     except BaseException:
-        pool.terminate()  # an error in a job, or Ctrl-C here: the other jobs are not waited for
+        _end_workers(pool)  # an error in a job, or Ctrl-C here: the other jobs are not waited for
         raise
-    else:
-        pool.close()  # the workers end by themselves
     finally:
-        pool.join()
+        pool.shutdown(wait=True, cancel_futures=True)
         _JOBS = ()
-    return out
+
+
+def _end_workers(pool: ProcessPoolExecutor) -> None:
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
 
 
 def thread_map(fn: Callable[[Any], Any], items: Iterable) -> list:
