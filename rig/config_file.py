@@ -29,6 +29,9 @@ def read_toml(path: Path, what: str) -> dict:
     """The TOML document in ``path``; one ConfigError line naming ``what`` and the path for a missing,
     unreadable, binary, malformed or absurdly nested file."""
     where = f"{what} {str(path)!r}"
+    if (p := Path(path)).exists() and (not p.is_file() or p.stat().st_size > 16 << 20):  # a fifo blocks a read
+        why = "is a folder, not a file" if p.is_dir() else "larger than 16 MiB" if p.is_file() else "not a regular file"
+        raise ConfigError(f"{where}: {why}")
     try:
         return tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:

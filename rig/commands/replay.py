@@ -53,7 +53,7 @@ def _speed(text: str) -> float | None:
     if text == "max":
         return None
     try:
-        speed = float(text)
+        speed = float(text) if "_" not in text else math.nan  # 0_5 is no factor anyone means
     except ValueError:
         speed = math.nan
     if not MIN_SPEED <= speed <= MAX_SPEED:

@@ -74,6 +74,18 @@ def row_value(path, where: str, name: str, v):
     return float(v)
 
 
+def state_message(path, where: str, data: bytes) -> list:
+    """A ``/sas/state`` message's fields, in :data:`rig.recording.log_format.STATE_FIELDS` order, as the
+    reader stores them (see :func:`row_value`)."""
+    msg = json_object(path, where, data)
+    return [row_value(path, where, name, msg.get(name)) for name, _, _ in lf.STATE_FIELDS]
+
+
+def event_message(path, where: str, data: bytes) -> dict:
+    """A ``/sas/events`` message (see :func:`check_event`)."""
+    return check_event(path, json_object(path, where, data), where)
+
+
 def float_or_inf(v: int | float) -> float:
     """``v`` as a float; an integer beyond the float range is infinite (not an OverflowError)."""
     try:

@@ -241,13 +241,11 @@ def _read_stream(path: Path) -> RunLog:
             topic = channels[record.channel_id].topic if record.channel_id in channels else "?"
             counts[topic] = counts.get(topic, 0) + 1
             if topic == lf.STATE_TOPIC:
-                where = f"{topic} message {counts[topic]}"
-                msg = checks.json_object(path, where, record.data)
-                for name in rows:
-                    rows[name].append(checks.row_value(path, where, name, msg.get(name)))
+                values = checks.state_message(path, f"{topic} message {counts[topic]}", record.data)
+                for column, v in zip(rows.values(), values):
+                    column.append(v)
             elif topic == lf.EVENT_TOPIC:
-                where = f"{topic} message {counts[topic]}"
-                events.append(checks.check_event(path, checks.json_object(path, where, record.data), where))
+                events.append(checks.event_message(path, f"{topic} message {counts[topic]}", record.data))
         elif isinstance(record, Footer):
             footer_seen = True
     metadata.pop("events", None)  # the complete list is only there when the file is complete

@@ -9,7 +9,7 @@ from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.writer import CompressionType, Writer
 
 from models.errors import InputDataError
-from rig.recording.log_format import STATE_TOPIC
+from rig.recording.log_format import EVENT_TOPIC, STATE_TOPIC
 from rig.recording.reader import DAMAGED, iter_records
 
 
@@ -51,6 +51,8 @@ def _copy_complete(source: Path, output: Path) -> tuple[int, int, object]:
         writer = Writer(f, chunk_size=64 * 1024, compression=CompressionType.ZSTD)
         writer.start(profile="", library="sas-rig recover")
         topics, records = set(), 0
+        topics_by_id: dict[int, str] = {}
+        seen: dict[str, int] = {}
         for record, error in iter_records(source):
             if error is not None and (records == 0 or error.startswith(DAMAGED)):
                 # nothing to recover from a file that is not an MCAP file, nor past a damaged record
@@ -62,6 +64,7 @@ def _copy_complete(source: Path, output: Path) -> tuple[int, int, object]:
             records += 1
             if isinstance(record, Channel):
                 topics.add(record.topic)
+                topics_by_id[record.id] = record.topic
             if isinstance(record, (Schema, Channel)):
                 _copy_declaration(writer, record, schema_ids, channel_ids)
             elif isinstance(record, Metadata):
@@ -71,6 +74,7 @@ def _copy_complete(source: Path, output: Path) -> tuple[int, int, object]:
                 writer.add_attachment(record.create_time, record.log_time, record.name, record.media_type,
                                       record.data)
             elif isinstance(record, Message) and record.channel_id in channel_ids:
+                _check_message(source, topics_by_id.get(record.channel_id), record.data, seen)
                 writer.add_message(channel_ids[record.channel_id], record.log_time, record.data, record.publish_time,
                                    record.sequence)
                 messages += 1
@@ -79,6 +83,20 @@ def _copy_complete(source: Path, output: Path) -> tuple[int, int, object]:
                                  f"not a sas-rig run log; nothing recovered")
         writer.finish()
     return messages, metadata, cut
+
+
+def _check_message(source: Path, topic: str | None, data: bytes, seen: dict[str, int]) -> None:
+    """A row or an event as the readers take it, or InputDataError naming the message: a recovered log
+    is one they read, never a copy of what they refuse."""
+    from rig.recording import log_checks
+
+    if topic in (STATE_TOPIC, EVENT_TOPIC):
+        seen[topic] = seen.get(topic, 0) + 1
+        where = f"{topic} message {seen[topic]}"
+        if topic == STATE_TOPIC:
+            log_checks.state_message(source, where, data)
+        else:
+            log_checks.event_message(source, where, data)
 
 
 def salvage(path: Path, *, base_ns: int, packed_batches: list[bytes], events: list[dict],
