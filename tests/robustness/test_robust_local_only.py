@@ -126,29 +126,43 @@ def test_view_bind_any_lets_it_through_to_the_next_check(tmp_path, capsys, monke
     assert code == 8 and "needs a display" in err, err  # past the bind check: no display on this machine
 
 
+def _fresh_python(code: str, tmp_path: Path) -> str:
+    """The last stdout line of ``code`` in a fresh interpreter with a fresh XDG_CACHE_HOME."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
+    out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env, capture_output=True, text=True,
+                         timeout=300, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.splitlines()[-1]
+
+
 def test_numba_caches_the_kernels_in_the_user_cache_folder_not_the_source_tree(tmp_path):
     """A fresh process with a fresh XDG_CACHE_HOME compiles a cached kernel: numba reports its cache in
-    XDG_CACHE_HOME/sas-rig/numba, the index file is there, and none appeared beside the source."""
+    XDG_CACHE_HOME/sas-rig/numba, the index file is there, and the one beside the source was not written."""
+    import json
+
+    from models import coupled_kernel
+
     started = time.time()
-    code = textwrap.dedent("""
-        import json, sys
+    reported = json.loads(_fresh_python("""
+        import json
         from models import coupled_kernel
         coupled_kernel._rate(0.1, 1.0, 1.0, 0.5, 0.5)
         print(json.dumps({"cache": coupled_kernel._rate._cache._cache_path,
                           "index": coupled_kernel._rate._cache._cache_file._index_path}))
-    """)
-    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300,
-                         cwd=tmp_path)
-    assert out.returncode == 0, out.stderr
-    import json
-
-    reported = json.loads(out.stdout.splitlines()[-1])
+    """, tmp_path))
     assert Path(reported["cache"]).is_relative_to(tmp_path / "cache" / "sas-rig" / "numba"), reported
     assert Path(reported["index"]).is_file()
-    fresh = [p for p in ROOT.rglob("*.nb[ic]") if p.stat().st_mtime >= started and ".git" not in p.parts]
-    assert not fresh, fresh
+    in_tree = Path(coupled_kernel.__file__).parent / "__pycache__" / Path(reported["index"]).name
+    assert not in_tree.exists() or in_tree.stat().st_mtime < started, in_tree
+
+
+@pytest.mark.parametrize("first", ["models", "control", "rig.cli"])
+def test_whichever_layer_is_imported_first_numba_reads_the_user_cache_folder(tmp_path, first):
+    """control's kernels are defined in modules that import numba before models: importing the package
+    ``control`` points the cache first, so a kernel there is never cached beside the source either."""
+    got = _fresh_python(f"import {first}, numba; print(numba.config.CACHE_DIR)", tmp_path)
+    assert got == str(tmp_path / "cache" / "sas-rig" / "numba")
 
 
 def test_a_numba_cache_dir_the_user_set_is_kept(tmp_path):
