@@ -71,11 +71,13 @@ def test_the_real_viewer_with_that_environment_writes_no_analytics_and_queries_n
     """Rerun's own viewer, headless (--serve-grpc), started twice with the spawned viewer's environment in
     an empty home: no analytics.json, no analytics data folder (without CI=1 both appear at the first
     start, and the second start resolves Rerun's telemetry host)."""
-    from rig.viewing.viewer import viewer_environment, viewer_executable
+    from rig.viewing.viewer import viewer_environment
 
-    exe = viewer_executable()
-    if exe is None:
+    try:  # the viewer binary itself: `rerun` on PATH is a Python wrapper whose child outlives a terminate()
+        import rerun_cli
+    except ImportError:
         pytest.skip("rerun is not installed")
+    exe = str(Path(rerun_cli.__file__).with_name("rerun"))
     home = tmp_path / "home"
     home.mkdir()
     env = viewer_environment({"PATH": os.environ.get("PATH", ""), "HOME": str(home)})
@@ -84,7 +86,11 @@ def test_the_real_viewer_with_that_environment_writes_no_analytics_and_queries_n
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         time.sleep(3.0)  # it is up and would have written its config by now (about 0.5 s without CI=1)
         proc.terminate()
-        proc.wait(10)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(10)
     assert not [p for p in home.rglob("*") if "rerun" in str(p)], sorted(map(str, home.rglob("*")))
 
 
