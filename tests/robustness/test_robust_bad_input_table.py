@@ -401,7 +401,7 @@ for argv in (["warp"], ["run", "--warp"], ["run", "--duration"], ["log"], ["log"
              ["replay", LOG, "--save", "x.rrd", "--connect", "rerun+http://127.0.0.1:1/proxy"],
              ["recover"], ["plot"], ["simulate"], ["experiment"], ["experiment", "warp"], ["sweep"],
              ["emulate", "--serial", "--can", "x"], ["fit", LOG, "--level", "galaxy"], ["compare", LOG, "--resid", "x"],
-             ["run", "--backend", "warp"], ["run", "--clock", "sundial"], ["run", "--realtime", "maybe"],
+             ["run", "--backend", "warp"], ["run", "--clock", "sundial"], ["run", "--compensator", "warp"],
              ["fit", LOG, "--model", "warp"], ["simulate", "--interp", "cubic"]):
     case(argv, "usage", "error:")
 case(["fit", "--json"], "config", "no tests")
