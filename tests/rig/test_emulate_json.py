@@ -47,7 +47,9 @@ def test_emulate_json_gives_the_pty_then_its_figures_when_stopped(sigint_reaches
     # its clock reached the last sample the run logged
     log = read_log(s["log"])
     assert last["host_messages"] >= log.ticks > 0
-    assert last["rig_time_s"] >= np.nanmax(log.state["device_time_s"]) - 1e-6
+    # (rig time counts the bridge's ticks; its samples' stamps are its wall clock, which a loaded machine
+    # puts ahead of the ticks: one tick per distinct sample the run got is what holds)
+    assert last["rig_time_s"] >= np.unique(log.state["seq"][: log.ticks]).size * 1e-3 - 1e-6
     assert last["last_command_a"] == 0.0
 
 

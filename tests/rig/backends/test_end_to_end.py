@@ -62,14 +62,19 @@ def test_sim_serial_and_can_give_the_same_trajectory():
         np.testing.assert_allclose(np.diff(d), PERIOD, rtol=0, atol=1e-9)
 
 
-def test_lost_samples_in_lockstep_end_the_run_at_zero_current_with_a_timeout():
+def test_lost_samples_in_lockstep_are_gaps_the_run_goes_through_to_zero_current():
+    # as on the wall clock: the lockstep bridge ticks on past a dropped sample, the host sees a sequence gap
     from rig.emulator.bridge import FaultInjection
 
     with serial_emulator(faults=FaultInjection(drop_fraction=0.02, seed=1)) as (path, runner):
         clock = VirtualClock()
-        result, rows = run(SerialBackend(SerialOptions(port=path, timeout_ms=30), PERIOD, clock), clock, duration=5)
-        assert result.reason is StopReason.SENSOR_TIMEOUT and "no sample for 30 ms" in result.detail
-        assert 0 < len(rows) < 5000
+        backend = SerialBackend(SerialOptions(port=path, timeout_ms=30), PERIOD, clock)
+        result, rows = run(backend, clock, duration=5)
+        assert result.reason is StopReason.COMPLETED and len(rows) == 5001
+        lost = backend.link_stats()["samples_lost"]
+        assert lost > 20  # 2 % of 5000, give or take
+        seq = np.array([r.seq for r in rows], dtype=np.int64)
+        assert int((np.diff(seq) - 1).sum()) == lost
         assert wait_for_zero_current(runner) == 0.0  # the last thing the bridge heard was 0 A
 
 

@@ -74,8 +74,9 @@ def test_disconnect_ends_the_run_with_a_reason(emulator, make):
         assert result.reason in (StopReason.SENSOR_TIMEOUT, StopReason.BACKEND_ERROR)
         elapsed = result.duration_s + result.timing.missed * PERIOD  # a loaded machine skips deadlines
         # the disconnect is at 0.2 s of the emulator's clock, which starts before the loop does (its start-up
-        # took 52 ms in one CI run): the run ends some time after the loop's start, not at its 2 s
-        assert 0.05 < elapsed < 0.4
+        # took 52 ms in one CI run; on a loaded machine its ticks fall behind the wall clock, 0.403 s seen with two
+        # test workers): the run ends some time after the loop's start, well before its 2 s
+        assert 0.05 < elapsed < 1.5
 
 
 def test_missing_and_busy_ports_name_the_port():

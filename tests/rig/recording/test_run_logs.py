@@ -228,7 +228,7 @@ def test_the_loop_stops_at_zero_current_when_the_recorder_dies(tmp_path):
     killed = []
 
     def publish(row):
-        if row.tick == 300 and not killed:
+        if row.tick >= 300 and not killed:  # at or after: a loaded machine may skip tick 300 itself
             rec._proc.kill()
             rec._proc.wait()
             killed.append(True)
@@ -238,4 +238,4 @@ def test_the_loop_stops_at_zero_current_when_the_recorder_dies(tmp_path):
         result = run_loop(backend, ScheduleController(parse_schedule("const:1")), Supervisor(SafetyLimits(), 1e-3),
                           Pacer(1e-3, WallClock()), 5.0, publish=publish)
     assert result.reason is StopReason.LOG_FAILED and "recorder" in result.detail and "died" in result.detail
-    assert commands[-1] == 0.0 and result.ticks < 1000
+    assert commands[-1] == 0.0 and result.ticks < 1000, result
