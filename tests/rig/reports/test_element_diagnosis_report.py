@@ -24,6 +24,8 @@ from models.identification.element_synthetic import (bench_programme, sine, synt
                                                      utfsm_like_bouc_wen)
 from rig.reports.element_diagnosis import markdown, write_element_report
 
+pytestmark = pytest.mark.slow  # each module runs a whole diagnosis once (10 to 60 s)
+
 TRUTH = utfsm_like_bouc_wen().with_candidate("force_offset", {"force_offset": 30.0})
 
 

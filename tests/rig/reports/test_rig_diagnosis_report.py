@@ -23,6 +23,8 @@ from models.identification.model import SystemModel, sensor_floor_rad
 from rig.reports.diagnosis import markdown, residual_figure, residuals, write_report
 from rig.reports.leads import leads_figure, leads_rows
 
+pytestmark = pytest.mark.slow  # each module runs a whole diagnosis once (10 to 60 s)
+
 FLOOR = sensor_floor_rad(math.radians(0.02), 4096)
 FRICTION_NM = 0.10
 
