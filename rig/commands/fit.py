@@ -69,7 +69,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_system(args: argparse.Namespace, data, split) -> int:
     from control.errors import ConfigError
+    from models.identification.blas_threads import one_blas_thread
     from models.identification.fit import SystemFit, default_free, spec
+    from models.identification.kernel_threads import kernel_on_threads
     from models.identification.model import SystemModel
     from models.identification.start import choose_substeps, find_start
     from rig.commands.measured_args import announce_split, system_floor
@@ -93,7 +95,10 @@ def _run_system(args: argparse.Namespace, data, split) -> int:
         substeps = args.substeps or choose_substeps(start, train, torque_interp=args.interp)
         free = tuple(f.strip() for f in args.free.split(",")) if args.free else default_free(type(start.plant.damper), train)
         fit = SystemFit(start, free, progress=line.say, substeps=substeps, torque_interp=args.interp)
-        fit.fit(train)
+        # as the diagnosis does: the kernel's batches on the project's threads and one BLAS thread (numba's
+        # OpenMP pool spins between calls and two BLAS threads made the Jacobian's SVD 25x slower here)
+        with one_blas_thread(), kernel_on_threads():
+            fit.fit(train)
     rep = fit.report()
     held_rmse = fit.held_out_rmse(held) if held else {}
     result = {
