@@ -97,7 +97,7 @@ def test_mcap_from_another_program(tmp_path, capsys):
 
 
 def test_mcap_with_non_numeric_fields(tmp_path, capsys):
-    f = _other_programs_mcap(tmp_path / "odd.mcap", "/sas/state", {"t_s": "soon", "theta_rad": 0.0})
+    f = _other_programs_mcap(tmp_path / "odd.mcap", "/sas/state", {"tick": 0, "t_s": "soon", "theta_rad": 0.0})
     code, err, lines = _run("fit", [f], capsys)
     assert code == 4 and len(lines) == 1 and "field 't_s' is 'soon', not a number" in lines[0], err
 
@@ -171,3 +171,9 @@ def test_outputs_are_never_replaced_without_force(tmp_path, capsys):
     assert main(["fit", str(good), "-o", str(out), "--force", "--json"]) == 0
     capsys.readouterr()
     assert out.read_text().startswith("{") and not list(tmp_path.glob(".p.json.*"))  # no temporary left
+
+
+def test_mcap_rows_without_a_tick_are_named(tmp_path, capsys):
+    f = _other_programs_mcap(tmp_path / "odd.mcap", "/sas/state", {"t_s": 0.0, "theta_rad": 0.0})
+    code, err, lines = _run("fit", [f], capsys)
+    assert code == 4 and len(lines) == 1 and "field 'tick'" in lines[0] and "not a sas-rig run log" in lines[0], err
