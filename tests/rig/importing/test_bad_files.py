@@ -99,7 +99,7 @@ def test_mcap_from_another_program(tmp_path, capsys):
 def test_mcap_with_non_numeric_fields(tmp_path, capsys):
     f = _other_programs_mcap(tmp_path / "odd.mcap", "/sas/state", {"tick": 0, "t_s": "soon", "theta_rad": 0.0})
     code, err, lines = _run("fit", [f], capsys)
-    assert code == 4 and len(lines) == 1 and "field 't_s' is 'soon', not a number" in lines[0], err
+    assert code == 4 and len(lines) == 1 and "field 't_s' is 'soon', not a finite number" in lines[0], err
 
 
 def test_garbage_with_an_mcap_suffix(tmp_path, capsys):
