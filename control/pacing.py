@@ -5,6 +5,10 @@ When a tick is later than a whole period, the deadlines it missed are skipped (c
 rather than run back to back. With a device that samples on its own clock, :meth:`Pacer.follow` locks the
 deadlines to the samples' arrival (see :mod:`control.phase_lock`): the grid then moves with the device's
 clock, and lateness is measured against the moved deadlines.
+
+Memory stays bounded whatever the run's length: each tick's values are kept for the first ``keep_ticks``
+ticks (65 s at 1 kHz by default); after that they are folded, a block at a time, into histograms
+(:mod:`control.quantiles`) whose percentiles are good to 0.5 %, while maxima and counts stay exact.
 """
 
 from __future__ import annotations
@@ -17,6 +21,10 @@ import numpy as np
 from control.clock import Clock
 from control.errors import ConfigError
 from control.phase_lock import PhaseLock
+from control.quantiles import LogHistogram
+
+#: Ticks per block folded into the histograms once the per-tick record is full.
+FOLD_BLOCK = 4096
 
 
 @dataclass(frozen=True)
@@ -61,23 +69,31 @@ class TimingSummary:
 
 
 class Pacer:
-    """Absolute-deadline pacing at ``period_s`` on ``clock``; records lateness and compute time per tick."""
+    """Absolute-deadline pacing at ``period_s`` on ``clock``; records lateness and compute time per tick
+    (each tick for the first ``keep_ticks``, then in histograms: bounded memory for any length)."""
 
-    def __init__(self, period_s: float, clock: Clock, capacity: int = 1 << 16):
+    def __init__(self, period_s: float, clock: Clock, capacity: int = 1 << 16, keep_ticks: int = 1 << 16):
         if not (1e-4 <= period_s <= 1.0):
             raise ConfigError(f"loop period {period_s!r} s: expected 1e-4 to 1 s")
         if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 1:
             raise ConfigError(f"pacer capacity {capacity!r}: expected at least 1 tick (the buffers double when full)")
+        if isinstance(keep_ticks, bool) or not isinstance(keep_ticks, int) or keep_ticks < 1:
+            raise ConfigError(f"pacer keep_ticks {keep_ticks!r}: expected at least 1 tick")
         self.period_s = period_s
         self.clock = clock
         self._start = None
         self._k = 0
         self.missed = 0
         self.overruns = 0
-        self._late = np.empty(capacity)
-        self._compute = np.empty(capacity)
-        self._age = np.empty(capacity)
-        self._n = 0
+        self._keep = keep_ticks
+        self._late = np.empty(min(capacity, keep_ticks))  # the buffers record() writes: the kept ticks,
+        self._compute = np.empty(self._late.size)         # then (once those are full) a block to fold
+        self._age = np.empty(self._late.size)
+        self._i = 0  # next slot in those buffers
+        self._n = 0  # ticks recorded
+        self._kept: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # the first ticks, once full
+        self._folded = (LogHistogram(), LogHistogram(), LogHistogram())  # lateness, compute, age
+        self._folded_max = [-math.inf, -math.inf]  # lateness, compute
         self._wake = 0.0
         self._lock: PhaseLock | None = None
         self._offset = 0.0
@@ -126,18 +142,36 @@ class Pacer:
         return woke - self.deadline()
 
     def record(self, lateness_s: float, compute_s: float, sample_age_s: float = math.nan) -> None:
-        """Store one tick's lateness, compute time and the age of its sample when the loop had it in hand
-        (grows the buffers when full)."""
-        if self._n == self._late.size:
-            self._late = np.concatenate([self._late, np.empty(self._late.size)])
-            self._compute = np.concatenate([self._compute, np.empty(self._compute.size)])
-            self._age = np.concatenate([self._age, np.empty(self._age.size)])
-        self._late[self._n] = lateness_s
-        self._compute[self._n] = compute_s
-        self._age[self._n] = sample_age_s
+        """Store one tick's lateness, compute time and the age of its sample when the loop had it in hand."""
+        if self._i == self._late.size:
+            self._full()
+        i = self._i
+        self._late[i] = lateness_s
+        self._compute[i] = compute_s
+        self._age[i] = sample_age_s
         if compute_s + lateness_s > self.period_s:
             self.overruns += 1
+        self._i = i + 1
         self._n += 1
+
+    def _full(self) -> None:
+        """The buffers are full: grow them up to ``keep_ticks``, then keep those and fold blocks."""
+        if self._kept is None and self._late.size < self._keep:
+            size = min(2 * self._late.size, self._keep)
+            self._late, self._compute, self._age = (np.concatenate([a, np.empty(size - a.size)])
+                                                    for a in (self._late, self._compute, self._age))
+            return
+        if self._kept is None:
+            self._kept = (self._late, self._compute, self._age)
+            self._late, self._compute, self._age = (np.empty(FOLD_BLOCK) for _ in range(3))
+        else:
+            self._fold(self._late, self._compute, self._age)
+        self._i = 0
+
+    def _fold(self, late, comp, age) -> None:
+        for hist, values in zip(self._folded, (late, comp, age)):
+            hist.add(values)
+        self._folded_max = [max(self._folded_max[0], float(late.max())), max(self._folded_max[1], float(comp.max()))]
 
     @property
     def woke_at(self) -> float:
@@ -145,31 +179,56 @@ class Pacer:
         return self._wake
 
     def summary(self, skip_s: float = 0.0) -> TimingSummary:
-        """Statistics over the recorded ticks, leaving out the first ``skip_s`` seconds (start-up)."""
-        first = min(self._n, int(round(skip_s / self.period_s)))
-        late = self._late[first:self._n]
-        comp = self._compute[first:self._n]
+        """Statistics over the recorded ticks, leaving out the first ``skip_s`` seconds (start-up; at most the
+        kept ticks). Exact while every tick is kept; beyond, percentiles to 0.5 % (maxima stay exact)."""
         locked = self._lock is not None
+        kept = self._kept or (self._late[:self._i], self._compute[:self._i], self._age[:self._i])
+        first = min(kept[0].size, int(round(skip_s / self.period_s)))
+        late, comp, age = (a[first:] for a in kept)
+        if self._kept is not None:
+            return self._long_summary(late, comp, age, locked)
         if late.size == 0:
             return TimingSummary(self._n, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.overruns, self.missed,
                                  phase_locked=locked, phase_offset_s=self._offset)
         p = np.percentile
-        age = self._age[first:self._n]
         age = age[np.isfinite(age)]
         age50, age99 = (float(p(age, 50)), float(p(age, 99))) if age.size else (math.nan, math.nan)
         return TimingSummary(self._n, float(p(late, 50)), float(p(late, 99)), float(late.max()),
                              float(p(comp, 50)), float(p(comp, 99)), float(comp.max()), self.overruns, self.missed,
                              age50, age99, locked, self._offset)
 
+    def _long_summary(self, late, comp, age, locked: bool) -> TimingSummary:
+        """Past the kept ticks: the kept ones (after the skip), the folded blocks and the open block."""
+        block = (self._late[:self._i], self._compute[:self._i], self._age[:self._i])
+        hists = []
+        for folded, kept_part, open_part in zip(self._folded, (late, comp, age), block):
+            h = folded.merge(LogHistogram())
+            h.add(kept_part)
+            h.add(open_part)
+            hists.append(h)
+        h_late, h_comp, h_age = hists
+        late_max = max(self._folded_max[0], *(float(a.max()) for a in (late, block[0]) if a.size))
+        comp_max = max(self._folded_max[1], *(float(a.max()) for a in (comp, block[1]) if a.size))
+        return TimingSummary(self._n, h_late.quantile(50), h_late.quantile(99), late_max,
+                             h_comp.quantile(50), h_comp.quantile(99), comp_max, self.overruns, self.missed,
+                             h_age.quantile(50), h_age.quantile(99), locked, self._offset)
+
     @property
     def lateness_s(self) -> np.ndarray:
-        return self._late[:self._n]
+        """Per tick, for the first ``keep_ticks`` ticks (the later ones are in the summary's histograms)."""
+        return self._per_tick(0)
 
     @property
     def compute_s(self) -> np.ndarray:
-        return self._compute[:self._n]
+        """Per tick, for the first ``keep_ticks`` ticks."""
+        return self._per_tick(1)
 
     @property
     def sample_age_s(self) -> np.ndarray:
-        """Per recorded tick: how old its sample was when the loop had it (NaN where unknown)."""
-        return self._age[:self._n]
+        """Per kept tick: how old its sample was when the loop had it (NaN where unknown)."""
+        return self._per_tick(2)
+
+    def _per_tick(self, which: int) -> np.ndarray:
+        if self._kept is not None:
+            return self._kept[which]
+        return (self._late, self._compute, self._age)[which][:self._i]

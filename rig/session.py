@@ -59,7 +59,7 @@ class RunOutcome:
     """How a run ended, where its log is and what went wrong around it."""
 
     result: RunResult
-    log: Path | None  # None: the run never reached its first tick, so it left no log
+    log: Path | None  # None: the run never reached its first tick (no log), or its log was deleted (lost)
     realtime: RealtimeStatus
     rows_logged: int
     rows_not_viewed: int = 0
@@ -67,6 +67,9 @@ class RunOutcome:
     view_problem: str | None = None  # the live view failed (the run itself went on)
     link: dict = dataclasses.field(default_factory=dict)  # fault accounting of the backend (and emulator)
     signals_held: tuple[str, ...] = ()  # SIGINT/SIGTERM that came while the run stopped (held, not acted on)
+    log_lost_rows: int = 0  # rows of the run that are not in its log (a full disk; all of them: a deleted log)
+    log_lost_ms: float = 0.0  # the run time those rows span
+    stats: dict = dataclasses.field(default_factory=dict)  # the recorder's running figures (rms_angle_deg, ...)
 
     @property
     def exit_code(self) -> int:
@@ -119,7 +122,7 @@ def run_session(req: RunRequest, on_row: Callable[[TickRow], None] | None = None
 
 def _run(req: RunRequest, on_row, gate: StopSignals, clock, period: float, path: Path, recorder) -> RunOutcome:
     """The run itself, its recorder started (see :func:`run_session`)."""
-    from rig.recording.recorder import RecorderError
+    from rig.recording.recorder import LogIncomplete, RecorderError
 
     sent_metadata: dict[str, dict] = {}
     events: list[dict] = []
@@ -131,6 +134,7 @@ def _run(req: RunRequest, on_row, gate: StopSignals, clock, period: float, path:
     result = None
     backend = None
     log_problem = view_problem = None
+    lost = (0, 0.0)  # rows, and run time in ms, of the log that the disk did not take
 
     def metadata(name, data):
         sent_metadata[name] = data
@@ -203,27 +207,50 @@ def _run(req: RunRequest, on_row, gate: StopSignals, clock, period: float, path:
             emulator.stop()  # idempotent
         if viewer is not None:
             view_problem = _close_viewer(viewer)
+        rebuild = False
         try:
             recorder.close()
+        except LogIncomplete as exc:  # it wrote what the disk took and said what it could not
+            log_problem, lost = str(exc), (exc.lost_rows, exc.lost_ms)
         except RecorderError as exc:
-            log_problem = str(exc)
+            log_problem, rebuild = str(exc), True
         if not started:  # never got to its first tick: no log (the recorder removes an empty one too)
             _remove(path)
-    if log_problem is not None:
-        from rig.recording.recover import salvage
-
-        try:
-            rec = salvage(path, base_ns=timebase["base_ns"], packed_batches=list(recorder.recent),
-                          events=events, metadata=sent_metadata)
-            log_problem += f"; the log was rebuilt with {rec.messages} messages, up to the stop"
-        except Exception as exc:  # noqa: BLE001 - a full disk may refuse the rebuild as well
-            from rig.errors import why
-
-            reason = why(exc) if isinstance(exc, OSError) else f"{type(exc).__name__}: {exc}"
-            log_problem += f"; rebuilding the log failed too ({reason}); try: rig recover {path}"
-    return RunOutcome(result, path, rt_status, recorder.rows_sent, viewer.rows_dropped if viewer else 0,
+    log = path
+    gone = recorder.vanished() if started else None
+    if gone is not None:  # its rows went to a file no one can open any more: lost, and not the log
+        log, lost = None, (recorder.rows_sent, _span_ms(recorder))
+        log_problem = f"the log {path} was {gone}: it is lost ({recorder.rows_sent} rows)"
+    elif rebuild:
+        log_problem, lost = _rebuild(path, recorder, log_problem, timebase["base_ns"], events, sent_metadata)
+    return RunOutcome(result, log, rt_status, recorder.rows_sent, viewer.rows_dropped if viewer else 0,
                       log_problem=log_problem, view_problem=view_problem, link=link,
-                      signals_held=tuple(gate.held()))
+                      signals_held=tuple(gate.held()), log_lost_rows=lost[0], log_lost_ms=lost[1],
+                      stats=recorder.stats)
+
+
+def _rebuild(path: Path, recorder, problem: str, base_ns: int, events: list, metadata: dict) -> tuple[str, tuple]:
+    """After the recorder died: the log rebuilt in place from its complete records and the rows this process
+    kept; returns the problem's text and the (rows, ms) not in the log."""
+    from rig.errors import why
+    from rig.recording.recover import salvage
+    from rig.recording.tally import rows_in_log
+
+    try:
+        rec = salvage(path, base_ns=base_ns, packed_batches=list(recorder.recent), events=events, metadata=metadata)
+        return f"{problem}; the log was rebuilt with {rec.messages} messages, up to the stop", (0, 0.0)
+    except Exception as exc:  # noqa: BLE001 - a full disk may refuse the rebuild as well
+        reason = why(exc) if isinstance(exc, OSError) else f"{type(exc).__name__}: {exc}"
+    rows, last_t = rows_in_log(path)  # what the cut file holds, counted as it streams by
+    lost = max(0, recorder.rows_sent - rows)
+    ms = round(1e3 * (recorder.last_t_s - last_t), 3) if lost and rows else _span_ms(recorder) if lost else 0.0
+    return (f"{problem}; rebuilding the log failed too ({reason}): the last {ms:g} ms of the run ({lost} rows) "
+            f"are not in it; rig recover {path} indexes the rest"), (lost, ms)
+
+
+def _span_ms(recorder) -> float:
+    """The run time of every row sent (a log lost whole; rows start at t = 0)."""
+    return round(1e3 * recorder.last_t_s, 3) if recorder.rows_sent else 0.0
 
 
 def _utc(unix_ns: int) -> str:

@@ -263,13 +263,15 @@ def _report(req, args, outcome) -> None:
         "timing": result.timing.to_dict(),
         "realtime": outcome.realtime.to_dict(),
         "link": outcome.link,
-        "log": str(outcome.log),
+        "log": str(outcome.log) if outcome.log else None,  # None: lost (deleted during the run)
         "log_problem": outcome.log_problem,
+        "log_lost_rows": outcome.log_lost_rows,
+        "log_lost_ms": outcome.log_lost_ms,
         "view": args.view,
         "view_problem": outcome.view_problem,
         "rows_not_viewed": outcome.rows_not_viewed,
         "signals_held": list(outcome.signals_held),
-        **_motion_figures(outcome.log),
+        **outcome.stats,  # RMS angle and mean current, kept by the recorder as the rows went by
     }
     if args.json:
         print(json.dumps(summary))
@@ -307,32 +309,6 @@ def run_progress(args, starting: str | None = None):
         if starting and line.say:
             line.say(starting)
         yield RunProgress(line) if line.enabled else None
-
-
-def _motion_figures(log_path) -> dict:
-    """RMS arm angle and mean commanded current of the run, from its own log (the closing row, which
-    holds no sample, left out); empty when there is no readable log."""
-    import math
-
-    import numpy as np
-
-    from models.errors import RigError
-    from rig.recording.reader import read_log
-
-    if not log_path:
-        return {}
-    try:
-        st = read_log(log_path).state
-    except (RigError, OSError):
-        return {}
-    theta, cmd = st.get("theta_rad"), st.get("current_cmd_a")
-    if theta is None or cmd is None:
-        return {}
-    keep = np.isfinite(theta)
-    if not keep.any():
-        return {}
-    return {"rms_angle_deg": math.degrees(float(np.sqrt(np.mean(theta[keep] ** 2)))),
-            "mean_current_a": float(np.mean(cmd[keep]))}
 
 
 def _print_ending(result, log_problem: str | None) -> None:
@@ -443,7 +419,10 @@ def _print_summary(s: dict) -> None:
     if s["signals_held"]:
         names = ", ".join(f"{n} x{s['signals_held'].count(n)}" for n in dict.fromkeys(s["signals_held"]))
         print(f"  held while stopping: {names} (the run was already stopping; its stop reason stands)")
-    print(f"  log: {s['log']}" + (f" (FAILED: {s['log_problem']})" if s["log_problem"] else ""))
+    if s["log"] is None:
+        print(f"  log: LOST: {s['log_problem']}")
+    else:
+        print(f"  log: {s['log']}" + (f" (FAILED: {s['log_problem']})" if s["log_problem"] else ""))
 
 
 def _us(x) -> str:

@@ -4,7 +4,11 @@ The loop packs each row with ``struct`` (about a microsecond) and writes a batch
 with a non-blocking write; it never waits for the helper. Whatever the pipe does not take at once stays
 queued as whole records and goes with the next batch. A lossless feed (the recorder) keeps everything; a
 lossy one (the live viewer) drops new records while its queue is over ``max_queued_bytes`` and counts
-them, so a slow or absent viewer can never hold the loop or its memory.
+them, so a slow or absent viewer can never hold the loop or its memory. A lossless feed can bound its queue
+too (``backlog_bytes``): beyond it, it waits for the helper (virtual time, where nothing is real time) or
+fails (a helper minutes behind on a real rig: the run must not go on unrecorded with its memory growing).
+
+A helper can talk back on its stdout (``status``): lines the loop's process reads without waiting.
 """
 
 from __future__ import annotations
@@ -23,18 +27,28 @@ class FeedError(OSError):
     """The helper process failed or went away."""
 
 
+class FeedBehind(FeedError):
+    """A lossless helper fell ``backlog_bytes`` behind on a wall-clock run."""
+
+
 class ChildFeed:
     """Feeds packed rows, events and metadata to the child process started with ``cmd``."""
 
     def __init__(self, cmd: list[str], *, what: str, lossy: bool, max_queued_bytes: int = 1 << 20,
-                 pass_fds: tuple[int, ...] = (), keep_batches: int = 0):
+                 pass_fds: tuple[int, ...] = (), keep_batches: int = 0, backlog_bytes: int | None = None,
+                 wait_when_behind: bool = False, status: bool = False):
         self.what = what
         self.lossy = lossy
         self.max_queued = max_queued_bytes
+        self.backlog = backlog_bytes
+        self.wait_when_behind = wait_when_behind
         # Its own session: a Ctrl-C at the terminal reaches the loop (which stops at 0 A and closes the
         # pipe), not the helper, which must stay to handle the last rows.
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
-                                      pass_fds=pass_fds)
+                                      pass_fds=pass_fds, stdout=subprocess.PIPE if status else None)
+        self._status = bytearray()
+        if status:
+            os.set_blocking(self._proc.stdout.fileno(), False)
         #: The last ``keep_batches`` batches of packed rows, newest last: what a helper that died may not
         #: have written yet.
         self.recent: deque[bytes] = deque(maxlen=keep_batches or None) if keep_batches else deque(maxlen=0)
@@ -80,7 +94,7 @@ class ChildFeed:
         os.set_blocking(self._fd, True)
         try:
             while self._queue:
-                os.write(self._fd, self._queue.popleft())
+                self._write_whole(self._queue.popleft())
             self._proc.stdin.close()
         except (BrokenPipeError, OSError):
             self.failed = True
@@ -89,6 +103,22 @@ class ChildFeed:
         except subprocess.TimeoutExpired:
             self._proc.kill()
             raise FeedError(f"{self.what} did not finish within {timeout_s:g} s") from None
+
+    def status_lines(self) -> list[bytes]:
+        """The complete lines the helper wrote on its stdout since the last call (never waits)."""
+        out = self._proc.stdout
+        if out is None or out.closed:
+            return []
+        try:
+            while data := os.read(out.fileno(), 1 << 16):
+                self._status += data
+        except BlockingIOError:
+            pass
+        except OSError:
+            return []
+        *lines, rest = bytes(self._status).split(b"\n")
+        self._status[:] = rest
+        return lines
 
     def stderr_text(self) -> str:
         """What the helper wrote on stderr (after it exited)."""
@@ -130,7 +160,7 @@ class ChildFeed:
             try:
                 n = os.write(self._fd, head)
             except BlockingIOError:
-                return
+                break
             except BrokenPipeError:
                 self.failed = True
                 if self.lossy:  # a closed viewer is not a reason to stop the rig
@@ -141,5 +171,30 @@ class ChildFeed:
             self._queued -= n
             if n < len(head):
                 self._queue[0] = head[n:]  # the rest of a partly written record goes first next time
-                return
+                break
             self._queue.popleft()
+        if self.backlog is not None and self._queued > self.backlog:
+            self._behind()
+
+    def _write_whole(self, record) -> None:
+        """A blocking write of all of ``record``: a signal handled during a write to a pipe can cut it short
+        (the held signals of a shutdown do), and the rest must follow, or the helper reads a wrong record."""
+        view = memoryview(record)
+        while view:
+            view = view[os.write(self._fd, view):]
+
+    def _behind(self) -> None:
+        """The helper is ``backlog_bytes`` behind: wait until it has half of that (virtual time), or fail."""
+        if not self.wait_when_behind:
+            raise FeedBehind(f"the {self.what} fell {self._queued / 1e6:.0f} MB behind (a disk slower than the log)")
+        os.set_blocking(self._fd, True)
+        try:
+            while self._queue and self._queued > self.backlog // 2:
+                record = self._queue.popleft()
+                self._write_whole(record)
+                self._queued -= len(record)
+        except BrokenPipeError:
+            self.failed = True
+            raise FeedError(f"{self.what} died; its output is incomplete") from None
+        finally:
+            os.set_blocking(self._fd, False)
