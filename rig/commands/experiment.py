@@ -84,6 +84,8 @@ def _run(args: argparse.Namespace, line) -> int:
                                    ("--amplitude-deg", args.amplitude_deg, 0.0, 90.0)):
         if not finite_in(value, low, high) or (low == 0.0 and value == 0):
             raise ConfigError(f"{flag} {value!r}: expected {'more than ' if low == 0 else ''}{low:g} to {high:g}")
+    if not 1 <= args.workers <= 1024:  # 0 or -1 ran the study on one worker without a word
+        raise ConfigError(f"--workers {args.workers}: expected 1 to 1024")
     runners = {
         "controllers": lambda: _controllers(args),
         "static": lambda: experiments.static_characteristic(amplitude_deg=args.amplitude_deg),
@@ -185,4 +187,4 @@ def _controllers(args):
         laws, plant, ratios=_numbers(args.ratios, "ratios"), amplitudes_nm=_numbers(args.amplitudes_nm, "amplitudes-nm"),
         road=RoadTorque(rms_nm=args.road_rms_nm, seed=args.road_seed, revolution_s=args.road_revolution_s),
         dt_s=period,
-        sensor=Sensor(noise_rad=math.radians(args.noise_deg)), workers=max(1, args.workers))
+        sensor=Sensor(noise_rad=math.radians(args.noise_deg)), workers=args.workers)
