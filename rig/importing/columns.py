@@ -106,6 +106,9 @@ def parse_column_map(spec: str | None, where: str = "--columns") -> dict[str, Co
             raise InputDataError(f"{where} item {item!r}: expected NAME=COLUMN[:UNIT]")
         if target not in SIGNALS:
             raise InputDataError(f"{where} {target}: not a signal; known: {', '.join(SIGNALS)}")
+        if target in out:  # the later one silently won
+            raise InputDataError(f"{where} {target}: mapped twice ({out[target].source!r} and {source.strip()!r}); "
+                                 f"give each signal once")
         col, _, unit = source.rpartition(":") if ":" in source else (source, "", "")
         scale, command = parse_unit(target, unit.strip(), f"{where} {target}")
         out[target] = Column(col.strip(), scale, command)

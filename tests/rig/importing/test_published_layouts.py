@@ -165,3 +165,8 @@ def test_a_constant_voltage_for_a_file_without_a_command_column(tmp_path, capsys
     with pytest.raises(InputDataError, match="a rig test's command is the coil current in A"):
         path.write_text(_lines("t,theta", ((k * 1e-3, 0.01) for k in range(50))))
         load_test(path, ImportOptions(command_v=12.0))
+
+
+def test_a_signal_mapped_twice_is_refused_not_the_last_one_taken():
+    with pytest.raises(InputDataError, match=r"--columns theta: mapped twice \('t' and 't:rad'\)"):
+        parse_column_map("theta=t:deg,theta=t:rad")
