@@ -33,7 +33,8 @@ WALL_CLOCK_MODULES = frozenset({
     "tests/rig/test_cli_run.py", "tests/rig/test_emulate_json.py", "tests/rig/test_first_hour.py",
     "tests/rig/test_measured_data_cli.py", "tests/rig/test_progress_ticking.py", "tests/rig/test_run_progress.py",
     "tests/rig/viewing/test_rerun_views.py",
-    "tests/robustness/test_robust_faults_and_stale.py", "tests/robustness/test_robust_kill.py",
+    "tests/robustness/test_robust_faults_and_stale.py", "tests/robustness/test_robust_full_disk.py",
+    "tests/robustness/test_robust_kill.py",
     "tests/robustness/test_robust_log_truth.py", "tests/robustness/test_robust_shutdown_signals.py",
     "tests/robustness/test_robust_viewer.py",
 })
