@@ -100,5 +100,17 @@ def build(spec: Spec) -> tuple[Context, list[Row]]:
 
 
 def chunks(rows: list[Row], size: int) -> list[list[Row]]:
-    """Consecutive chunks of ``size`` rows: one task each."""
-    return [rows[k:k + size] for k in range(0, len(rows), size)]
+    """Consecutive chunks of at most ``size`` rows, as few as that allows and as even as possible (300 rows
+    of at most 256: 150 and 150, not 256 and 44, so that the last task does not run alone): one task each.
+
+    >>> [len(c) for c in chunks(list(range(300)), 256)], [len(c) for c in chunks(list(range(7)), 3)]
+    ([150, 150], [3, 2, 2])
+    """
+    n_tasks = -(-len(rows) // size)
+    base, extra = divmod(len(rows), max(n_tasks, 1))
+    out, start = [], 0
+    for k in range(n_tasks):
+        stop = start + base + (1 if k < extra else 0)
+        out.append(rows[start:stop])
+        start = stop
+    return out

@@ -2,9 +2,12 @@
 
 Open-loop rows (the ``schedule`` law: the current is known in advance) go through
 :func:`models.simulation.simulate_batch`, one call per drum torque and duration in the task. Closed-loop rows
-run tick by tick in virtual time as ``rig experiment controllers`` does: the encoder reads the true angle
-(quantised, with the row's seeded noise), the law (``rig run --controller``, through the loop's velocity
-estimator and clamp) returns a current held over the tick, and the compiled kernel advances the plant.
+of the built-in laws go through :func:`control.batch_loop.simulate_closed_loop_batch`, one compiled call per
+duration: per tick the encoder reads the true angle (quantised, with the row's seeded noise, drawn here in
+Python), the loop's velocity estimator, the law and the clamp give a current held over the tick, and the
+plant kernel advances. A law the compiled step does not know runs tick by tick in Python as
+``rig experiment controllers`` does (:func:`_closed_loop`); both give the same currents and angles
+(tests/rig/sweep/test_sweep_compiled.py).
 
 Metrics are taken over the ticks after ``settle_s``, on the true angle: RMS and peak angle [deg], mean
 current [A], and, for laws that ask the damper for a torque (``damping``), the RMS difference between the
@@ -36,16 +39,22 @@ def run_task(ctx: Context, rows: list[Row], numba_threads: int | None = None) ->
         numba.set_num_threads(min(numba_threads, numba.config.NUMBA_NUM_THREADS))
     out: dict[int, dict] = {}
     open_loop: dict[tuple[str, float], list[tuple[Row, object]]] = {}
+    compiled: dict[float, list[tuple[Row, object, np.ndarray]]] = {}
     for row in rows:
         plant = _plant(ctx, row)
         if plant is None:
             out[row.row] = _result(ctx, row, INVALID, None)
         elif row.law == "schedule":
             open_loop.setdefault((row.torque, row.duration_s), []).append((row, plant))
-        else:
+        elif (vector := _law_vector(row.law, ctx.compensator_model, ctx.compensator, ctx.i_max_a, ctx.dt_s)) is None:
             out[row.row] = _closed_loop(ctx, row, plant)
+        else:
+            compiled.setdefault(row.duration_s, []).append((row, plant, vector))
     for (torque, duration), group in open_loop.items():
         for row, res in zip((r for r, _ in group), _open_loop(ctx, torque, duration, group)):
+            out[row.row] = res
+    for duration, batch in compiled.items():
+        for row, res in zip((r for r, _, _ in batch), _compiled_closed_loop(ctx, duration, batch)):
             out[row.row] = res
     return [out[r.row] for r in rows]
 
@@ -122,50 +131,124 @@ def _prototype(law: str, model, compensator: str, i_max_a: float, dt_s: float):
     return controller
 
 
-def _closed_loop(ctx: Context, row: Row, plant) -> dict:
+@functools.lru_cache(maxsize=64)
+def _law_vector(law: str, model, compensator: str, i_max_a: float, dt_s: float) -> np.ndarray | None:
+    """The compiled step's vector of a law (read-only), or None: that law runs tick by tick in Python."""
+    from control.law_vectors import pack_law
+
+    v = pack_law(_prototype(law, model, compensator, i_max_a, dt_s), dt_s, i_max_a)
+    if v is not None:
+        v.setflags(write=False)
+    return v
+
+
+@functools.lru_cache(maxsize=16)
+def _torque_stages(torque: str, n: int, dt_s: float, substeps: int) -> np.ndarray:
+    """The drum torque at every RK4 stage of ``n`` ticks (read-only: shared by the rows of a process)."""
+    from models.excitation import parse_profile
+
+    tin = np.ascontiguousarray(parse_profile(torque)(_stage_times(n, dt_s, substeps)), dtype=float)
+    tin.setflags(write=False)
+    return tin
+
+
+def _noise(ctx: Context, seed: int, n: int) -> np.ndarray:
+    """The encoder noise of a row's ``n`` ticks before quantisation: its seed's normal draws (zeros: none)."""
+    return np.random.default_rng(seed).normal(0.0, ctx.noise_rad, n) if ctx.noise_rad > 0 else np.zeros(n)
+
+
+def _closed_loop_trace(ctx: Context, row: Row, plant):
+    """A closed-loop row tick by tick in Python: (status, true angle, current, torque asked, damper torque)
+    per tick; a diverged row's arrays end where it diverged."""
     from control.controller import SampledController
     from models import kernel
-    from models.excitation import parse_profile
     from models.simulation import default_substeps
 
     dt = ctx.dt_s
     n = int(round(row.duration_s / dt))
     substeps = default_substeps(dt)
     two_s = 2 * substeps
-    tin = np.ascontiguousarray(parse_profile(row.torque)(_stage_times(n, dt, substeps)), dtype=float)
+    tin = _torque_stages(row.torque, n, dt, substeps)
     law = _Recorder(copy.deepcopy(_prototype(row.law, ctx.compensator_model, ctx.compensator, ctx.i_max_a, dt)), n)
     policy = SampledController(law, dt, i_max_a=ctx.i_max_a)
     p = plant.kernel_vector()
     x = plant.initial_state(0.0)
     q = 2 * math.pi / ctx.encoder_counts
-    noise = (np.random.default_rng(row.seed).normal(0.0, ctx.noise_rad, n) if ctx.noise_rad > 0 else np.zeros(n))
+    noise = _noise(ctx, row.seed, n)
     theta, current, damper = np.empty(n), np.empty(n), np.empty(n)
     advance = kernel.advance
     policy.reset()
     for k in range(n):
         th = x[0]
         if not math.isfinite(th):
-            return _result(ctx, row, DIVERGED, None)
+            return DIVERGED, theta[:k], current[:k], law.request[:k], damper[:k]
         theta[k] = th
         i = policy(round((th + noise[k]) / q) * q, k * dt)
         current[k] = i
         damper[k] = advance(p, x, i, tin[k * two_s:(k + 1) * two_s + 1], dt, substeps)
-    return _result(ctx, row, OK, _metrics(ctx, theta, current, law.request, damper))
+    return OK, theta, current, law.request, damper
+
+
+def _closed_loop(ctx: Context, row: Row, plant) -> dict:
+    status, theta, current, request, damper = _closed_loop_trace(ctx, row, plant)
+    if status != OK:
+        return _result(ctx, row, status, None)
+    return _result(ctx, row, OK, _metrics(ctx, theta, current, request, damper))
+
+
+def compiled_batch(ctx: Context, duration_s: float, batch: list, *, record: bool = False):
+    """``batch`` [(row, plant, law vector)] of one duration through the compiled closed loop (a
+    :class:`control.batch_loop.ClosedLoopBatch`); each distinct seed's noise is drawn once."""
+    from control.batch_loop import simulate_closed_loop_batch
+    from models.simulation import default_substeps
+
+    dt = ctx.dt_s
+    n = int(round(duration_s / dt))
+    substeps = default_substeps(dt)
+    torques = list(dict.fromkeys(r.torque for r, _, _ in batch))
+    seeds = list(dict.fromkeys(r.seed for r, _, _ in batch))
+    return simulate_closed_loop_batch(
+        np.stack([p.kernel_vector() for _, p, _ in batch]), np.stack([v for _, _, v in batch]), n_ticks=n,
+        dt_s=dt, substeps=substeps, torque_stages=np.stack([_torque_stages(t, n, dt, substeps) for t in torques]),
+        torque_row=[torques.index(r.torque) for r, _, _ in batch],
+        noise_rad=np.stack([_noise(ctx, s, n) for s in seeds]), noise_row=[seeds.index(r.seed) for r, _, _ in batch],
+        counts_per_rev=ctx.encoder_counts, settle_ticks=int(round(ctx.settle_s / dt)),
+        x0=np.stack([p.initial_state(0.0) for _, p, _ in batch]), record=record)
+
+
+def _compiled_closed_loop(ctx: Context, duration_s: float, batch: list) -> list[dict]:
+    from control.batch_loop import METRICS
+
+    res = compiled_batch(ctx, duration_s, batch)
+    out = []
+    for b, (row, _, _) in enumerate(batch):
+        if res.diverged[b]:
+            out.append(_result(ctx, row, DIVERGED, None))
+        else:
+            out.append(_result(ctx, row, OK, {m: float(res.metrics[b, j]) for j, m in enumerate(METRICS)}))
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _schedule_currents(schedule: str, n: int, dt_s: float, i_max_a: float) -> np.ndarray:
+    """A schedule's current at the n + 1 ticks, clamped as the supervisor does (read-only: the schedule is
+    evaluated tick by tick in Python, once per process)."""
+    from control.schedules import parse_schedule
+
+    s = parse_schedule(schedule)
+    i = np.array([s(float(tk)) for tk in np.arange(n + 1) * dt_s])
+    i = np.clip(np.where(np.isfinite(i), i, 0.0), 0.0, i_max_a)
+    i.setflags(write=False)
+    return i
 
 
 def _open_loop(ctx: Context, torque: str, duration_s: float, group: list) -> list[dict]:
-    from control.schedules import parse_schedule
     from models.excitation import parse_profile
     from models.simulation import simulate_batch
 
     dt = ctx.dt_s
     n = int(round(duration_s / dt))
-    t = np.arange(n + 1) * dt
-    currents = []
-    for row, _ in group:
-        s = parse_schedule(row.schedule)
-        i = np.array([s(float(tk)) for tk in t])
-        currents.append(np.clip(np.where(np.isfinite(i), i, 0.0), 0.0, ctx.i_max_a))  # the supervisor's clamp
+    currents = [_schedule_currents(row.schedule, n, dt, ctx.i_max_a) for row, _ in group]
     plants = [p for _, p in group]
     tr = simulate_batch(plants, n_samples=n + 1, dt_s=dt, current_a=currents, torque_in_nm=parse_profile(torque),
                         x0=plants[0].initial_state(0.0))

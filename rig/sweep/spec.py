@@ -38,7 +38,7 @@ class StudyTable:
     i_max_a: float = 1.0
     settle_s: float = 5.0
     metrics: tuple[str, ...] = METRICS
-    rows_per_task: int = 16
+    rows_per_task: int = 256  # compiled rows take about 1 ms each; a Dask task costs 4 to 6 ms to schedule
 
     def __post_init__(self):
         require(0 <= self.seed < 1 << 32, "seed", self.seed, "0 to 4294967295")
