@@ -40,8 +40,11 @@ def run_task(ctx: Context, rows: list[Row], numba_threads: int | None = None) ->
     out: dict[int, dict] = {}
     open_loop: dict[tuple[str, float], list[tuple[Row, object]]] = {}
     compiled: dict[float, list[tuple[Row, object, np.ndarray]]] = {}
+    plants: dict[tuple[float, ...], object] = {}  # a draw's rows share its plant (building one costs ~0.5 ms)
     for row in rows:
-        plant = _plant(ctx, row)
+        if row.params not in plants:
+            plants[row.params] = _plant(ctx, row)
+        plant = plants[row.params]
         if plant is None:
             out[row.row] = _result(ctx, row, INVALID, None)
         elif row.law == "schedule":
