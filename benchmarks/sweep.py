@@ -1,16 +1,22 @@
-"""Benchmark: ``rig sweep`` on Dask - simulations per second serially and on 1 and 2 local workers, the
-scaling ratio, and the cost of one task.
+"""Benchmark: ``rig sweep`` closed-loop studies - simulations per second through the compiled closed loop,
+against the open-loop ``simulate_batch`` of the same rows and the tick-by-tick Python loop, serially and on
+1 and 2 local Dask workers; and the cost of one task.
 
-1. A robustness study (the shape of docs/sweeps/robustness.toml, smaller): passive 0 A / 1 A (open loop,
-   simulate_batch), skyhook, damping:4 and restoring (closed loop, tick by tick) on two drum torques, 10 s
-   each, over 16 plants drawn from a fit's uncertainty: 160 simulations in tasks of 4.
-   Run serially (this process, no Dask), then on a LocalCluster of 1 and of 2 worker processes (one thread
-   each); the three tables must be identical.
+1. A Monte Carlo study of 2,000 closed-loop simulations of 10 s: skyhook, damping:4, restoring and
+   scheduled on two drum torques over 250 plants drawn from a fit's uncertainty, in tasks of 250 rows.
+   a. serially (this process, no Dask, the kernel on every core);
+   b. baseline, in the same run: the open-loop ``simulate_batch`` of the same 2,000 rows (the same plants,
+      torques and 10 s, a constant 0.5 A), in calls of 250 rows as a task would make them, every core;
+   c. the tick-by-tick Python loop (the path of user-written laws) on 40 of the rows (10 per law);
+   d. on a LocalCluster of 1 and of 2 worker processes (one thread each); the tables of a and d must be
+      identical. The workers' CPU time over the wall time (cores they got) and the machine's busy cores
+      (/proc/stat) are printed beside: on a machine whose other work leaves one core free, two workers
+      cannot run faster than one, however their tasks are cut.
 2. Overhead per task: 40 tasks of one 0.05 s open-loop simulation each on one worker, against the same rows
-   run here one at a time with one kernel thread: (cluster wall - local wall) / tasks. Cluster start-up is
-   timed apart.
+   run here one at a time with one kernel thread: (cluster wall - local wall) / tasks.
 
-The machine's 2 cores may be shared with other work: the ratio is what this machine gave, not a law.
+The machine's 2 cores may be shared with other work (the load average is printed before and after): the
+figures are what this machine gave in this run, not a law.
 Run:  python benchmarks/sweep.py          (about a minute)
 """
 
@@ -20,15 +26,18 @@ import dataclasses
 import json
 import logging
 import math
+import os
 import tempfile
 import time
 from pathlib import Path
 
 from distributed import Client, LocalCluster
 
+from models.excitation import parse_profile
 from models.plant import SASPlant
+from models.simulation import simulate_batch
 from rig.sweep import plan
-from rig.sweep.simulate import run_task
+from rig.sweep import simulate as sim
 from rig.sweep.spec import load_spec
 from rig.sweep.study import run_study
 from rig.sweep.table import tables_equal
@@ -37,25 +46,24 @@ STUDY = """
 [study]
 seed = 7
 settle_s = 3.0
-rows_per_task = 4
+rows_per_task = 250
 [plant]
 model = "{fit}"
 [uncertainty]
-draws = 16
+draws = 250
 [sensor]
 noise_deg = 0.02
 [excitation]
 torque = ["sine:2,1.66", "drum:6,1.66,2"]
 durations_s = [10.0]
 [[law]]
-spec = "schedule"
-schedules = ["const:0", "const:1"]
-[[law]]
 spec = "skyhook"
 [[law]]
 spec = "damping:4"
 [[law]]
 spec = "restoring"
+[[law]]
+spec = "scheduled"
 """
 
 TINY = """
@@ -87,62 +95,130 @@ def fit_file(folder: Path) -> Path:
     return path
 
 
+def warm_rows(rows):
+    """One row per law (each law built, the kernels loaded) for the warm-up, kept short."""
+    return [dataclasses.replace(r, duration_s=3.5) for r in {r.law + r.schedule: r for r in rows}.values()]
+
+
+def busy_cores() -> tuple[float, float]:
+    """(CPU seconds of the whole machine that were not idle, wall seconds) so far, from /proc/stat."""
+    with open("/proc/stat") as f:
+        ticks = [float(v) for v in f.readline().split()[1:]]
+    hz = os.sysconf("SC_CLK_TCK")
+    return (sum(ticks) - ticks[3] - ticks[4]) / hz, time.monotonic()
+
+
 def on_cluster(spec, workers: int):
+    """(study result, cluster start seconds, cores the workers used, cores the whole machine used) while the
+    study ran: the workers' CPU time over the wall time tells whether they got their cores."""
     t0 = time.perf_counter()
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                            silence_logs=logging.ERROR)
     client = Client(cluster)
     started = time.perf_counter() - t0
     try:
-        ctx, rows = plan.build(spec)  # warm-up: imports, the kernel and each law once in every worker
-        warm = list({r.law + r.schedule: r for r in rows}.values())
-        client.run(run_task, ctx, warm, 1)
-        return run_study(spec, client=client), started
+        ctx, rows = plan.build(spec)  # warm-up: imports, the kernels and each law once in every worker
+        client.run(sim.run_task, ctx, warm_rows(rows), 1)
+        cpu0, m0 = sum(client.run(time.process_time).values()), busy_cores()
+        res = run_study(spec, client=client)
+        cpu1, m1 = sum(client.run(time.process_time).values()), busy_cores()
+        return res, started, (cpu1 - cpu0) / res.seconds, (m1[0] - m0[0]) / (m1[1] - m0[1])
     finally:
         client.close()
         cluster.close()
 
 
+def open_loop_baseline(ctx, rows, per_call: int) -> float:
+    """Seconds for simulate_batch of ``rows``' plants and torques at a constant 0.5 A, ``per_call`` rows a call."""
+    n = int(round(rows[0].duration_s / ctx.dt_s)) + 1
+    groups: dict[str, list] = {}
+    for r in rows:
+        groups.setdefault(r.torque, []).append(sim._plant(ctx, r))
+    simulate_batch(groups[rows[0].torque][:2], n_samples=n, dt_s=ctx.dt_s, current_a=0.5,
+                   torque_in_nm=parse_profile(rows[0].torque), x0=ctx.plant.initial_state(0.0))  # warm
+    t0 = time.perf_counter()
+    for torque, plants in groups.items():
+        for k in range(0, len(plants), per_call):
+            simulate_batch(plants[k:k + per_call], n_samples=n, dt_s=ctx.dt_s, current_a=0.5,
+                           torque_in_nm=parse_profile(torque), x0=ctx.plant.initial_state(0.0))
+    return time.perf_counter() - t0
+
+
+def python_loop(ctx, rows) -> float:
+    """Seconds for ``rows`` tick by tick in Python (the path of laws without a compiled step)."""
+    t0 = time.perf_counter()
+    for r in rows:
+        sim._closed_loop(ctx, r, sim._plant(ctx, r))
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     figures: dict[str, float] = {}
+    load0 = os.getloadavg()
     folder = Path(tempfile.mkdtemp(prefix="sweep_bench_"))
     (folder / "study.toml").write_text(STUDY.format(fit=fit_file(folder)))
     spec = load_spec(folder / "study.toml")
 
     ctx, rows = plan.build(spec)
-    run_task(ctx, list({r.law + r.schedule: r for r in rows}.values()))  # warm-up, as the workers get
+    sim.run_task(ctx, warm_rows(rows))  # warm-up, as the workers get
     serial = run_study(spec)
-    figures["serial_sims_per_s"] = serial.sims_per_s
-    one, start1 = on_cluster(spec, 1)
-    two, start2 = on_cluster(spec, 2)
+    n = len(serial.rows)
+    open_s = open_loop_baseline(ctx, rows, spec.study.rows_per_task)
+    sample = [r for law in dict.fromkeys(r.law for r in rows) for r in [x for x in rows if x.law == law][:10]]
+    py_s = python_loop(ctx, sample)
+    one, start1, cores1, machine1 = on_cluster(spec, 1)
+    two, start2, cores2, machine2 = on_cluster(spec, 2)
     same = tables_equal(serial.table, one.table) and tables_equal(serial.table, two.table)
+    ok = serial.table["status"].count("ok")
+    figures["closed_loop_serial_sims_per_s"] = serial.sims_per_s
+    figures["open_loop_batch_sims_per_s"] = n / open_s
+    figures["closed_over_open_loop_time_ratio"] = serial.seconds / open_s
+    figures["python_loop_sims_per_s"] = len(sample) / py_s
+    figures["compiled_over_python_speedup_ratio"] = serial.sims_per_s / figures["python_loop_sims_per_s"]
     figures["workers1_sims_per_s"] = one.sims_per_s
     figures["workers2_sims_per_s"] = two.sims_per_s
     figures["scaling_2_over_1_ratio"] = two.sims_per_s / one.sims_per_s
+    figures["workers1_cores_used"] = cores1
+    figures["workers2_cores_used"] = cores2
+    figures["workers2_sims_per_core_s_over_workers1_ratio"] = (two.sims_per_s / cores2) / (one.sims_per_s / cores1)
+    figures["machine_busy_cores_during_workers2"] = machine2
     figures["cluster_start_1_worker_s"] = start1
     figures["cluster_start_2_workers_s"] = start2
-    n = len(serial.rows)
-    print(f"1. study: {n} simulations of 10 s (2 of the 5 laws open loop, 3 closed loop), {serial.tasks} tasks of 4")
-    print(f"   serial (no Dask)   {serial.seconds:6.2f} s  {serial.sims_per_s:6.2f} simulations/s")
-    print(f"   1 worker           {one.seconds:6.2f} s  {one.sims_per_s:6.2f} simulations/s  (cluster start {start1:.1f} s)")
-    print(f"   2 workers          {two.seconds:6.2f} s  {two.sims_per_s:6.2f} simulations/s  (cluster start {start2:.1f} s)")
-    print(f"   scaling 2 / 1 workers: {figures['scaling_2_over_1_ratio']:.2f}x; tables identical: {same}")
+    print(f"1. study: {n} closed-loop simulations of 10 s (4 laws, 2 drum torques, 250 drawn plants; {ok} ok), "
+          f"{serial.tasks} tasks of {spec.study.rows_per_task}")
+    print(f"   a. serial, compiled (no Dask)  {serial.seconds:6.2f} s  {serial.sims_per_s:7.1f} simulations/s")
+    print(f"   b. open-loop simulate_batch    {open_s:6.2f} s  {n / open_s:7.1f} simulations/s  "
+          f"(closed loop takes {serial.seconds / open_s:.2f}x its time)")
+    print(f"   c. Python tick by tick ({len(sample)} rows) {py_s:6.2f} s  {len(sample) / py_s:7.1f} simulations/s  "
+          f"(compiled: {figures['compiled_over_python_speedup_ratio']:.0f}x)")
+    print(f"   d. 1 worker                    {one.seconds:6.2f} s  {one.sims_per_s:7.1f} simulations/s  "
+          f"(cluster start {start1:.1f} s; the worker used {cores1:.2f} cores)")
+    print(f"      2 workers                   {two.seconds:6.2f} s  {two.sims_per_s:7.1f} simulations/s  "
+          f"(cluster start {start2:.1f} s; the workers used {cores2:.2f} cores, the machine {machine2:.2f} "
+          f"of {os.cpu_count()})")
+    print(f"      scaling 2 / 1 workers: {figures['scaling_2_over_1_ratio']:.2f}x "
+          f"(per core the workers used: {figures['workers2_sims_per_core_s_over_workers1_ratio']:.2f}x); "
+          f"tables identical: {same}")
 
     schedules = ", ".join(f'"const:{k / 100:g}"' for k in range(40))
     (folder / "tiny.toml").write_text(TINY.format(schedules=schedules))
     tiny = load_spec(folder / "tiny.toml")
     ctx, rows = plan.build(tiny)
-    run_task(ctx, rows[:1], 1)  # warm
+    sim.run_task(ctx, rows[:1], 1)  # warm
     t0 = time.perf_counter()
     for r in rows:  # the same work in this process, one row at a time, one kernel thread (as on a worker)
-        run_task(ctx, [r], 1)
+        sim.run_task(ctx, [r], 1)
     base = time.perf_counter() - t0
-    on1, _ = on_cluster(tiny, 1)
+    on1 = on_cluster(tiny, 1)[0]
     per_task = (on1.seconds - base) / on1.tasks
     figures["overhead_per_task_ms"] = 1e3 * per_task
     print(f"2. {on1.tasks} tasks of one 0.05 s simulation: here {1e3 * base:.0f} ms, 1 worker "
           f"{1e3 * on1.seconds:.0f} ms: overhead {1e3 * per_task:.1f} ms per task")
+    load1 = os.getloadavg()
+    figures["load_average_1min_before"] = load0[0]
+    figures["load_average_1min_after"] = load1[0]
     figures["tables_identical_bool"] = float(same)
+    print(f"load average (1 min) {load0[0]:.2f} before, {load1[0]:.2f} after, on {os.cpu_count()} cores")
     print(json.dumps({k: round(v, 4) if math.isfinite(v) else None for k, v in figures.items()}))
 
 
