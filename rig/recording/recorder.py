@@ -21,11 +21,13 @@ from pathlib import Path
 from rig.errors import OutputExistsError, StorageError, storage_error, why
 from rig.recording import log_format as lf
 from rig.recording.child_feed import ChildFeed, FeedBehind, FeedError
+from rig.recording.packed_indexes import pack_indexes
 from rig.recording.spool import Spool
 from rig.recording.tally import RowTally
 
 FLUSH_EVERY_S = 0.5
-#: 64 KiB chunks (about 210 rows): zstd gives 46 bytes a row of JSON; 1 MiB chunks gave no less (48).
+#: 64 KiB chunks (about 210 rows): zstd gives 46 bytes a row of JSON. Larger ones do not compress better:
+#: past 128 KiB zstd's level 3 takes its large-input settings, which give 48 here.
 CHUNK_BYTES = 64 * 1024
 #: How long the end of a log waits for a disk that refuses it, before what is held counts as lost.
 FINISH_RETRY_S = 3.0
@@ -58,8 +60,10 @@ class LogIncomplete(RecorderError):
 #: Batches of rows the loop's process keeps, so that a log whose recorder died can be completed (5 s).
 KEEP_BATCHES = 100
 #: Rows queued for a recorder that does not keep up: beyond this a wall-clock run stops (its recorder is
-#: minutes behind), a virtual-time run waits for it. Bounds the loop's memory whatever the run's length.
+#: minutes behind: 64 MB is 11 min of rows at 1 kHz), a virtual-time run waits for it (4 MB: nothing is
+#: real time there, so there is no reason to hold more). Bounds the loop's memory whatever the run's length.
 BACKLOG_BYTES = 64 << 20
+BACKLOG_VIRTUAL_BYTES = 4 << 20
 
 
 class RecorderClient(ChildFeed):
@@ -95,7 +99,8 @@ class RecorderClient(ChildFeed):
             st = os.fstat(fd)
             self._identity = (st.st_dev, st.st_ino)
             super().__init__(cmd, what=f"recorder for {self.path}", lossy=False, pass_fds=(fd,),
-                             keep_batches=KEEP_BATCHES, backlog_bytes=BACKLOG_BYTES, wait_when_behind=virtual_time,
+                             keep_batches=KEEP_BATCHES, wait_when_behind=virtual_time,
+                             backlog_bytes=BACKLOG_VIRTUAL_BYTES if virtual_time else BACKLOG_BYTES,
                              status=True)
         finally:
             os.close(fd)  # the recorder has its own copy
@@ -229,6 +234,7 @@ def record(path: Path, stream_fd: int, *, virtual_time: bool, start_ns: int, out
         # messages by scanning the chunks, which they read whole anyway (every chunk holds state rows).
         writer = Writer(spool, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD,
                         index_types=IndexType.ALL & ~IndexType.MESSAGE)
+        pack_indexes(writer)  # the summary's indexes as bytes: 77 bytes a chunk instead of a 320-byte object
         writer.start(profile=lf.PROFILE, library=f"sas-rig log format v{lf.LOG_FORMAT_VERSION}")
         state_schema = writer.register_schema("sas_rig.State", "jsonschema", json.dumps(lf.STATE_SCHEMA).encode())
         event_schema = writer.register_schema("sas_rig.Event", "jsonschema", json.dumps(lf.EVENT_SCHEMA).encode())
