@@ -6,6 +6,12 @@ The child flushes an MCAP chunk at least every ``FLUSH_EVERY_S`` seconds, so a S
 loses at most that much, and when the pipe closes (the loop finished, or its process died) it finishes
 the file with its index and exits.
 
+The file is written through a :class:`~rig.recording.spool.Spool`: what the disk refuses is held and written
+when it can, with space reserved ahead so that the end of a run fits on a disk something else filled. The
+child talks back on its stdout: a line when the disk refuses the log (the loop then stops at 0 A) and a last
+line with what it wrote, what it lost (rows and ms) and the run's running figures for the summary
+(:class:`~rig.recording.tally.RowTally`), so that the summary never reads the whole log back.
+
 Run as ``python -m rig.recording.recorder OUT.mcap [--virtual-time]``.
 """
 
@@ -67,7 +73,8 @@ BACKLOG_VIRTUAL_BYTES = 4 << 20
 
 
 class RecorderClient(ChildFeed):
-    """Starts the recorder for ``path`` and feeds it (lossless: a slow disk delays the log, never cuts it).
+    """Starts the recorder for ``path`` and feeds it (lossless: a slow disk delays the log, never cuts it;
+    one that falls BACKLOG_BYTES behind stops a wall-clock run, and is waited for in virtual time).
 
     The file is created here, exclusively (an existing file is never touched), and handed to the recorder
     as an open descriptor, so a folder that cannot be written fails at once, in this process, with one line.
