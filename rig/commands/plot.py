@@ -45,13 +45,20 @@ def run(args: argparse.Namespace) -> int:
     # every figure checked before any is drawn: an existing file is never replaced without --force
     paths = dict(zip(kinds, check_new_files(args.out_dir, [f"{stem}_{k}.png" for k in kinds], force=args.force,
                                             inputs=[args.log], what="figure")))
-    sim = resimulated(whole, window, args.plant) if args.resimulate else None
-    out = {"traces": run_plots.traces(log, paths["traces"]),
-           "hysteresis": run_plots.hysteresis(log, paths["hysteresis"]),
-           "lateness": run_plots.lateness(log, paths["lateness"])}
-    if sim is not None:
-        out["residuals"] = run_plots.residuals(log, sim, paths["residuals"])
-        out["residual_rmse_deg"] = sim.rmse_deg
+    from rig.progress import ProgressLine
+
+    with ProgressLine(not args.json) as line:  # matplotlib's import and each figure take seconds: say which
+        with line.ticking(f"rig plot: re-simulating {args.log.name}" if args.resimulate else "rig plot: drawing"):
+            sim = resimulated(whole, window, args.plant) if args.resimulate else None
+        out = {}
+        for kind, draw in (("traces", run_plots.traces), ("hysteresis", run_plots.hysteresis),
+                           ("lateness", run_plots.lateness)):
+            with line.ticking(f"rig plot: drawing {paths[kind].name}"):
+                out[kind] = draw(log, paths[kind])
+        if sim is not None:
+            with line.ticking(f"rig plot: drawing {paths['residuals'].name}"):
+                out["residuals"] = run_plots.residuals(log, sim, paths["residuals"])
+            out["residual_rmse_deg"] = sim.rmse_deg
     written = {k: (str(v) if isinstance(v, Path) else v) for k, v in out.items() if v is not None}
     if args.json:
         print(json.dumps(written))
