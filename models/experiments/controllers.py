@@ -253,49 +253,19 @@ def controller_comparison(
 
 
 def _map(fn, jobs, workers: int):
-    """``[fn(j) for j in jobs]``, shared among ``workers`` forked processes when more than one."""
+    """``[fn(j) for j in jobs]``, shared among ``workers`` forked processes when more than one (the
+    diagnoses' forked_map: a worker that dies is an error, not a wait for ever)."""
+    from models.identification.parallel import forked_map
+
     if workers <= 1 or len(jobs) < 2:
         return [fn(j) for j in jobs]
-    import multiprocessing as mp
-
-    try:
-        ctx = mp.get_context("fork")
-    except ValueError:  # no fork on this platform: run here
-        return [fn(j) for j in jobs]
-    global _FORKED_FN
-    _FORKED_FN = fn
-    pool = ctx.Pool(workers, initializer=_worker_init)
-    try:
-        # Longest first (the road runs, then low ratios) so that the last job does not run alone.
-        order = sorted(range(len(jobs)), key=lambda k: _cost(jobs[k]), reverse=True)
-        out = pool.map(_call_forked, [jobs[k] for k in order], chunksize=1)
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
-        _FORKED_FN = None
+    # Longest first (the road runs, then low ratios) so that the last job does not run alone.
+    order = sorted(range(len(jobs)), key=lambda k: _cost(jobs[k]), reverse=True)
+    out = forked_map([lambda j=jobs[k]: fn(j) for k in order], workers)
     results = [None] * len(jobs)
     for k, v in zip(order, out):
         results[k] = v
     return results
-
-
-_FORKED_FN = None
-
-
-def _worker_init() -> None:
-    """Workers end when the parent says so, not through signal handlers the parent installed (the CLI
-    turns SIGTERM into an exception) or its Ctrl-C."""
-    import signal
-
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _call_forked(job):
-    return _FORKED_FN(job)
 
 
 def _cost(job) -> float:
