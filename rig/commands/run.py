@@ -361,7 +361,7 @@ def _run_ident(req, args) -> int:
                                 name=f"{args.name}-{spec.name}")
         with run_progress(args) as progress:
             out = run_session(r, on_row=progress)
-        results.append({"test": spec.name, "held_out": spec.held_out, "log": str(out.log),
+        results.append({"test": spec.name, "held_out": spec.held_out, "log": None if out.log is None else str(out.log),
                         "stop_reason": out.result.reason.name.lower(), "ticks": out.result.ticks,
                         "exit_code": out.exit_code, "detail": out.result.detail, "log_problem": out.log_problem})
         if out.exit_code:
@@ -371,8 +371,11 @@ def _run_ident(req, args) -> int:
     else:
         print(f"rig run: standard identification experiment, {len(results)} tests")
         for x in results:
-            print(f"  {x['test']:28s} {'held out' if x['held_out'] else 'training':9s} {x['stop_reason']:10s} {x['log']}")
-        print(f"  next: rig diagnose {Path(results[0]['log']).parent}/*{args.name}-*.mcap")
+            where = x["log"] if x["log"] is not None else f"log LOST: {x['log_problem']}"
+            print(f"  {x['test']:28s} {'held out' if x['held_out'] else 'training':9s} {x['stop_reason']:10s} {where}")
+        logged = [x["log"] for x in results if x["log"] is not None]
+        if logged:
+            print(f"  next: rig diagnose {Path(logged[0]).parent}/*{args.name}-*.mcap")
     last = results[-1]
     if last["exit_code"]:
         more = f"; the run log failed: {last['log_problem']}" if last["log_problem"] else ""
