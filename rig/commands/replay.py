@@ -97,8 +97,13 @@ def run(args: argparse.Namespace) -> int:
                   f"{sims[k].rmse_deg:.4f} deg" + ("" if window.whole else f" ({window.label})"), file=say)
     from rig.viewing.rust_log import rerun_log_routed
 
-    with rerun_log_routed():  # Rerun's own (coloured) log lines: through logging, not into our error line
-        _play(args, logs, sims, target, speed)
+    from rig.progress import ProgressLine
+
+    # Rerun's start (its import, a viewer's spawn) and a whole log sent at once take seconds: a line says so
+    with ProgressLine(not args.json) as line, line.ticking(f"rig replay: sending {len(logs)} log(s) "
+                                                            f"{'at once' if speed is None else f'at {speed:g}x'}"):
+        with rerun_log_routed():  # Rerun's own (coloured) log lines: through logging, not into our error line
+            _play(args, logs, sims, target, speed)
     ticks = sum(log.ticks for log in logs)
     if args.json:
         print(json.dumps({
