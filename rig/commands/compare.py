@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import math
 from pathlib import Path
 
@@ -239,6 +240,7 @@ def run(args: argparse.Namespace) -> int:
     if level != model_level:
         raise _level_mismatch(args.plant, model_level, level)
     _refuse_other_level(req, level)
+    _say_simulating(len(tests))
     if not roles:
         roles = roles_from_file(data, tests)
         roles_from = f"the split recorded in {args.plant}" if roles else None
@@ -265,14 +267,19 @@ def run(args: argparse.Namespace) -> int:
                            "by": {k: c.to_dict() for k, c in correlations.items()},
                            "not_correlated": [c.name for c in comparisons if c.diverged_at_s is not None]}
     title = f"{args.plant} against {len(tests)} test{'s' * (len(tests) != 1)}"
-    if figure:
-        from rig.figures.compare import draw_compare
+    from rig.progress import ProgressLine
 
-        result["figure"] = str(draw_compare(comparisons, roles, figure, level, title))
-    if resid_figure and correlations:
-        from rig.figures.compare import draw_resid
+    with ProgressLine(not args.json) as line:  # a figure of 40 tests takes seconds: a line says which
+        if figure:
+            from rig.figures.compare import draw_compare
 
-        result["resid_figure"] = str(draw_resid(correlations, resid_figure, title))
+            with line.ticking(f"rig compare: drawing {figure.name}"):
+                result["figure"] = str(draw_compare(comparisons, roles, figure, level, title))
+        if resid_figure and correlations:
+            from rig.figures.compare import draw_resid
+
+            with line.ticking(f"rig compare: drawing {resid_figure.name}"):
+                result["resid_figure"] = str(draw_resid(correlations, resid_figure, title))
     if args.json:
         print(json.dumps(result, default=float))
     else:
@@ -280,6 +287,12 @@ def run(args: argparse.Namespace) -> int:
 
         print(render(result, correlations, unit, factor))
     return 0
+
+
+def _say_simulating(n: int) -> None:
+    """One line on a terminal before the simulations (numba's first load takes a second or two)."""
+    if sys.stderr.isatty():
+        print(f"rig compare: simulating {n} test{'s' * (n != 1)} ...", file=sys.stderr, flush=True)
 
 
 def _substeps(model, tests, args) -> int:
