@@ -289,14 +289,16 @@ class RunProgress:
     def __init__(self, line):
         self.line = line
         self.worst_s = 0.0
+        self.first = True  # the first row's line replaces the start-up line at once, not a second later
 
     def __call__(self, row) -> None:
         if row.lateness_s > self.worst_s:  # NaN (the closing row) compares False
             self.worst_s = row.lateness_s
-        if self.line.due() and math.isfinite(row.theta_rad):
+        if (self.first or self.line.due()) and math.isfinite(row.theta_rad):
             self.line.say(f"rig run {row.t_s:6.1f} s  angle {math.degrees(row.theta_rad):+7.3f} deg  current "
-                          f"{row.current_cmd_a:5.3f} A  late max {self.worst_s * 1e3:.2f} ms")
+                          f"{row.current_cmd_a:5.3f} A  late max {self.worst_s * 1e3:.2f} ms", now=self.first)
             self.worst_s = 0.0
+            self.first = False
 
 
 @contextmanager
@@ -419,7 +421,7 @@ def _print_summary(s: dict) -> None:
             print(f"  view: WARNING: {s['view_problem']}")
         elif s["rows_not_viewed"]:
             print(f"  view: {s['rows_not_viewed']} rows not shown (the viewer was too slow)")
-    if s["signals_held"]:
+    if s.get("signals_held"):
         names = ", ".join(f"{n} x{s['signals_held'].count(n)}" for n in dict.fromkeys(s["signals_held"]))
         print(f"  held while stopping: {names} (the run was already stopping; its stop reason stands)")
     if s["log"] is None:

@@ -3,6 +3,7 @@ valid object or a one-line ConfigError, never another exception and never a valu
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import math
@@ -71,7 +72,9 @@ def mutated_plants(draw):
         if draw(st.integers(0, 4)) == 0:
             node.pop(key, None)
         else:
-            node[key] = draw(NASTY)
+            # a copy: NASTY's [] and {} are single objects that a later edit of this node would change for
+            # every later case (hypothesis then saw its own draws change: FlakyStrategyDefinition)
+            node[key] = copy.deepcopy(draw(NASTY))
     return json.loads(json.dumps(d).replace("Infinity", "1e400"))  # JSON text would hold 1e400, not Infinity
 
 
