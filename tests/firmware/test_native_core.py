@@ -327,3 +327,34 @@ def test_a_build_for_another_rig_reports_and_enforces_its_own_constants(tmp_path
             reply.watchdog_timeout_ms) == (2000, 500, 800, 20)
     assert out.states[0]["applied"] == 800  # clamped to this rig's limit
     assert out.states[1]["tripped"] == 1  # its 20 ms watchdog, not the default 50
+
+
+def test_a_megabyte_of_random_bytes_is_rejected_as_the_host_rejects_it_and_never_moves_the_current(core):
+    # The volume of the flood lives here, where the core takes it at full speed; the QEMU test sends the
+    # real binary a smaller one through the emulated UART. The same stream goes through the host's own
+    # streaming decoder: every reason's count must be the host's, segment for segment.
+    rng = random.Random(3)
+    stream = bytearray(sf.encode_frame(sf.hello_frame(1)) + sf.encode_frame(sf.command_frame(2, 250)))
+    script = ["rx " + stream.hex(), "tick"]
+    seq = 3
+    junk = rng.randbytes(1 << 20)
+    for k in range(0, len(junk), 1 << 15):
+        chunk = junk[k:k + (1 << 15)] + b"\x00" + sf.encode_frame(sf.heartbeat_frame(seq))
+        seq += 1
+        stream += chunk
+        script += ["rx " + chunk.hex(), "advance 1000", "tick"]  # heartbeats keep the watchdog fed
+    tail = sf.encode_frame(sf.command_frame(seq, 5000))  # above the limit: clamped
+    stream += tail
+    script += ["rx " + tail.hex(), "tick", "state", "counters"]
+    out = run_driver(core, script)
+    host = sf.FrameDecoder()
+    frames = host.feed(bytes(stream))
+    counters = out.counters[-1]
+    assert sum(host.errors.values()) > (1 << 20) // 300  # the flood was a flood
+    for reason in REASONS:
+        assert counters[reason.value] == host.errors[reason], (reason, counters[reason.value], host.errors[reason])
+    assert counters["frames_ok"] == host.frames_ok == len(frames)
+    # the amplifier saw only what valid COMMANDs asked for: 250 mA, then 5000 clamped to the limit
+    assert {ma for ma, _, _ in out.amp} <= {0, 250, 1000} and out.amp[-1][0] == 1000
+    assert counters["watchdog_trips"] == 0 and counters["commands_clamped"] == 1
+    assert out.states[-1]["applied"] == 1000

@@ -364,7 +364,11 @@ def test_a_flood_of_bad_input_is_counted_answered_and_never_moves_the_current(bo
         host.frame(sf.command_frame(host.next_seq(), 250))
         host.pump(0.05)
         before = len(host.frames)
-        junk = rng.randbytes(1 << 20)  # 1 MB of random bytes, fed with heartbeats so the output stays on
+        # 128 kB of random bytes, fed with heartbeats so the output stays on. QEMU's UART takes ~60-75 us a
+        # byte, so 1 MB took 65-77 s here; the megabyte goes through the same core natively, counted reason by
+        # reason against the host's decoder (test_native_core.py), and this keeps the real binary's side: the
+        # emulated UART, the tick going on under the flood and the answers
+        junk = rng.randbytes(1 << 17)
         for k in range(0, len(junk), 4096):
             host.send(junk[k:k + 4096] + b"\x00")
             host.frame(sf.heartbeat_frame(host.next_seq()))
@@ -392,7 +396,7 @@ def test_a_flood_of_bad_input_is_counted_answered_and_never_moves_the_current(bo
     assert [f.payload.detail for f in bad_command][-4:] == [0x07, 0x82, 0x03, 0x03]
     # every rejected segment counted: the fixture logs one BAD_FRAME event per rejection
     rejected = [line for line in board.log.of("E") if line[2] == 5]
-    assert len(rejected) >= (1 << 20) // 300
+    assert len(rejected) >= len(junk) // 300
     # the amplifier saw only what valid COMMANDs asked for: 250 mA, then 5000 clamped to 1000 mA, then 0
     assert {line[2] for line in board.log.of("A")} <= {0, 250, 1000}
     assert _limited(host.frames)
