@@ -8,8 +8,8 @@ against the open-loop ``simulate_batch`` of the same rows and the tick-by-tick P
    b. baseline, in the same run: the open-loop ``simulate_batch`` of the same 2,000 rows (the same plants,
       torques and 10 s, a constant 0.5 A), in calls of 250 rows as a task would make them, every core;
    c. the tick-by-tick Python loop (the path of user-written laws) on 40 of the rows (10 per law);
-   d. on a LocalCluster of 1 and of 2 worker processes (one thread each); the tables of a and d must be
-      identical. The workers' CPU time over the wall time (cores they got) and the machine's busy cores
+   d. on a LocalCluster of 1 and of 2 worker processes (one thread each), the fastest of 3 studies on each;
+      the tables of a and d must be identical. The workers' CPU time over the wall time (cores they got) and the machine's busy cores
       (/proc/stat) are printed beside: on a machine whose other work leaves one core free, two workers
       cannot run faster than one, however their tasks are cut.
 2. Overhead per task: 40 tasks of one 0.05 s open-loop simulation each on one worker, against the same rows
@@ -108,9 +108,15 @@ def busy_cores() -> tuple[float, float]:
     return (sum(ticks) - ticks[3] - ticks[4]) / hz, time.monotonic()
 
 
+#: Studies per cluster; the fastest is kept. One study lasts 1-2 s, and on this shared machine two runs in a
+#: row gave 1.84x and 1.30x for the same code: the other load moves a single run by more than the effect.
+REPEATS = 3
+
+
 def on_cluster(spec, workers: int):
-    """(study result, cluster start seconds, cores the workers used, cores the whole machine used) while the
-    study ran: the workers' CPU time over the wall time tells whether they got their cores."""
+    """(study result, cluster start seconds, cores the workers used, cores the whole machine used) of the
+    fastest of :data:`REPEATS` studies: the workers' CPU time over the wall time tells whether they got their
+    cores."""
     t0 = time.perf_counter()
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                            silence_logs=logging.ERROR)
@@ -119,10 +125,14 @@ def on_cluster(spec, workers: int):
     try:
         ctx, rows = plan.build(spec)  # warm-up: imports, the kernels and each law once in every worker
         client.run(sim.run_task, ctx, warm_rows(rows), 1)
-        cpu0, m0 = sum(client.run(time.process_time).values()), busy_cores()
-        res = run_study(spec, client=client)
-        cpu1, m1 = sum(client.run(time.process_time).values()), busy_cores()
-        return res, started, (cpu1 - cpu0) / res.seconds, (m1[0] - m0[0]) / (m1[1] - m0[1])
+        best = None
+        for _ in range(REPEATS):
+            cpu0, m0 = sum(client.run(time.process_time).values()), busy_cores()
+            res = run_study(spec, client=client)
+            cpu1, m1 = sum(client.run(time.process_time).values()), busy_cores()
+            run = (res, started, (cpu1 - cpu0) / res.seconds, (m1[0] - m0[0]) / (m1[1] - m0[1]))
+            best = run if best is None or res.seconds < best[0].seconds else best
+        return best
     finally:
         client.close()
         cluster.close()
