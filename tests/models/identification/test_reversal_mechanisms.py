@@ -96,10 +96,11 @@ def reference(motion, current: float, effect: str | None):
     return force
 
 
-def recorded(motion, current: float, dt_s: float, effect: str | None, *, noise_n: float, quantum_n: float,
-             offset_n: float, seed: int) -> ElementTest:
+def recorded(motion, current: float, force, dt_s: float, *, noise_n: float, quantum_n: float, offset_n: float,
+             seed: int) -> ElementTest:
+    """The motion's test as a load cell at ``dt_s`` records ``force`` (a reference's function of time)."""
     t = dt_s * np.arange(int(round(motion.duration_s / dt_s)) + 1)
-    f = reference(motion, current, effect)(t) + offset_n
+    f = force(t) + offset_n
     f = f + np.random.default_rng(seed).normal(0.0, noise_n, t.size)
     f = quantum_n * np.round(f / quantum_n)
     return ElementTest(motion.name, t, motion.x(t), f, np.full(t.size, current), v=motion.v(t))
@@ -116,12 +117,20 @@ RECORDS = {100: (1e-2, 2.0, 1.0, 8.0), 1000: (1e-3, 3.0, 0.5, 12.0)}
 
 
 @functools.cache
+def _solved(effect: str | None):
+    """(motion, current, reference force) of every training and held-out motion, solved once per effect: the
+    records at every rate sample the same solutions (the backlash's take 16 s)."""
+    train_m, held_m = bench_programme(switching=False)
+    return tuple([(m, _current(m), reference(m, _current(m), effect)) for m in ms] for ms in (train_m, held_m))
+
+
+@functools.cache
 def programme(effect: str | None, rate_hz: int):
     dt, noise, quantum, offset = RECORDS[rate_hz]
-    train_m, held_m = bench_programme(switching=False)
-    make = functools.partial(recorded, dt_s=dt, effect=effect, noise_n=noise, quantum_n=quantum, offset_n=offset)
-    return ([make(m, _current(m), seed=10 + k) for k, m in enumerate(train_m)],
-            [make(m, _current(m), seed=50 + k) for k, m in enumerate(held_m)])
+    train, held = _solved(effect)
+    make = functools.partial(recorded, dt_s=dt, noise_n=noise, quantum_n=quantum, offset_n=offset)
+    return ([make(m, i, f, seed=10 + k) for k, (m, i, f) in enumerate(train)],
+            [make(m, i, f, seed=50 + k) for k, (m, i, f) in enumerate(held)])
 
 
 # ------------------------------------------------------------------------------------------ the kernels
@@ -247,7 +256,8 @@ def test_a_hidden_series_compliance_is_named_at_100_hz():
 
 
 @pytest.mark.slow
-def test_a_hidden_backlash_with_impact_is_named_at_1_khz():
+def test_a_hidden_backlash_with_impact_is_named_at_1_khz_and_by_its_gap_at_100_hz():
+    # one test for both rates: the records sample the same solve_ivp solutions (16 to 28 s to make)
     train, held = programme("backlash", 1000)
     d = diagnose_element("bouc-wen", train, held)
     # the ringing's frequency is counted in the record: 3 %; the gap is the force's dead travel after each
@@ -258,6 +268,13 @@ def test_a_hidden_backlash_with_impact_is_named_at_1_khz():
                                         "backlash_gap": (BACKLASH["backlash_gap"], 0.1),
                                         "backlash_mass": (BACKLASH["backlash_mass"], 0.15),
                                         "contact_damping_ratio": (BACKLASH["contact_damping_ratio"], 0.5)})
+    # at 100 Hz every ringing the fit starts from (150 Hz and up) is above Nyquist: the samples hold the
+    # impacts' force steps, not the ringing, so only the gap is asked for, each reversal's dead travel
+    # (found: 3 %). The candidate must stay in the pool at this rate: free_play, the rigid-contact limit,
+    # does not make the shortlist on these data (held-out NRMSE 0.067 with neither, 0.025 with the backlash)
+    train, held = programme("backlash", 100)
+    d = diagnose_element("bouc-wen", train, held)
+    _check_found(d, "backlash_impact", {"backlash_gap": (BACKLASH["backlash_gap"], 0.1)})
 
 
 @pytest.mark.slow
