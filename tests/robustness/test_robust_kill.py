@@ -21,15 +21,24 @@ from sas_rig.rig.recording.reader import read_log
 def children(pid: int) -> list[int]:
     try:
         return [int(x) for x in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
-    except FileNotFoundError:
+    except OSError:  # gone (FileNotFoundError), or dying while read (ProcessLookupError: ESRCH)
         return []
 
 
 def cmdline(pid: int) -> str:
     try:
         return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-    except FileNotFoundError:
+    except OSError:  # a short-lived child of the run ended between the listing and this read (seen under load)
         return ""
+
+
+def end(proc: subprocess.Popen) -> None:
+    """Kill the run if it still runs and close its pipes, also when the test failed before reading them."""
+    proc.kill()
+    for pipe in (proc.stdout, proc.stderr):
+        if pipe is not None and not pipe.closed:
+            pipe.close()
+    proc.wait(10)
 
 
 def child_running(parent: int, module: str, timeout_s: float = 20.0) -> int:
@@ -76,7 +85,7 @@ def test_a_killed_recorder_is_a_safety_stop_and_the_log_is_rebuilt_to_the_stop(t
         os.kill(recorder, signal.SIGKILL)
         out, err = proc.communicate(timeout=30)
     finally:
-        proc.kill()
+        end(proc)
     s = json.loads(out)
     assert proc.returncode == 27 and s["stop_reason"] == "log_failed"
     line = one_line(err)
@@ -135,7 +144,7 @@ def test_a_killed_emulator_ends_the_run_at_zero_current_with_a_sensor_timeout(tm
         os.kill(emulator, signal.SIGKILL)
         out, err = proc.communicate(timeout=30)
     finally:
-        proc.kill()
+        end(proc)
     s = json.loads(out)
     assert proc.returncode in (23, 26), err  # no sample in time, or the port went away
     assert "stopped at 0 A" in one_line(err)
@@ -179,7 +188,7 @@ def test_ctrl_c_to_the_whole_process_group_reaches_the_host_only_and_its_zero_re
         os.killpg(os.getpgid(proc.pid), signal.SIGINT)
         out, err = proc.communicate(timeout=30)
     finally:
-        proc.kill()
+        end(proc)
     s = json.loads(out)
     assert proc.returncode == 130 and s["stop_reason"] == "interrupted"
     assert "stopped at 0 A" in one_line(err)

@@ -90,8 +90,11 @@ def test_a_view_that_dies_during_the_run_is_reported_and_the_run_goes_on(tmp_pat
         feed = None
         while feed is None and time.monotonic() < deadline:
             for pid in Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split():
-                if b"sas_rig.rig.viewing.feed" in Path(f"/proc/{pid}/cmdline").read_bytes():
-                    feed = int(pid)
+                try:
+                    if b"sas_rig.rig.viewing.feed" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                        feed = int(pid)
+                except OSError:  # a short-lived child ended between the listing and this read
+                    pass
             time.sleep(0.05)
         assert feed is not None
         while not rrd.exists() and time.monotonic() < deadline:

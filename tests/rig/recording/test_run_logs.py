@@ -114,7 +114,7 @@ def test_a_safety_stop_is_logged_as_a_fault(capsys, tmp_path):
 def _children(pid: int) -> list[int]:
     try:
         return [int(x) for x in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
-    except FileNotFoundError:
+    except OSError:  # gone (FileNotFoundError), or dying while read (ProcessLookupError: ESRCH)
         return []
 
 
