@@ -102,8 +102,8 @@ def floor(u: np.ndarray, y: np.ndarray, tests: dict, burn_in_s: float, realizati
         start, _ = find_start("bouc-wen", [rec], torque_interp="bandlimited")
         fit = _fit(start, rec, 16, burn_in_s)
         runs.append(_scores(fit, u, rec.theta_rad, tests)[1])
-    return {"noise_std_m": float(np.std(resid)), "noise_lag1_correlation": float(np.corrcoef(resid[:-1], resid[1:])[0, 1]),
-            "synthetic_noise_std_m": float(np.std(coloured_noise(a, sigma, u.size, rng))),
+    return {"noise_std_m": float(np.std(resid)),
+            "noise_lag1_correlation": float(np.corrcoef(resid[:-1], resid[1:])[0, 1]),
             "tests": {name: sorted(r[name] for r in runs) for name in TARGETS_M}}
 
 
@@ -191,7 +191,8 @@ def main(argv=None) -> None:
         / best["tests"]["uval_multisine"],
         "train_rmse_after_first_period_m": best["train"], "fit_wall_s": best["wall_s"],
         "substeps_only_test_multisine_m": runs["16_substeps"]["tests"]["uval_multisine"],
-        "baseline_fit_wall_s": runs["baseline"]["wall_s"], "substeps_chosen": chosen, "burn_in_s": burn_in_s, **figures}))
+        "baseline_fit_wall_s": runs["baseline"]["wall_s"], "substeps_chosen": chosen, "burn_in_s": burn_in_s,
+        **figures}))
 
 
 if __name__ == "__main__":

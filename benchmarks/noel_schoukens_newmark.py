@@ -35,12 +35,12 @@ def _newmark(u, h):
     stiff = 4.0 * M_KG / (h * h) + 2.0 * C_NS_M / h + K_N_M
     for i in range(u.size - 1):
         Y, Z = yy + h * vv, zz
+        rate0 = _z_rate(vv, zz)  # the step's start: fixed through the iterations
         for _ in range(50):
             V = 2.0 / h * (Y - yy) - vv
             A = 4.0 / (h * h) * (Y - yy) - 4.0 / h * vv - aa
             r1 = M_KG * A + C_NS_M * V + K_N_M * Y + Z - u[i + 1]
-            rate = _z_rate(V, Z)
-            r2 = Z - zz - 0.5 * h * (_z_rate(vv, zz) + rate)
+            r2 = Z - zz - 0.5 * h * (rate0 + _z_rate(V, Z))
             dv = 2.0 / h  # dV/dY
             d21 = -0.5 * h * (ALPHA_N_M - BETA_1_M * (GAMMA * np.sign(V) * Z + DELTA * abs(Z))) * dv
             d22 = 1.0 - 0.5 * h * (-BETA_1_M * (GAMMA * abs(V) + DELTA * V * np.sign(Z)))

@@ -9,9 +9,9 @@ against the open-loop ``simulate_batch`` of the same rows and the tick-by-tick P
       torques and 10 s, a constant 0.5 A), in calls of 250 rows as a task would make them, every core;
    c. the tick-by-tick Python loop (the path of user-written laws) on 40 of the rows (10 per law);
    d. on a LocalCluster of 1 and of 2 worker processes (one thread each), the fastest of 3 studies on each;
-      the tables of a and d must be identical. The workers' CPU time over the wall time (cores they got) and the machine's busy cores
-      (/proc/stat) are printed beside: on a machine whose other work leaves one core free, two workers
-      cannot run faster than one, however their tasks are cut.
+      the tables of a and d must be identical. The workers' CPU time over the wall time (cores they got) and
+      the machine's busy cores (/proc/stat) are printed beside: on a machine whose other work leaves one core
+      free, two workers cannot run faster than one, however their tasks are cut.
 2. Overhead per task: 40 tasks of one 0.05 s open-loop simulation each on one worker, against the same rows
    run here one at a time with one kernel thread: (cluster wall - local wall) / tasks.
 
