@@ -107,9 +107,16 @@ def floor(u: np.ndarray, y: np.ndarray, tests: dict, burn_in_s: float, realizati
             "tests": {name: sorted(r[name] for r in runs) for name in TARGETS_M}}
 
 
+def _count(text: str) -> int:
+    n = int(text) if text.strip().isdigit() else -1
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number of realizations, 0 or more")
+    return n
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--realizations", type=int, default=8, help="noise realizations for the floor (0: skip it)")
+    ap.add_argument("--realizations", type=_count, default=8, help="noise realizations for the floor (0: skip it)")
     args = ap.parse_args(argv)
     u = scipy.io.loadmat(DATA / "uest_multisine.mat")["u"].ravel()
     y = scipy.io.loadmat(DATA / "yest_multisine.mat")["y"].ravel()
