@@ -1,0 +1,122 @@
+"""How often the bench diagnosis names a hidden reversal mechanism as the test suite asks, over noise seeds.
+
+The data are those of tests/models/identification/test_reversal_mechanisms.py: a Bouc-Wen damper of the UTFSM
+damper's size behind a 0.3 mm gap, 3 kg and a 411 Hz contact (``--effect backlash``), or behind a 2e6 N/m
+spring (``--effect series``), integrated by scipy's solve_ivp (not the project's kernels), recorded at 100 Hz
+or 1 kHz with that rate's force noise, quantum and load-cell offset. Only the noise draw changes from seed to
+seed (seed 0 is the test's own). A seed passes the test's own checks: the mechanism named with nothing but
+force_offset beside it, its values within the test's tolerances (the backlash's gap within 10 %, at 1 kHz
+also the frequency within 3 %, the mass within 15 % and the damping ratio within 50 %; the spring within
+15 %), and the held-out NRMSE at most half the baseline's.
+
+Why it exists: at 100 Hz the contact's ringing is above Nyquist, and the training cost is a needle in the
+gap, the mass and the frequency: with the other values true, the training NRMSE is 0.006 at the true gap,
+0.15 at a gap 7 % longer and 0.042 at one 7 % shorter. One seed cannot tell a change to the kernel or the
+fit that helps from one that moves a lucky fit: the pass rate over seeds can.
+
+Run:  python benchmarks/reversal_seeds.py [--effect backlash|series] [--seeds 6] [--rates 100,1000]
+      (about 3 minutes for the backlash at both rates; the suite tests the spring at 100 Hz only)
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+# the reference integration and the recording live with the tests that use them (one definition)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "models" / "identification"))
+
+import test_reversal_mechanisms as reversal
+
+from sas_rig.models.identification.element.diagnose import diagnose_element
+
+#: Per effect: (the mechanism, its true values, {rate: {parameter: relative tolerance the test asks for}}).
+EFFECTS = {
+    "backlash": ("backlash_impact", reversal.BACKLASH,
+                 {100: {"backlash_gap": 0.1},
+                  1000: {"backlash_gap": 0.1, "contact_frequency": 0.03, "backlash_mass": 0.15,
+                         "contact_damping_ratio": 0.5}}),
+    "series": ("series_compliance", reversal.SERIES,
+               {100: {"series_stiffness": 0.15}, 1000: {"series_stiffness": 0.15}}),
+}
+
+
+def records(effect: str, rate_hz: int, seed: int):
+    """(training, held-out) tests of the effect at ``rate_hz``, the noise drawn from ``seed``."""
+    dt, noise, quantum, offset = reversal.RECORDS[rate_hz]
+    train_m, held_m = reversal._solved(effect)
+    make = functools.partial(reversal.recorded, dt_s=dt, noise_n=noise, quantum_n=quantum, offset_n=offset)
+    base = 1000 * seed  # seed 0 gives the test's own draws
+    return ([make(m, i, f, seed=base + 10 + k) for k, (m, i, f) in enumerate(train_m)],
+            [make(m, i, f, seed=base + 50 + k) for k, (m, i, f) in enumerate(held_m)])
+
+
+def judge(d, effect: str, rate_hz: int) -> tuple[bool, str, dict]:
+    """(passes, why not, the found values) of one diagnosis against the test's checks."""
+    key, truth, asked = EFFECTS[effect]
+    named = [f["key"] for f in d.findings]
+    found = next((f["params"] for f in d.findings if f["key"] == key), {})
+    if not found:
+        return False, f"{key} not named", found
+    if not set(named) <= {key, "force_offset"}:
+        return False, "also " + ", ".join(k for k in named if k not in (key, "force_offset")), found
+    for name, rel in asked[rate_hz].items():
+        if abs(math.log(found[name] / truth[name])) > math.log1p(rel):
+            return False, f"{name} {found[name] / truth[name] - 1:+.0%}", found
+    if d.extended["nrmse_held_out_rms"] >= 0.5 * d.baseline["nrmse_held_out_rms"]:
+        return False, "held-out NRMSE not halved", found
+    return True, "", found
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--effect", choices=sorted(EFFECTS), default="backlash", help="the hidden mechanism")
+    ap.add_argument("--seeds", type=int, default=6, help="noise draws per rate (from 0, the test's own)")
+    ap.add_argument("--rates", default="100,1000", help="sample rates [Hz], comma-separated: 100 and/or 1000")
+    args = ap.parse_args(argv)
+    try:
+        rates = [int(r) for r in args.rates.split(",")]
+    except ValueError:
+        ap.error(f"--rates {args.rates!r}: expected comma-separated integers, from {sorted(reversal.RECORDS)}")
+    if args.seeds < 1 or not set(rates) <= set(reversal.RECORDS):
+        ap.error(f"--seeds {args.seeds} --rates {args.rates}: expected at least 1 seed and rates from "
+                 f"{sorted(reversal.RECORDS)}")
+    key, truth, _ = EFFECTS[args.effect]
+    main_param = next(iter(truth))
+    t0 = time.perf_counter()
+    reversal._solved(args.effect)  # the reference solutions, once (the backlash's take 16 to 28 s)
+    print(f"reference solutions: {time.perf_counter() - t0:.1f} s")
+    out: dict = {}
+    for rate in rates:
+        passes, ratios, seconds = 0, [], []
+        print(f"\n{args.effect} at {rate} Hz: seed, seconds, named, found/true {main_param}, held-out NRMSE, verdict")
+        for seed in range(args.seeds):
+            train, held = records(args.effect, rate, seed)
+            t = time.perf_counter()
+            d = diagnose_element("bouc-wen", train, held)
+            seconds.append(time.perf_counter() - t)
+            ok, why, found = judge(d, args.effect, rate)
+            passes += ok
+            ratios.append(found.get(main_param, math.nan) / truth[main_param])
+            print(f"  {seed}  {seconds[-1]:5.1f}  {','.join(f['key'] for f in d.findings) or '-':45s} "
+                  f"{ratios[-1]:6.3f}  {d.extended['nrmse_held_out_rms']:.4f}  {'pass' if ok else 'FAIL: ' + why}")
+        named = [r for r in ratios if math.isfinite(r)]
+        median = statistics.median(named) if named else math.nan
+        print(f"  {passes} of {args.seeds} pass; {main_param} {median:.3f} of the true value (median); "
+              f"{statistics.median(seconds):.1f} s a diagnosis")
+        out[f"pass_share_{rate}hz"] = passes / args.seeds
+        out[f"found_over_true_median_{rate}hz"] = median if named else None
+        out[f"diagnosis_median_s_{rate}hz"] = round(statistics.median(seconds), 2)
+    out["seeds"], out["effect"] = args.seeds, args.effect
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
