@@ -15,7 +15,7 @@ gap, the mass and the frequency: with the other values true, the training NRMSE 
 fit that helps from one that moves a lucky fit: the pass rate over seeds can.
 
 Run:  python benchmarks/reversal_seeds.py [--effect backlash|series] [--seeds 6] [--rates 100,1000]
-      (about 3 minutes for the backlash at both rates; the suite tests the spring at 100 Hz only)
+      (3 to 4 minutes for the backlash at both rates; the suite tests the spring at 100 Hz only)
 """
 
 from __future__ import annotations
@@ -87,7 +87,7 @@ def main(argv=None) -> int:
     if args.seeds < 1 or not set(rates) <= set(reversal.RECORDS):
         ap.error(f"--seeds {args.seeds} --rates {args.rates}: expected at least 1 seed and rates from "
                  f"{sorted(reversal.RECORDS)}")
-    key, truth, _ = EFFECTS[args.effect]
+    truth = EFFECTS[args.effect][1]
     main_param = next(iter(truth))
     t0 = time.perf_counter()
     reversal._solved(args.effect)  # the reference solutions, once (the backlash's take 16 to 28 s)
