@@ -4,7 +4,8 @@ as that test asks, over noise seeds.
 The data are the test's own: a Bouc-Wen element of the UTFSM damper's size with one mechanism hidden (or an
 acquisition-chain effect), the standard bench programme, 2 N of force noise and a 1 N quantum. Only the noise
 draw changes from seed to seed; seed 0 is the test's own (100 for training, 200 for held-out). A seed passes
-the test's checks: exactly the expected mechanism named, each value within the test's tolerance.
+the test's own checks (its ``check_hidden_case``): exactly the expected mechanism named, each value within the
+test's tolerance and with its unit, the held-out NRMSE halved.
 (The backlash and the series spring, whose data come from solve_ivp: benchmarks/reversal_seeds.py.)
 
 Run:  python benchmarks/element_hidden_seeds.py [--seeds 3] [--cases free_play,cycle_average]
@@ -26,28 +27,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "models" 
 import test_element_diagnose as hidden
 
 from sas_rig.models.identification.element.diagnose import diagnose_element
-from sas_rig.models.identification.element.synthetic import bench_programme, synthesize_all
-
-
-def records(case: str, seed: int):
-    """(training, held-out) tests of ``case``, the noise drawn from ``seed`` (0: the test's own draws)."""
-    mech, values, chain, _ = hidden.HIDDEN[case]
-    model = hidden.TRUTH.with_candidate(mech, values) if mech else hidden.TRUTH
-    train_m, held_m = bench_programme(switching=True)
-    return (synthesize_all(model, train_m, chain=chain, seed=100 + 1000 * seed),
-            synthesize_all(model, held_m, chain=chain, seed=200 + 1000 * seed))
 
 
 def judge(d, case: str) -> tuple[bool, str]:
-    """(passes, why not) of one diagnosis against the test's checks."""
-    key = hidden.EXPECTED_KEY.get(case, case)
-    named = [f["key"] for f in d.findings]
-    if named != [key]:
-        return False, f"named {','.join(named) or 'nothing'}"
-    for name, (value, tol) in hidden.HIDDEN[case][3].items():
-        got = d.findings[0]["params"][name]
-        if abs(got - value) > tol:
-            return False, f"{name} {got:.4g} (true {value:.4g} +- {tol:.2g})"
+    """(passes, why not) of one diagnosis: the test's own checks (``check_hidden_case``)."""
+    try:
+        hidden.check_hidden_case(d, case)
+    except AssertionError as exc:
+        return False, (str(exc).splitlines() or ["a check failed"])[0]
     return True, ""
 
 
@@ -67,7 +54,7 @@ def main(argv=None) -> int:
     for case in cases:
         n_ok = 0
         for seed in range(args.seeds):
-            train, held = records(case, seed)
+            train, held = hidden.hidden_case_data(case, draw=seed)
             t = time.perf_counter()
             d = diagnose_element("bouc-wen", train, held)
             seconds.append(time.perf_counter() - t)

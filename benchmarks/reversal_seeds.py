@@ -15,13 +15,12 @@ gap, the mass and the frequency: with the other values true, the training NRMSE 
 fit that helps from one that moves a lucky fit: the pass rate over seeds can.
 
 Run:  python benchmarks/reversal_seeds.py [--effect backlash|series] [--seeds 6] [--rates 100,1000]
-      (3 to 4 minutes for the backlash at both rates; the suite tests the spring at 100 Hz only)
+      (3 to 4 minutes for the backlash at both rates; the rates are those the suite tests: the spring's is 100 Hz)
 """
 
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import math
 import statistics
@@ -36,59 +35,36 @@ import test_reversal_mechanisms as reversal
 
 from sas_rig.models.identification.element.diagnose import diagnose_element
 
-#: Per effect: (the mechanism, its true values, {rate: {parameter: relative tolerance the test asks for}}).
-EFFECTS = {
-    "backlash": ("backlash_impact", reversal.BACKLASH,
-                 {100: {"backlash_gap": 0.1},
-                  1000: {"backlash_gap": 0.1, "contact_frequency": 0.03, "backlash_mass": 0.15,
-                         "contact_damping_ratio": 0.5}}),
-    "series": ("series_compliance", reversal.SERIES,
-               {100: {"series_stiffness": 0.15}, 1000: {"series_stiffness": 0.15}}),
-}
-
-
-def records(effect: str, rate_hz: int, seed: int):
-    """(training, held-out) tests of the effect at ``rate_hz``, the noise drawn from ``seed``."""
-    dt, noise, quantum, offset = reversal.RECORDS[rate_hz]
-    train_m, held_m = reversal._solved(effect)
-    make = functools.partial(reversal.recorded, dt_s=dt, noise_n=noise, quantum_n=quantum, offset_n=offset)
-    base = 1000 * seed  # seed 0 gives the test's own draws
-    return ([make(m, i, f, seed=base + 10 + k) for k, (m, i, f) in enumerate(train_m)],
-            [make(m, i, f, seed=base + 50 + k) for k, (m, i, f) in enumerate(held_m)])
-
-
 def judge(d, effect: str, rate_hz: int) -> tuple[bool, str, dict]:
-    """(passes, why not, the found values) of one diagnosis against the test's checks."""
-    key, truth, asked = EFFECTS[effect]
-    named = [f["key"] for f in d.findings]
+    """(passes, why not, the found values) of one diagnosis: the test's own checks (``_check_found``)."""
+    key, asked = reversal.ASKED[effect, rate_hz]
     found = next((f["params"] for f in d.findings if f["key"] == key), {})
-    if not found:
-        return False, f"{key} not named", found
-    if not set(named) <= {key, "force_offset"}:
-        return False, "also " + ", ".join(k for k in named if k not in (key, "force_offset")), found
-    for name, rel in asked[rate_hz].items():
-        if abs(math.log(found[name] / truth[name])) > math.log1p(rel):
-            return False, f"{name} {found[name] / truth[name] - 1:+.0%}", found
-    if d.extended["nrmse_held_out_rms"] >= 0.5 * d.baseline["nrmse_held_out_rms"]:
-        return False, "held-out NRMSE not halved", found
+    try:
+        reversal._check_found(d, key, asked)
+    except AssertionError as exc:
+        return False, (str(exc).splitlines() or ["a check failed"])[0], found
     return True, "", found
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--effect", choices=sorted(EFFECTS), default="backlash", help="the hidden mechanism")
+    ap.add_argument("--effect", choices=sorted({e for e, _ in reversal.ASKED}), default="backlash",
+                    help="the hidden mechanism")
     ap.add_argument("--seeds", type=int, default=6, help="noise draws per rate (from 0, the test's own)")
-    ap.add_argument("--rates", default="100,1000", help="sample rates [Hz], comma-separated: 100 and/or 1000")
+    ap.add_argument("--rates", help="sample rates [Hz], comma-separated (default: every rate the suite tests the "
+                    "effect at: the backlash's 100 and 1000, the spring's 100)")
     args = ap.parse_args(argv)
+    tested = sorted(r for e, r in reversal.ASKED if e == args.effect)
     try:
-        rates = [int(r) for r in args.rates.split(",")]
+        rates = tested if args.rates is None else [int(r) for r in args.rates.split(",")]
     except ValueError:
-        ap.error(f"--rates {args.rates!r}: expected comma-separated integers, from {sorted(reversal.RECORDS)}")
-    if args.seeds < 1 or not set(rates) <= set(reversal.RECORDS):
-        ap.error(f"--seeds {args.seeds} --rates {args.rates}: expected at least 1 seed and rates from "
-                 f"{sorted(reversal.RECORDS)}")
-    truth = EFFECTS[args.effect][1]
-    main_param = next(iter(truth))
+        ap.error(f"--rates {args.rates!r}: expected comma-separated integers, from {tested}")
+    if args.seeds < 1 or not set(rates) <= set(tested):
+        ap.error(f"--seeds {args.seeds} --rates {args.rates}: expected at least 1 seed and rates from {tested} "
+                 f"(those the suite tests {args.effect} at)")
+    # the value reported per seed: the first one asked at every chosen rate (the backlash's gap)
+    main_param = next(p for p in reversal.ASKED[args.effect, rates[0]][1]
+                      if all(p in reversal.ASKED[args.effect, r][1] for r in rates))
     t0 = time.perf_counter()
     reversal._solved(args.effect)  # the reference solutions, once (the backlash's take 16 to 28 s)
     print(f"reference solutions: {time.perf_counter() - t0:.1f} s")
@@ -97,13 +73,14 @@ def main(argv=None) -> int:
         passes, ratios, seconds = 0, [], []
         print(f"\n{args.effect} at {rate} Hz: seed, seconds, named, found/true {main_param}, held-out NRMSE, verdict")
         for seed in range(args.seeds):
-            train, held = records(args.effect, rate, seed)
+            train, held = reversal.programme(args.effect, rate, seed)
             t = time.perf_counter()
             d = diagnose_element("bouc-wen", train, held)
             seconds.append(time.perf_counter() - t)
             ok, why, found = judge(d, args.effect, rate)
             passes += ok
-            ratios.append(found.get(main_param, math.nan) / truth[main_param])
+            truth = reversal.ASKED[args.effect, rate][1][main_param][0]
+            ratios.append(found.get(main_param, math.nan) / truth)
             print(f"  {seed}  {seconds[-1]:5.1f}  {','.join(f['key'] for f in d.findings) or '-':45s} "
                   f"{ratios[-1]:6.3f}  {d.extended['nrmse_held_out_rms']:.4f}  {'pass' if ok else 'FAIL: ' + why}")
         named = [r for r in ratios if math.isfinite(r)]

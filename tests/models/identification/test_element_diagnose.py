@@ -20,10 +20,12 @@ from sas_rig.models.identification.element.synthetic import (bench_programme, si
 TRUTH = utfsm_like_bouc_wen()
 
 
-def _data(model, chain=None, switching=True):
+def _data(model, chain=None, switching=True, draw=0):
+    """(training, held-out) tests; ``draw`` picks the noise (0: the suite's; benchmarks/element_hidden_seeds.py
+    tries others)."""
     train_m, held_m = bench_programme(switching=switching)
-    return (synthesize_all(model, train_m, chain=chain, seed=100),
-            synthesize_all(model, held_m, chain=chain, seed=200))
+    return (synthesize_all(model, train_m, chain=chain, seed=100 + 1000 * draw),
+            synthesize_all(model, held_m, chain=chain, seed=200 + 1000 * draw))
 
 
 def _keys(d):
@@ -68,10 +70,19 @@ def test_every_fitted_bench_mechanism_of_the_registry_has_a_hidden_effect_case()
 @pytest.mark.slow
 @pytest.mark.parametrize("case", list(HIDDEN))
 def test_a_hidden_mechanism_is_named_with_its_value(case):
-    mech, values, chain, expected = HIDDEN[case]
-    model = TRUTH.with_candidate(mech, values) if mech else TRUTH
-    train, held = _data(model, chain)
-    d = diagnose_element("bouc-wen", train, held)
+    train, held = hidden_case_data(case)
+    check_hidden_case(diagnose_element("bouc-wen", train, held), case)
+
+
+def hidden_case_data(case, draw=0):
+    """(training, held-out) tests with the case's mechanism hidden (``draw`` as in :func:`_data`)."""
+    mech, values, chain, _ = HIDDEN[case]
+    return _data(TRUTH.with_candidate(mech, values) if mech else TRUTH, chain, draw=draw)
+
+
+def check_hidden_case(d, case):
+    """The case's checks on a diagnosis of its data (also benchmarks/element_hidden_seeds.py's)."""
+    expected = HIDDEN[case][3]
     assert _keys(d) == [EXPECTED_KEY.get(case, case)]
     found = d.findings[0]
     for name, (value, tol) in expected.items():

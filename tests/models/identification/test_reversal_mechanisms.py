@@ -125,12 +125,14 @@ def _solved(effect: str | None):
 
 
 @functools.cache
-def programme(effect: str | None, rate_hz: int):
+def programme(effect: str | None, rate_hz: int, draw: int = 0):
+    """(training, held-out) records; ``draw`` picks the noise (0: the suite's; benchmarks/reversal_seeds.py
+    tries others)."""
     dt, noise, quantum, offset = RECORDS[rate_hz]
     train, held = _solved(effect)
     make = functools.partial(recorded, dt_s=dt, noise_n=noise, quantum_n=quantum, offset_n=offset)
-    return ([make(m, i, f, seed=10 + k) for k, (m, i, f) in enumerate(train)],
-            [make(m, i, f, seed=50 + k) for k, (m, i, f) in enumerate(held)])
+    return ([make(m, i, f, seed=1000 * draw + 10 + k) for k, (m, i, f) in enumerate(train)],
+            [make(m, i, f, seed=1000 * draw + 50 + k) for k, (m, i, f) in enumerate(held)])
 
 
 # ------------------------------------------------------------------------------------------ the kernels
@@ -236,6 +238,18 @@ def _named(d):
     return [f["key"] for f in d.findings]
 
 
+#: What each diagnosis test asks of its finding, {(effect, rate): (mechanism, {parameter: (true value,
+#: relative tolerance)})}; the reasons are at the tests.
+ASKED = {
+    ("series", 100): ("series_compliance", {"series_stiffness": (SERIES["series_stiffness"], 0.15)}),
+    ("backlash", 1000): ("backlash_impact", {"contact_frequency": (BACKLASH["contact_frequency"], 0.03),
+                                             "backlash_gap": (BACKLASH["backlash_gap"], 0.1),
+                                             "backlash_mass": (BACKLASH["backlash_mass"], 0.15),
+                                             "contact_damping_ratio": (BACKLASH["contact_damping_ratio"], 0.5)}),
+    ("backlash", 100): ("backlash_impact", {"backlash_gap": (BACKLASH["backlash_gap"], 0.1)}),
+}
+
+
 def _check_found(d, key, expected):
     assert key in _named(d), _named(d)
     assert set(_named(d)) <= {key, "force_offset"}, _named(d)
@@ -252,7 +266,7 @@ def test_a_hidden_series_compliance_is_named_at_100_hz():
     # k_s sets the swing's travel 2 F / k_s (0.2 to 1.3 mm here, tens of samples' worth of the 10 mm sines'
     # travel near a reversal): 15 % on k_s is 15 % on a travel the data resolve to a few per cent (found:
     # 0.7 %)
-    _check_found(d, "series_compliance", {"series_stiffness": (SERIES["series_stiffness"], 0.15)})
+    _check_found(d, *ASKED["series", 100])
 
 
 @pytest.mark.slow
@@ -264,17 +278,14 @@ def test_a_hidden_backlash_with_impact_is_named_at_1_khz_and_by_its_gap_at_100_h
     # reversal and the spike's height ~ v m 2 pi f gives the mass: 10 and 15 %; the contact's own damping
     # is a small part of the ringing's (the damper's viscous c adds 0.05 to 0.4 to the ratio of 0.03): 50 %
     # (found: 0.01 %, 0.8 %, 0.5 % and 3 %)
-    _check_found(d, "backlash_impact", {"contact_frequency": (BACKLASH["contact_frequency"], 0.03),
-                                        "backlash_gap": (BACKLASH["backlash_gap"], 0.1),
-                                        "backlash_mass": (BACKLASH["backlash_mass"], 0.15),
-                                        "contact_damping_ratio": (BACKLASH["contact_damping_ratio"], 0.5)})
+    _check_found(d, *ASKED["backlash", 1000])
     # at 100 Hz every ringing the fit starts from (150 Hz and up) is above Nyquist: the samples hold the
     # impacts' force steps, not the ringing, so only the gap is asked for, each reversal's dead travel
     # (found: 3 %). The candidate must stay in the pool at this rate: free_play, the rigid-contact limit,
     # does not make the shortlist on these data (held-out NRMSE 0.067 with neither, 0.025 with the backlash)
     train, held = programme("backlash", 100)
     d = diagnose_element("bouc-wen", train, held)
-    _check_found(d, "backlash_impact", {"backlash_gap": (BACKLASH["backlash_gap"], 0.1)})
+    _check_found(d, *ASKED["backlash", 100])
 
 
 @pytest.mark.slow
