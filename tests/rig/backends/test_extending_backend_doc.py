@@ -13,6 +13,7 @@ import tomllib
 import types
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from sas_rig.control.errors import ConfigError
@@ -105,8 +106,14 @@ def test_a_run_on_the_toy_backend_brings_the_arm_to_rest_and_ends_at_zero_amps(t
     theta = log.state["theta_rad"][: log.ticks]
     start = math.radians(3.0)
     assert abs(theta[50] - start) < 1e-12  # no current yet: the arm stays
-    # from 0.1 s at 1 A it decays at 20 /s: at 0.5 s, exp(-20 * 0.4) of its start (one period either way)
-    assert math.exp(-20 * 0.401) * start < theta[-1] < math.exp(-20 * 0.399) * start
+    # each read decays it by exp(-20 /s * period) at the current last commanded: exactly so over the rows the
+    # log holds (a wall-clock run on a loaded machine may skip ticks: in one CI, 8 of the 400 at 1 A)
+    cmd = log.state["current_cmd_a"][: log.ticks]
+    on = int((cmd[:-1] == 1.0).sum())  # reads that followed a 1 A command
+    assert theta[-1] == pytest.approx(start * math.exp(-20.0 * 1e-3 * on), rel=1e-9)
+    # the step came at 0.1 s and held to the end: at least 300 of the 400 periods at 1 A (e^-6 of the start)
+    t = log.state["t_s"][: log.ticks]
+    assert t[np.argmax(cmd == 1.0)] == pytest.approx(0.1, abs=1.5e-3) and 300 <= on <= 400
     assert log.state["current_cmd_a"][-1] == 0.0  # the closing row: 0 A
     assert json.loads(log.metadata["backend"]["options"]) == {"start_deg": 3.0, "decay_per_a_s": 20.0}
 
