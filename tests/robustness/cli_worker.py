@@ -27,6 +27,10 @@ import time
 from pathlib import Path
 
 HEADROOM_BYTES = 2 << 30
+#: What of a command's stdout and stderr is sent back; the answer also has their whole sizes, so a check never
+#: judges a cut text (a crafted 170 kB metadata value once made ``log info --json`` longer than a 200 kB cap,
+#: and the cut JSON read as the command's fault).
+OUTPUT_CAP_BYTES = 8 << 20
 
 
 def _vm_size() -> int:
@@ -96,11 +100,13 @@ def _serve() -> None:
                 os.dup2(saved[1], 2)
                 os.close(saved[0])
                 os.close(saved[1])
-            texts = []
+            texts, sizes = [], []
             for f in (out, err):
                 f.seek(0)
-                texts.append(f.read(200_000).decode(errors="replace"))
-        answer.write(json.dumps({"code": code, "stdout": texts[0], "stderr": texts[1], "peak_rss": _peak_rss(),
+                texts.append(f.read(OUTPUT_CAP_BYTES).decode(errors="replace"))
+                sizes.append(os.fstat(f.fileno()).st_size)
+        answer.write(json.dumps({"code": code, "stdout": texts[0], "stderr": texts[1], "stdout_bytes": sizes[0],
+                                 "stderr_bytes": sizes[1], "peak_rss": _peak_rss(),
                                  "threads": len(os.listdir("/proc/self/task"))}) + "\n")
 
 

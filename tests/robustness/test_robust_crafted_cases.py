@@ -258,3 +258,13 @@ def test_a_bounded_file_reads_no_more_than_it_holds(tmp_path):
         b = BoundedFile(f)
         b.seek(4)
         assert b.read(2**63) == b"456789" and b.read(2**40) == b"" and b.read(-1) == b""
+
+
+def test_a_metadata_value_of_300_kb_comes_back_whole_in_log_info_json(worker, tmp_path):
+    """A reader gives a long crafted value back whole and as valid JSON; the worker sends back what the
+    command wrote, not its first 200 kB (a cut JSON once read as the command's fault)."""
+    backend = "[" * 300_000
+    path = write_log(tmp_path / "long.mcap", metadata={"run": {"log_format_version": "1", "backend": backend}})
+    r = check(worker, tmp_path, ["log", "info", str(path), "--json"])
+    assert r["code"] == 0 and r["stdout_bytes"] > 300_000, r["code"]
+    assert json.loads(r["stdout"])["backend"] == backend

@@ -22,7 +22,7 @@ import pytest
 from hypothesis import HealthCheck, given, note, settings
 
 sys.path.insert(0, str(Path(__file__).parent))
-from cli_worker import Worker
+from cli_worker import OUTPUT_CAP_BYTES, Worker
 from crafted_mcap import crafted_logs
 
 TIMEOUT_S = 20.0
@@ -30,6 +30,9 @@ PEAK_RSS_BYTES = 1536 << 20
 #: Exit codes a reader may end with: success, a bad option (3), a bad input file (4), a simulation that
 #: diverged (5), storage (7). Never 1 (an internal error) or a signal.
 PROJECT_CODES = {0, 3, 4, 5, 7}
+#: Hypothesis warns when it prints a failing example of over 200 kB, and a warning is an error here: that
+#: would replace the failure it reports (the file is named by ``note`` instead).
+pytestmark = pytest.mark.filterwarnings("ignore:Generating overly large repr:hypothesis.errors.HypothesisWarning")
 SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
                                                       HealthCheck.data_too_large])
 
@@ -51,6 +54,8 @@ def check(worker, folder: Path, argv: list[str]) -> dict:
     r = worker.run(argv, str(folder), TIMEOUT_S)
     err = [x for x in r["stderr"].splitlines() if x.strip()]
     what = f"{' '.join(argv)} -> exit {r['code']}, stderr {err[:5]}"
+    for name in ("stdout", "stderr"):  # the worker sends back 8 MiB at most: more from a small file is a finding
+        assert r[f"{name}_bytes"] <= OUTPUT_CAP_BYTES, f"{what}: {r[f'{name}_bytes']} bytes on {name}"
     assert r["code"] in PROJECT_CODES, what
     assert "internal error" not in r["stderr"] and "Traceback" not in r["stderr"], what
     for name in ("MemoryError", "OverflowError", "RecursionError"):  # not even as what cut a log short
