@@ -121,7 +121,11 @@ def map_tasks(fn: Callable, items: Sequence, *, client=None, shared=None,
 
     from sas_rig.models.interrupts import POLL_S, ctrl_c_at_safe_points
 
-    shared_f = client.scatter(shared, broadcast=True) if shared is not None else None
+    # A key of its own per call (hash=False), and one object whatever its type (in a list: a dict would be
+    # scattered as keys named by its own keys). Scattered by content, the same ``shared`` as the call before
+    # got that call's key, whose release (when its future went) could reach the scheduler after this scatter:
+    # every task then failed with "lost dependencies" (every other call, one study after another).
+    shared_f = client.scatter([shared], broadcast=True, hash=False)[0] if shared is not None else None
     run = uuid.uuid4().hex  # keys unique per call: a key the scheduler still holds would return its old result
     futures = [client.submit(fn, shared_f, item, key=f"rig-{k}-{run}", pure=False) for k, item in enumerate(items)]
     index = {f.key: k for k, f in enumerate(futures)}

@@ -78,6 +78,17 @@ def test_cluster_and_serial_tables_are_identical(client, spec_path):
     assert set(serial["status"]) == {"ok"} and len(serial["row"]) == 30
 
 
+@pytest.mark.slow
+def test_a_study_run_again_on_the_same_client_gives_the_same_table(client, spec_path):
+    """As in a notebook: one study after another on one cluster. Scattered by its content, the second call's
+    context once took the first call's key, whose release then reached the scheduler after the scatter: every
+    task of every other call failed with "lost dependencies" (100 of 200 calls of map_tasks in a row)."""
+    spec = load_spec(spec_path)
+    first = run_study(spec, client=client).table
+    for _ in range(5):
+        assert same(first, run_study(spec, client=client).table)
+
+
 def test_cli_on_a_scheduler_writes_the_serial_table(client, spec_path, tmp_path, capsys):
     import json
 
