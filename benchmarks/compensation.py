@@ -36,6 +36,7 @@ import numpy as np
 
 from sas_rig.control.backend import SampleFlag
 from sas_rig.control.clock import VirtualClock
+from sas_rig.control.errors import ConfigError
 from sas_rig.control.laws import TorqueTracking
 from sas_rig.control.loop import run_loop
 from sas_rig.control.pacing import Pacer
@@ -44,7 +45,9 @@ from sas_rig.models.elements import BoucWenDamper, DahlDamper
 from sas_rig.models.plant import SASPlant
 from sas_rig.rig.backends.sim import SimBackend, SimOptions
 from sas_rig.rig.controllers import build_controller, load_compensator_model
+from sas_rig.rig.element_params import element_payload
 from sas_rig.rig.params_file import write_params
+from sas_rig.rig.params_upgrade import old_damper_table_to_element
 
 PERIOD = 1e-3
 DURATION_S = 20.0
@@ -125,15 +128,20 @@ def tracking(sim: SimOptions, compensators: dict) -> dict:
     return out
 
 
-def files(folder: Path, key: str, plant: SASPlant) -> tuple[Path, Path]:
-    """The detuned model as a system-level and an element-level parameter file."""
+def files(folder: Path, key: str, plant: SASPlant) -> tuple[Path, Path | None, str]:
+    """The detuned model as a system-level and an element-level parameter file (as rig fit writes them: the
+    element level holds a bench model); no element file, and why, where a bench model cannot hold the damper."""
     model = dataclasses.replace(plant, damper=detuned(plant.damper))
     kind = "dahl" if isinstance(plant.damper, DahlDamper) else "bouc-wen"
     system = write_params(folder / f"{key}_system.json", level="system", model=kind,
                           payload={"plant": dataclasses.asdict(model)}, report={"note": "benchmark: 10 % off"})
-    element = write_params(folder / f"{key}_element.json", level="element", model=kind,
-                           payload={"damper": dataclasses.asdict(model.damper)}, report={"note": "benchmark: 10 % off"})
-    return system, element
+    try:
+        bench = old_damper_table_to_element(dataclasses.asdict(model.damper), f"the {key} damper")
+    except ConfigError as exc:
+        return system, None, str(exc)
+    element = write_params(folder / f"{key}_element.json", level="element", model=bench.structure,
+                           payload=element_payload(bench), report={"note": "benchmark: 10 % off"})
+    return system, element, ""
 
 
 def main() -> None:
@@ -149,32 +157,39 @@ def main() -> None:
           f"files), drum torque at resonance; RMS error against the feasible request [N m]")
     print(f"  {'plant':14s} {'observer':>9s} {'(element)':>9s} {'static':>9s} {'none':>9s} {'static/obs':>10s} "
           f"{'none/obs':>9s} | exact: {'observer':>8s} {'static':>8s} {'ratio':>6s} | {'feasible':>8s} {'h in loop':>9s}")
-    written = {}
+    written, no_element = {}, []
     for key, plant_spec, plant, torque in cases:
-        system, element = written[key] = files(folder, key, plant)
+        system, element, why_not = files(folder, key, plant)
+        written[key] = system
         kind = "dahl" if isinstance(plant.damper, DahlDamper) else "bouc-wen"
         sys_model = load_compensator_model(str(system))
-        el_model = load_compensator_model(str(element))
         exact = load_compensator_model(plant_spec)
-        comps = {"observer": sys_model.compensator(kind), "observer_element": el_model.compensator(kind),
+        comps = {"observer": sys_model.compensator(kind),
                  "static": sys_model.compensator("static"), "none": Proportional(sys_model.plant.damper),
                  "observer_exact": exact.compensator(kind), "static_exact": exact.compensator("static")}
+        if element is not None:
+            comps["observer_element"] = load_compensator_model(str(element)).compensator(kind)
+        else:
+            no_element.append(f"{key}: {why_not}")
         r = tracking(SimOptions(plant=plant_spec, theta0_deg=0.0, torque=torque), comps)
         for name in comps:
             figures[f"{key}_tracking_rms_nm_{name}"] = r[name]
+        el = f"{r['observer_element']:9.4f}" if element is not None else f"{'n/a':>9s}"
         figures[f"{key}_static_over_observer_ratio"] = r["static"] / r["observer"]
         figures[f"{key}_none_over_observer_ratio"] = r["none"] / r["observer"]
         figures[f"{key}_exact_static_over_observer_ratio"] = r["static_exact"] / r["observer_exact"]
         figures[f"{key}_state_inside_loop_fraction"] = r["observer_inside_loop"]
-        print(f"  {key:14s} {r['observer']:9.4f} {r['observer_element']:9.4f} {r['static']:9.4f} {r['none']:9.4f} "
+        print(f"  {key:14s} {r['observer']:9.4f} {el} {r['static']:9.4f} {r['none']:9.4f} "
               f"{r['static'] / r['observer']:9.2f}x {r['none'] / r['observer']:8.2f}x |        "
               f"{r['observer_exact']:8.4f} {r['static_exact']:8.4f} {r['static_exact'] / r['observer_exact']:5.1f}x | "
               f"{100 * r['observer_feasible']:7.0f}% {100 * r['observer_inside_loop']:8.0f}%")
 
+    for line in no_element:  # the element level holds a bench model, which needs a bounded Bouc-Wen loop
+        print(f"  (element) n/a for {line}")
     print("2. RMS arm angle under resonant drum excitation (drum:10,1.66), Bouc-Wen plant, through the loop, "
           "last 10 s of 20 s")
     sim = SimOptions(theta0_deg=0.0, torque="drum:10,1.66")
-    system, _ = written["bouc_wen"]
+    system = written["bouc_wen"]
     specs = {"0A": ("schedule", "const:0"), "1A": ("schedule", "const:1"), "skyhook": ("skyhook", "const:0"),
              "damping_8": ("damping:8", "const:0"), "restoring": ("restoring", "const:0"),
              "scheduled": ("scheduled", "const:0")}
