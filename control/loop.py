@@ -210,6 +210,9 @@ def _finish(reason, detail, backend, supervisor, pacer, publish, on_event, attem
                      supervisor.clamped)
 
 
+#: Where the guide says what makes the host late (a page of the documentation, and its section).
+BUSY_MACHINE_NOTES = '"On a busy machine" in docs/guide/running.md'
+
 #: Stops a late host can cause: its reads or commands came too late for the device (a sample aged, the
 #: bridge's watchdog tripped) or it waited past a deadline for a sample the bridge had sent.
 _HOST_TIMING_STOPS = (StopReason.STALE_SAMPLE, StopReason.SENSOR_FAULT, StopReason.SENSOR_TIMEOUT)
@@ -221,7 +224,7 @@ def _host_late_note(reason: StopReason, behind_s: float, period: float, pacer: P
     if reason not in _HOST_TIMING_STOPS or not behind_s > period:
         return ""
     return (f" (the host itself was {1e3 * behind_s:.1f} ms late at this tick, {pacer.missed} deadline(s) missed "
-            f"so far: a busy machine; see the README's real-time notes)")
+            f"so far: a busy machine; see {BUSY_MACHINE_NOTES})")
 
 
 def _command_zero(backend: Backend) -> None:

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+import re
 import os
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +15,7 @@ from sas_rig.control.backend import SampleFlag
 from sas_rig.control.clock import VirtualClock, WallClock
 from sas_rig.control.controller import ControlOutput
 from sas_rig.control.errors import SensorTimeout
-from sas_rig.control.loop import run_loop
+from sas_rig.control.loop import BUSY_MACHINE_NOTES, run_loop
 from sas_rig.control.pacing import Pacer
 from sas_rig.control.schedules import ScheduleController, parse_schedule
 from sas_rig.control.supervisor import SafetyLimits, StopReason, Supervisor
@@ -221,6 +223,10 @@ def test_a_stop_the_host_caused_by_being_late_says_so_and_by_how_much():
     late_ms = float(result.detail.split("the host itself was ")[1].split(" ms")[0])
     assert 25 <= late_ms <= 31, result.detail
     assert backend.commands[-1] == 0.0
+    # the notes the stop points to exist (it once named a README section that did not)
+    section, page = re.fullmatch(r'"(.+)" in (\S+)', BUSY_MACHINE_NOTES).groups()
+    assert f"see {BUSY_MACHINE_NOTES}" in result.detail
+    assert f"\n## {section}\n" in (Path(__file__).resolve().parents[2] / page).read_text()
 
 
 def test_a_stop_with_the_host_on_time_does_not_blame_it():
