@@ -15,7 +15,7 @@ def add_data_arguments(p: argparse.ArgumentParser, *, split: bool = True) -> Non
                                                       ".mat files, UTFSM bench files (or give --tests)")
     p.add_argument("--tests", type=Path, default=None, metavar="TESTS.TOML",
                    help="a test manifest instead of FILES: each test's file, columns, rate, constant command and "
-                        "role (train or held_out); see the README's bench-data section")
+                        "role (train or held_out); see \"Measured data in\" in docs/guide/fit-and-diagnose.md")
     p.add_argument("--held-out", nargs="*", type=Path, default=None,
                    help="tests kept out of the fit to judge it (default: the split policy printed with the result)")
     if split:

@@ -18,7 +18,7 @@ EXAMPLES = """examples:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("spec", type=Path, help="the study file (TOML; see README, Sweeps)")
+    p.add_argument("spec", type=Path, help="the study file (TOML; see docs/guide/sweeps.md)")
     p.add_argument("-o", "--output", type=Path, default=None,
                    help="the table, .parquet or .csv (default logs/sweeps/SPEC-NAME.parquet)")
     p.add_argument("--out-dir", type=Path, default=None,
