@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import math
-import re
 import os
 import signal
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -223,10 +221,8 @@ def test_a_stop_the_host_caused_by_being_late_says_so_and_by_how_much():
     late_ms = float(result.detail.split("the host itself was ")[1].split(" ms")[0])
     assert 25 <= late_ms <= 31, result.detail
     assert backend.commands[-1] == 0.0
-    # the notes the stop points to exist (it once named a README section that did not)
-    section, page = re.fullmatch(r'"(.+)" in (\S+)', BUSY_MACHINE_NOTES).groups()
+    # the notes it points to (tests/test_doc_references.py holds the section to the page)
     assert f"see {BUSY_MACHINE_NOTES}" in result.detail
-    assert f"\n## {section}\n" in (Path(__file__).resolve().parents[2] / page).read_text()
 
 
 def test_a_stop_with_the_host_on_time_does_not_blame_it():
