@@ -63,6 +63,8 @@ NOISE_AR_ORDER = 8
 #: Samples left out of every residual: the record's start transient (its first 2.7 s) and as much again
 TRANSIENT_SAMPLES = 2 * 2048
 #: The two integrations of the benchmark's equations that can be behind its true outputs
+#: Noisy records made by each candidate integration, to check that the signature tells them apart
+SIGNATURE_CHECK_DRAWS = 30
 REFERENCES = {"converged": "this simulator converged (RK4, 20 substeps a sample)",
               "newmark_15khz": "Newmark's average acceleration at the data set's 15 kHz"}
 
@@ -103,8 +105,16 @@ def integrator_signature(u: np.ndarray, y: np.ndarray, outputs: dict[str, np.nda
     expected = {"converged": 0.0, "newmark_15khz": 1.0,
                 "newmark_30khz": float(white(finer - conv) @ signature) / norm}
     sigmas = {k: (coefficient - e) / se for k, e in expected.items()}
+    # the method checked: records made by each candidate with fresh noise of the data's spectrum
+    rng = np.random.default_rng(7)
+    made = {"converged": conv, "newmark_15khz": nm, "newmark_30khz": finer}
+    checked = {}
+    for k, truth in made.items():
+        draws = [float(white(truth + coloured_noise(a, sigma, truth.size, rng) - conv) @ signature) / norm
+                 for _ in range(SIGNATURE_CHECK_DRAWS)]
+        checked[k] = (float(np.mean(draws)), float(np.std(draws)))
     return {"coefficient": coefficient, "standard_error": se, "expected": expected, "sigmas": sigmas,
-            "chosen": min(REFERENCES, key=lambda k: abs(sigmas[k]))}
+            "checked": checked, "chosen": min(REFERENCES, key=lambda k: abs(sigmas[k]))}
 
 
 def _rmse(a: np.ndarray, b: np.ndarray) -> float:
@@ -202,7 +212,9 @@ def main(argv=None) -> None:
           f"against the converged output carries {sig['coefficient']:.2f} +- {sig['standard_error']:.2f} of "
           "Newmark's 15 kHz error signature")
     for k, e in sig["expected"].items():
-        print(f"    {k} would give {e:.2f}: the data is {abs(sig['sigmas'][k]):.1f} standard errors from it")
+        m, sd = sig["checked"][k]
+        print(f"    {k} would give {e:.2f} (its own noisy records: {m:.2f} +- {sd:.2f} over {SIGNATURE_CHECK_DRAWS}): "
+              f"the data is {abs(sig['sigmas'][k]):.1f} standard errors from it")
     print(f"    scored against: {REFERENCES[ref]} (and, beside it, {REFERENCES[other]})")
     print(f"  start: {how} ({start_s:.1f} s); substeps chosen from the data: {chosen}")
     for label, r in runs.items():
@@ -247,6 +259,8 @@ def main(argv=None) -> None:
         "reference": ref, "signature_coefficient": sig["coefficient"], "signature_standard_error": sig["standard_error"],
         "signature_sigmas_from_converged": sig["sigmas"]["converged"],
         "signature_sigmas_from_newmark_15khz": sig["sigmas"]["newmark_15khz"],
+        **{f"signature_check_{k}_mean": m for k, (m, _) in sig["checked"].items()},
+        **{f"signature_check_{k}_std": sd for k, (_, sd) in sig["checked"].items()},
         "test_multisine_vs_true_m": best["tests"][ref]["uval_multisine"],
         "test_sinesweep_vs_true_m": best["tests"][ref]["uval_sinesweep"],
         "target_multisine_m": TARGETS_M["uval_multisine"], "target_sinesweep_m": TARGETS_M["uval_sinesweep"],
