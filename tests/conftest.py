@@ -28,10 +28,10 @@ def pytest_addoption(parser):
 
 
 #: Test modules whose checks depend on wall-clock timing or on real-time processes (QEMU, the emulated
-#: bridge's own process, signals to process groups, live viewers, the wall-clock loop). Under pytest-xdist they
-#: form one group (``--dist loadgroup``): one worker runs them one after another while the other worker runs the
-#: CPU-bound rest, so no two timing tests ever share the machine with each other. A new module of that kind
-#: belongs here.
+#: bridge's own process, signals to process groups, live viewers, the wall-clock loop). The README's command runs
+#: them in a step of their own, one after another with the machine to themselves: beside the CPU-bound tests,
+#: even at idle priority, the emulated bridge's watchdog tripped on a late host (docs/guide/running.md, "On a
+#: busy machine"). A new module of that kind belongs here.
 WALL_CLOCK_MODULES = frozenset({
     "tests/control/test_loop.py", "tests/control/test_pacer.py", "tests/control/test_phase_lock.py",
     "tests/firmware/test_qemu_bridge.py",
@@ -66,7 +66,6 @@ def pytest_collection_modifyitems(config, items):
         where = Path(str(item.fspath)).resolve()
         if where.is_relative_to(_ROOT) and where.relative_to(_ROOT).as_posix() in WALL_CLOCK_MODULES:
             item.add_marker(pytest.mark.wallclock)
-            item.add_marker(pytest.mark.xdist_group("wallclock"))
     if config.getoption("--hardware"):
         return
     skip = pytest.mark.skip(reason="needs the physical rig: enable with --hardware")

@@ -1,6 +1,6 @@
-"""The suite's one rule for running in parallel: timing-dependent modules are listed (tests/conftest.py) and
-run one after another in one xdist group; the list names only modules that exist, and a module that drives the
-wall clock, QEMU or a real-time emulator is on it."""
+"""The suite's one rule for running in parallel: timing-dependent modules are listed (tests/conftest.py, marker
+wallclock) and run one after another in a step of their own; the list names only modules that exist, and a module
+that drives the wall clock, QEMU or a real-time emulator is on it."""
 
 from __future__ import annotations
 
