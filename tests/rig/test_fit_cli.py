@@ -73,6 +73,8 @@ def test_diagnose_names_a_hidden_friction_in_logs_of_the_standard_experiment(tmp
     assert main(["diagnose", *map(str, sorted(logs.glob("*.mcap"))), "--json", "--report", str(report)]) == 0
     d = json.loads(capsys.readouterr().out)
     assert set(d) >= {"baseline", "findings", "extended", "untestable"}
+    # the standard experiment's held-out drops (3 deg) lie inside its 5 deg drops' decay: no extrapolation warned
+    assert "standard identification experiment" in d["split"]["policy"] and d["split"]["warnings"] == []
     assert [f["effect"] for f in d["findings"]] == ["coulomb_friction"]
     assert d["findings"][0]["params"]["extensions.coulomb_friction_nm"] == pytest.approx(0.12, rel=0.15)
     assert d["findings"][0]["rmse_after"] < d["findings"][0]["rmse_before"]

@@ -123,7 +123,7 @@ def _outside(test, train: Sequence) -> list[str]:
         seen = [p[name] for p in peers if name in p]
         if not seen or value <= 0:
             continue
-        lo, hi = min(seen), max(seen)
+        lo, hi = _training_range(kind, seen)
         if value > hi * RANGE_TOLERANCE or value < lo / RANGE_TOLERANCE:
             out.append(f"{name} {value:.3g} beyond the training range {lo:.3g} to {hi:.3g}")
     return out
@@ -137,10 +137,21 @@ def _interiority(test, train: Sequence) -> float:
     margins = []
     for name, value in motion_features(test).items():
         seen = [p[name] for p in peers if name in p and p[name] > 0]
-        if not seen or value <= 0 or max(seen) <= min(seen) * RANGE_TOLERANCE:
+        if not seen or value <= 0:
+            continue
+        lo, hi = _training_range(kind, seen)
+        if lo > 0 and hi <= lo * RANGE_TOLERANCE:
             continue  # every training test has it alike: nothing to be inside of
-        margins.append(min(np.log(value / min(seen)), np.log(max(seen) / value)))
+        margins.append(min(np.log(value / lo) if lo > 0 else np.inf, np.log(hi / value)))
     return float(min(margins)) if margins else 0.0
+
+
+def _training_range(kind: str, seen: Sequence[float]) -> tuple[float, float]:
+    """The range of a motion feature that training tests of ``kind`` cover. A drop is a free decay: nothing
+    drives the arm, whatever the current does, so it passes through every smaller amplitude and speed on its
+    way to rest, and a smaller held-out drop lies inside it (the standard experiment holds out 3 deg drops
+    and trains on 5 deg ones)."""
+    return (0.0 if kind == "drop" else min(seen)), max(seen)
 
 
 def _repeats(v: np.ndarray) -> bool:

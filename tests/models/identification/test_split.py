@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from sas_rig.models.identification.core.data import ElementTest, SystemTest
@@ -122,3 +124,27 @@ def test_motion_kinds():
     assert motion_kind(drop("d", 0.0)) == "drop, constant current"
     walk = np.cumsum(rng.normal(size=t.size)) * 1e-3
     assert motion_kind(ElementTest("w", t, np.cumsum(walk) * 1e-3, walk, np.zeros(t.size), v=walk)).startswith("broad")
+
+
+def _decay(name, current, amp, n=3000):
+    t = np.arange(n) * 1e-3
+    return SystemTest(name, t, amp * np.exp(-t) * np.cos(10 * t), np.full(n, current))
+
+
+def test_a_smaller_drop_lies_inside_a_larger_ones_decay_and_a_larger_one_does_not():
+    # a free decay passes through every smaller amplitude and speed: the standard experiment's 3 deg drops
+    # held out against 5 deg ones are inside the training range; a 7 deg drop is not
+    train = [_decay("d5_0", 0.0, 0.087), _decay("d5_1", 1.0, 0.087)]
+    assert range_problems(train, [_decay("d3_0", 0.0, 0.052)]) == []
+    beyond = range_problems(train, [_decay("d7_0", 0.0, 0.122)])
+    assert len(beyond) == 1 and "amplitude" in beyond[0] and "beyond the training range 0 to" in beyond[0]
+    # a periodic bench test is not a decay: a smaller amplitude than any trained one stays an extrapolation
+    small = dataclasses.replace(bench("small", 0.0), x=0.1 * bench("small", 0.0).x)
+    assert any("amplitude" in w for w in range_problems([bench("a", 0.0), bench("b", 0.0, 2.0)], [small]))
+
+
+def test_the_generic_rule_holds_out_the_smallest_drop_of_a_group():
+    tests = [_decay(f"d{a}_{i:g}", i, a / 57.3) for i in (0.0, 1.0) for a in (3, 4, 5)]
+    split = choose_split(tests)
+    assert sorted(t.name for t in split.held) == ["d3_0", "d3_1"]
+    assert not range_problems(split.train, split.held) and split.warnings == []
