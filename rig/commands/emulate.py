@@ -108,7 +108,9 @@ def run(args: argparse.Namespace) -> int:
     dev = runner.device
     if text:
         print(f"rig emulate: stopped after {dev.now_s:.2f} s of rig time, {runner.received} host messages, "
-              f"{dev.trips} watchdog trips, last command {dev.current_cmd_a:g} A", flush=True)
+              f"{dev.trips} watchdog trips"
+              + (f" ({dev.trips_at_0_a} with the output already at 0 A)" if dev.trips_at_0_a else "")
+              + f", last command {dev.current_cmd_a:g} A", flush=True)
     else:
         error = None if runner.error is None else f"{type(runner.error).__name__}: {runner.error}"
         where = {k: v for k, v in endpoint.items() if k != "drive"}

@@ -433,8 +433,11 @@ def _print_summary(s: dict) -> None:
               f"{link['samples_repeated']} repeated, {link['watchdog_trips']} watchdog trips; faults: {faults}")
         emu = link.get("emulator")
         if emu:
+            at_zero = emu.get("watchdog_trips_at_0_a") or 0
+            idle = (f" ({at_zero} with the output already at 0 A, as when the host falls silent after its last "
+                    f"command)" if at_zero else "")
             print(f"  emulated bridge: {emu.get('host_messages')} host messages, {emu.get('watchdog_trips')} "
-                  f"watchdog trips, last command {emu.get('last_command_a')} A")
+                  f"watchdog trips{idle}, last command {emu.get('last_command_a')} A")
     if s["view"]:
         if s["view_problem"]:
             print(f"  view: WARNING: {s['view_problem']}")

@@ -182,6 +182,7 @@ class BridgeDevice:
         self._stuck_count: int | None = None
         self._repeated: DeviceSample | None = None
         self.trips = 0
+        self.trips_at_0_a = 0  # of those, trips that found the output already at 0 A
         self.frames_damaged = 0  # frames the injected faults dropped or corrupted
 
     # ------------------------------------------------------------------ host -> device
@@ -223,6 +224,8 @@ class BridgeDevice:
     def check_watchdog(self, now_s: float) -> bool:
         """Trip the watchdog when the last valid command is too old; returns True on a new trip."""
         if self.released and not self.watchdog_tripped and now_s - self.last_valid_s > self.watchdog_timeout_s:
+            if self.applied_current_a == 0.0:
+                self.trips_at_0_a += 1  # nothing to cut: the host's silence after its last (0 A) command
             self.watchdog_tripped = True
             self.trips += 1
             return True

@@ -80,7 +80,7 @@ class EmulatorRunner:
     def stats(self) -> dict:
         """What the bridge saw: host messages, watchdog trips, the last commanded current."""
         dev = self.device
-        out = {"host_messages": self.received, "watchdog_trips": dev.trips,
+        out = {"host_messages": self.received, "watchdog_trips": dev.trips, "watchdog_trips_at_0_a": dev.trips_at_0_a,
                "last_command_a": round(dev.current_cmd_a, 6), "output_a": round(dev.applied_current_a, 6),
                "frames_damaged": dev.frames_damaged}
         if self.realtime_note:

@@ -165,3 +165,5 @@ def test_a_tripped_watchdog_is_counted_named_and_stops_the_run(transport):
         assert result.reason is StopReason.SENSOR_FAULT
         assert "watchdog tripped" in result.detail and "WATCHDOG" in result.detail
     assert runner.device.trips >= 1 and runner.device.applied_current_a == 0.0
+    # one trip cut the 0.5 A; any other came after the host's last (0 A) command
+    assert runner.device.trips - runner.device.trips_at_0_a == 1
