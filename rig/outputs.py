@@ -49,7 +49,7 @@ def check_new_file(path: Path | str, *, force: bool = False, inputs: Iterable[Pa
     inputs : iterable of Path
         Files the command reads; writing over one of them is always refused.
     what : str
-        What the file is, for the message ("--save file").
+        What the file is, for the message ("-o file").
     create_folder : bool
         Create the parent folder when it is missing (else a missing folder is an error).
 

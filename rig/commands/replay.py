@@ -14,9 +14,9 @@ from pathlib import Path
 HELP = "replay MCAP run logs into Rerun (live viewer or .rrd), optionally re-simulated through the model"
 EXAMPLES = """examples:
   rig replay logs/20261213T101500Z_sim_run.mcap                    # opens a viewer, recorded speed
-  rig replay logs/a.mcap logs/b.mcap --speed max --save both.rrd   # side by side, no window
+  rig replay logs/a.mcap logs/b.mcap --speed max -o both.rrd   # side by side, no window
   rig replay logs/a.mcap --resimulate --plant dahl --speed 10     # measured against simulated
-  rig replay logs/a.mcap --from 2 --to 3.5 --save part.rrd --json  # a window, the result as JSON
+  rig replay logs/a.mcap --from 2 --to 3.5 -o part.rrd --json  # a window, the result as JSON
 """
 
 
@@ -24,17 +24,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from sas_rig.rig.arguments.renamed import add_renamed
 
     add_renamed(p, "--params", "--plant")
+    add_renamed(p, "--save", "-o", " (an output file is -o in every command)")
     p.add_argument("logs", nargs="+", type=Path, help="run logs (.mcap)")
     p.add_argument("--speed", default=None, help="playback speed factor, or max (all at once); default 1 into a "
-                                                 "viewer, max with --save (a file need not wait)")
+                                                 "viewer, max with -o (a file need not wait)")
     out = p.add_mutually_exclusive_group()
-    out.add_argument("--save", type=Path, default=None, help="write a .rrd file instead of opening a viewer")
+    out.add_argument("-o", "--output", dest="save", type=Path, default=None, metavar="FILE.rrd",
+                     help="write a .rrd file instead of opening a viewer")
     out.add_argument("--connect", default=None, metavar="URL", help="stream to a running viewer")
     p.add_argument("--resimulate", action="store_true",
                    help="re-run the logged current through the plant model and show the residual")
     p.add_argument("--plant", default=None, help="plant for --resimulate: a preset or a parameter file "
                                                    "(default: the log's own model)")
-    p.add_argument("--force", action="store_true", help="replace an existing --save file (never one of the logs)")
+    p.add_argument("--force", action="store_true", help="replace an existing -o file (never one of the logs)")
     from sas_rig.rig.arguments.window import add_window_arguments
 
     add_window_arguments(p)
@@ -77,12 +79,12 @@ def run(args: argparse.Namespace) -> int:
     if args.save:
         from sas_rig.rig.outputs import check_new_file
 
-        check_new_file(args.save, force=True, inputs=args.logs, what="--save file")  # never over a log it reads
-        target = parse_view(f"save={args.save}", "--save")
+        check_new_file(args.save, force=True, inputs=args.logs, what="-o file")  # never over a log it reads
+        target = parse_view(f"save={args.save}", "-o")
     elif args.connect:
         target = parse_view(f"connect={args.connect}", "--connect")
     else:
-        target = parse_view("spawn", "rig replay (no --save or --connect)")
+        target = parse_view("spawn", "rig replay (no -o or --connect)")
     check_view(target, force=args.force, inputs=args.logs)  # before reading anything: fail fast
     say = sys.stderr if args.json else sys.stdout  # with --json, stdout's last line is the result
     whole = [read_log(p) for p in args.logs]
@@ -133,7 +135,7 @@ def _play(args, logs, sims, target, speed) -> None:
     from sas_rig.rig.outputs import written_new_file
 
     # a .rrd is written to a temporary file and put in place whole when the recording is closed (sas_rig.rig.outputs)
-    saving = written_new_file(target.path, what="--save file") if target.kind == "save" else nullcontext(None)
+    saving = written_new_file(target.path, what="-o file") if target.kind == "save" else nullcontext(None)
     with saving as tmp:
         if tmp is None:
             rec, file = dashboard.open_recording(target.mode, application="sas_rig_replay"), None
@@ -201,7 +203,7 @@ def _finish(rec, file, save) -> None:
             from sas_rig.rig.errors import StorageError
 
             why = str(exc).splitlines()[0] if str(exc) else repr(exc)
-            raise StorageError(f"cannot write --save file {str(save)!r}: {why}") from None  # as written_new_file
+            raise StorageError(f"cannot write -o file {str(save)!r}: {why}") from None  # as written_new_file
         finally:
             rec.disconnect()  # an in-memory stream: nothing left to wait for
         return

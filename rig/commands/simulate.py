@@ -127,7 +127,7 @@ def simulate(req: SimulateRequest, progress=None) -> dict:
 
         raise InputDataError(f"{req.input}: a run log; rig simulate takes a table of inputs (CSV, text or .mat). "
                              f"To set a log against the model: rig replay {req.input} --resimulate --plant "
-                             f"{req.plant} --save OUT.rrd")
+                             f"{req.plant} -o OUT.rrd")
     line = progress or ProgressLine(False)
     say = line.say or (lambda text: None)
     params = None if req.plant in PRESETS else load_params(Path(req.plant))

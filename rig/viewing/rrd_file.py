@@ -1,10 +1,10 @@
-""".rrd files of ``rig replay --save``, written by this process from Rerun's encoded stream, not by
+""".rrd files of ``rig replay -o``, written by this process from Rerun's encoded stream, not by
 Rerun's file sink.
 
 Rerun's file sink (``RecordingStream.save``) writes from a thread of its own. When a write fails (a full
 disk, a file-size limit) that thread ends, and a flush that raced with its end waits its whole timeout; after
 it every call that flushes the recording again (``disconnect``, and the recording's ``__del__`` when the
-command ends) waits for ever. ``rig replay --save`` on a full disk hung so in 2 of 135 runs under load (py-spy:
+command ends) waits for ever. ``rig replay -o`` on a full disk hung so in 2 of 135 runs under load (py-spy:
 the main thread in ``RecordingStream.__del__`` -> ``_disconnect_orphaned_recordings``), and twice in CI.
 
 Here Rerun encodes into memory (``binary_stream``) and the bytes go to the file through Python's own writes:

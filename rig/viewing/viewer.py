@@ -1,4 +1,4 @@
-"""Where a live view goes (``--view`` of ``rig run``, ``--connect``/``--save`` of ``rig replay``), checked
+"""Where a live view goes (``--view`` of ``rig run``, ``--connect``/``-o`` of ``rig replay``), checked
 before anything starts; and a Rerun viewer that listens on 127.0.0.1 unless told otherwise.
 
 rerun-sdk's ``spawn()`` starts a viewer whose gRPC server listens on 0.0.0.0 (every interface) and has no

@@ -48,6 +48,7 @@ def test_one_spelling_per_meaning_old_flags_are_refused_with_the_new_one(capsys)
              (["fit", "x.csv", "--start", "dahl"], "--start is now --plant"),
              (["plot", "a.mcap", "--params", "dahl"], "--params is now --plant"),
              (["replay", "a.mcap", "--params", "dahl"], "--params is now --plant"),
+             (["replay", "a.mcap", "--save", "x.rrd"], "--save is now -o (an output file is -o in every command)"),
              (["plot", "a.mcap", "-o", "figs"], "-o is now --out-dir (-o names an output file"),
              (["experiment", "drop", "-o", "figs"], "-o is now --out-dir (-o names an output file")]
     for argv, message in cases:

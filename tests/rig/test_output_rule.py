@@ -124,7 +124,7 @@ def test_replay_save_and_view_save_never_write_through_a_link(tmp_path, a_log, c
     victim = tmp_path / "L.mcap"
     victim.write_bytes(a_log.read_bytes())
     (tmp_path / "a.rrd").symlink_to(victim)
-    assert main(["replay", str(a_log), "--save", str(tmp_path / "a.rrd"), "--force"]) == OutputExistsError.exit_code
+    assert main(["replay", str(a_log), "-o", str(tmp_path / "a.rrd"), "--force"]) == OutputExistsError.exit_code
     assert "symbolic link" in capsys.readouterr().err
     assert main(["run", "--backend", "sim", "--duration", "0.2", "--clock", "virtual", "--log-dir",
                  str(tmp_path / "logs"), "--view", f"save={tmp_path / 'a.rrd'}", "--force"]) == \
@@ -138,14 +138,14 @@ def test_replay_save_on_a_full_disk_leaves_no_file(tmp_path, a_log):
         resource.setrlimit(resource.RLIMIT_FSIZE, (2048, 2048))
 
     out = tmp_path / "replay.rrd"
-    r = subprocess.run([sys.executable, "-m", "sas_rig.rig.cli", "replay", str(a_log), "--save", str(out)],
+    r = subprocess.run([sys.executable, "-m", "sas_rig.rig.cli", "replay", str(a_log), "-o", str(out)],
                        preexec_fn=limit, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert r.returncode == StorageError.exit_code, r.stderr
     assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".replay.rrd")]
 
 
 def test_replay_save_into_a_missing_folder_is_refused(tmp_path, a_log, capsys):
-    assert main(["replay", str(a_log), "--save", str(tmp_path / "nope" / "x.rrd")]) == StorageError.exit_code
+    assert main(["replay", str(a_log), "-o", str(tmp_path / "nope" / "x.rrd")]) == StorageError.exit_code
     assert "no folder" in capsys.readouterr().err and not (tmp_path / "nope").exists()
 
 

@@ -228,7 +228,7 @@ FLOAT_FLAGS = [
     *[(EMULATE, f) for f in ("--rate", "--watchdog-ms", "--theta0-deg", "--noise-deg", "--amp-lag-ms",
                              "--amp-limit-a")],
     (["log", "export", LOG, "-o", "x.csv"], "--from"), (["log", "export", LOG, "-o", "x.csv"], "--to"),
-    (["replay", LOG, "--save", "x.rrd"], "--from"), (["replay", LOG, "--save", "x.rrd"], "--to"),
+    (["replay", LOG, "-o", "x.rrd"], "--from"), (["replay", LOG, "-o", "x.rrd"], "--to"),
     (["plot", LOG, "--out-dir", "figx"], "--from"), (["plot", LOG, "--out-dir", "figx"], "--to"),
     *[([cmd, "angle_no_t.csv", *extra], "--rate") for cmd, extra in (("fit", ["-o", "fx.json", "--json"]),
                                                                         ("compare", ["--plant", "bouc-wen", "--json"]))],
@@ -283,10 +283,10 @@ RANGE = [
     (RUN, "--amp-limit-a", ["-1", "0"]), (RUN, "--encoder-counts", ["0", "3", "99999999"]),
     (RUN, "--seed", ["4294967296"]), (SERIAL, "--timeout-ms", ["-1", "0"]), (SERIAL, "--baud", ["0", "-9600"]),
     (CAN, "--bitrate", ["0"]), (EMULATE, "--rate", ["0", "-1", "1e9"]), (EMULATE, "--watchdog-ms", ["-1"]),
-    (EMULATE, "--encoder-counts", ["0"]), (["replay", LOG, "--save", "x.rrd"], "--speed",
+    (EMULATE, "--encoder-counts", ["0"]), (["replay", LOG, "-o", "x.rrd"], "--speed",
                                           ["0", "-1", "1e-300", "1e-4", "2e6", "inf", "nan", "fast", "", "0_5"]),
     (["log", "export", LOG, "-o", "x.csv"], "--from", ["-5", "999"]),
-    (["plot", LOG, "--out-dir", "figx"], "--to", ["-5", "999"]), (["replay", LOG, "--save", "x.rrd"], "--from", ["999"]),
+    (["plot", LOG, "--out-dir", "figx"], "--to", ["-5", "999"]), (["replay", LOG, "-o", "x.rrd"], "--from", ["999"]),
     (["compare", LOG, "--plant", "bouc-wen", "--resid", "--json"], "--lags", ["0"]),
     (["simulate", "--plant", "bouc-wen", "--input", "drive.csv", "-o", "sx.csv"], "--substeps", ["0", "100000"]),
     (["simulate", "--plant", "bouc-wen", "--input", "drive.csv", "-o", "sx.csv"], "--theta0-deg", ["91"]),
@@ -365,10 +365,10 @@ for name in ["imu.mcap", "ros2.mcap", "no_channels.mcap", "protobuf_state.mcap",
              "binary.csv"]:
     case(["compare", name, "--plant", "bouc-wen", "--json"], "input", "", name=f"compare {name}")
     for argv in (["log", "info", name], ["log", "export", name, "-o", "x.csv"], ["recover", name, "-o", "r.mcap"],
-                 ["plot", name, "--out-dir", "figx"], ["replay", name, "--save", "x.rrd"]):
+                 ["plot", name, "--out-dir", "figx"], ["replay", name, "-o", "x.rrd"]):
         case(argv, "input", "", name=f"{' '.join(argv[:2])} {name}")
 for argv in (["log", "info", "/dev/null"], ["log", "info", "/dev/zero"], ["log", "info", "a_folder"],
-             ["recover", "/dev/zero"], ["plot", "/dev/zero"], ["replay", "/dev/zero", "--save", "x.rrd"],
+             ["recover", "/dev/zero"], ["plot", "/dev/zero"], ["replay", "/dev/zero", "-o", "x.rrd"],
              ["log", "export", "/dev/zero", "-o", "x.csv"]):
     case(argv, "config", "no such file")
 
@@ -392,8 +392,8 @@ for base, suffix, checks_format, creates_folders in OUTPUTS:
         case([*base, out, "--force"], kind, "", name=f"{base[0]} -o {out} --force")
 for out, kind in (("link.rrd", "exists"), ("a_folder/../existing.rrd", "exists"), ("a_file/x.rrd", "storage"),
                   ("missing_dir/x.rrd", "storage"), ("fifo.rrd", "exists"), ("out_folder.rrd", "exists")):
-    case(["replay", LOG, "--save", out] + (["--force"] if out in ("link.rrd", "fifo.rrd") else []), kind, "",
-         name=f"replay --save {out}")
+    case(["replay", LOG, "-o", out] + (["--force"] if out in ("link.rrd", "fifo.rrd") else []), kind, "",
+         name=f"replay -o {out}")
 for argv, kind in ((["run", "--duration", "0.05", "--view", "save=link.rrd", "--force"], "exists"),
                    (["run", "--duration", "0.05", "--view", "save=a_folder"], "config"),
                    (["run", "--duration", "0.05", "--log-dir", "link_to_existing.csv"], "storage"),
@@ -412,7 +412,7 @@ for argv in (["fit", "fifo.csv", "-o", "fx.json"], ["simulate", "--plant", "bouc
          child=True)
 # usage: unknown commands and options, missing values, conflicting options
 for argv in (["warp"], ["run", "--warp"], ["run", "--duration"], ["log"], ["log", "warp"], ["replay"],
-             ["replay", LOG, "--save", "x.rrd", "--connect", "rerun+http://127.0.0.1:1/proxy"],
+             ["replay", LOG, "-o", "x.rrd", "--connect", "rerun+http://127.0.0.1:1/proxy"],
              ["recover"], ["plot"], ["simulate"], ["experiment"], ["experiment", "warp"], ["sweep"],
              ["emulate", "--serial", "--can", "x"], ["fit", LOG, "--level", "galaxy"], ["compare", LOG, "--resid", "x"],
              ["run", "--backend", "warp"], ["run", "--clock", "sundial"], ["run", "--compensator", "warp"],

@@ -173,17 +173,17 @@ CASES = [
     (["run", "--config", "cfg_huge.toml"], "config", "noise_deg = inf"),
     (["run", "--config", "cfg_enc_float.toml"], "config", "encoder_counts = 4096.0: expected an integer"),
     # rig replay: never over its own input, never over an existing file, no viewer
-    (["replay", L, "--save", L], "exists", "is also an input"),
-    (["replay", L, "--save", L, "--force"], "exists", "is also an input"),
-    (["replay", L, "--save", "existing.rrd"], "exists", "exists; use --force"),
-    (["replay", L, "--save", "/nonexistent/x.rrd"], "storage", "no folder"),
-    (["replay", L, "--save", "out.txt"], "config", "ends in .rrd"),
+    (["replay", L, "-o", L], "exists", "is also an input"),
+    (["replay", L, "-o", L, "--force"], "exists", "is also an input"),
+    (["replay", L, "-o", "existing.rrd"], "exists", "exists; use --force"),
+    (["replay", L, "-o", "/nonexistent/x.rrd"], "storage", "no folder"),
+    (["replay", L, "-o", "out.txt"], "config", "ends in .rrd"),
     (["replay", L, "--connect", "rerun+http://127.0.0.1:1/proxy"], "viewer", "no Rerun viewer"),
-    (["replay", "junk.mcap", "--save", "j.rrd"], "input", "not an MCAP file"),
-    (["replay", "empty.mcap", "--save", "j.rrd"], "input", "not an MCAP file"),
-    (["replay", "missing.mcap", "--save", "j.rrd"], "config", "no such file"),
-    (["replay", L, "--speed", "-1", "--save", "j.rrd"], "config", "--speed"),
-    (["replay", L, "--speed", "fast", "--save", "j.rrd"], "config", "--speed"),
+    (["replay", "junk.mcap", "-o", "j.rrd"], "input", "not an MCAP file"),
+    (["replay", "empty.mcap", "-o", "j.rrd"], "input", "not an MCAP file"),
+    (["replay", "missing.mcap", "-o", "j.rrd"], "config", "no such file"),
+    (["replay", L, "--speed", "-1", "-o", "j.rrd"], "config", "--speed"),
+    (["replay", L, "--speed", "fast", "-o", "j.rrd"], "config", "--speed"),
     # rig plot and rig experiment: figure folders and files
     (["plot", L, "--out-dir", "a_file"], "exists", "exists and is not a folder"),
     (["plot", L, "--out-dir", "figs"], "exists", "exists; use --force"),
@@ -269,7 +269,7 @@ def test_a_view_that_needs_a_display_is_refused_before_the_run(world, capsys, mo
 
 @pytest.mark.parametrize("argv", [
     ["run", "--plant", "deep.json"],
-    ["replay", "{log}", "--save", "{log}", "--force"],
+    ["replay", "{log}", "-o", "{log}", "--force"],
 ], ids=["deep-json", "replay-over-input"])
 def test_as_a_child_process_too_no_traceback_reaches_the_terminal(world, argv):
     root, log = world

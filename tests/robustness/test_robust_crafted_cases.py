@@ -26,7 +26,7 @@ from crafted_mcap import _row_values, packed
 from test_robust_crafted_logs import check
 
 READERS = [["log", "info", "{f}", "--json"], ["log", "export", "{f}", "-o", "t.csv"], ["@import", "{f}"],
-           ["plot", "{f}", "--out-dir", "figs"], ["replay", "{f}", "--save", "v.rrd", "--speed", "max"]]
+           ["plot", "{f}", "--out-dir", "figs"], ["replay", "{f}", "-o", "v.rrd", "--speed", "max"]]
 
 
 @pytest.fixture(scope="module")
@@ -176,7 +176,7 @@ def test_a_gap_of_a_million_seconds_replays_without_a_slice_per_50_ms(worker, tm
     step over the gap (2e7 empty slices before, minutes of work)."""
     rows = [_row_values(k, 1e-3) for k in range(20)] + [(*_row_values(20, 1e-3)[:1], 1e6, *_row_values(20, 1e-3)[2:])]
     path = write_log(tmp_path / "gap.mcap", rows=rows)
-    r = check(worker, tmp_path, ["replay", str(path), "--save", "gap.rrd", "--speed", "1e6"])
+    r = check(worker, tmp_path, ["replay", str(path), "-o", "gap.rrd", "--speed", "1e6"])
     assert r["code"] == 0 and "21 ticks" in r["stdout"], r
 
 

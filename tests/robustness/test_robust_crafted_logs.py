@@ -1,7 +1,7 @@
 """MCAP files built record by record (the project's schemas, topics, metadata and packed rows, with fields,
 types, keys, JSON, attachments, time stamps and length fields mutated) through every command that reads a
 run log: ``rig log info`` (text and JSON), ``rig recover`` (and ``log info`` of what it wrote), ``rig log
-export``, the importer of ``rig fit``, ``rig plot`` and ``rig replay --save --speed max`` (#21).
+export``, the importer of ``rig fit``, ``rig plot`` and ``rig replay -o --speed max`` (#21).
 
 Each runs in a child process (:mod:`cli_worker`, the interpreter kept between files) so that a crash is a
 failure of its file and a hang is one too (a per-command timeout well above the normal tenth of a second).
@@ -104,7 +104,7 @@ def test_a_crafted_file_is_plotted_and_replayed_or_refused_in_one_line(worker, k
     folder, path = _example(kept, data)
     info = check(worker, folder, ["log", "info", str(path), "--json"])
     check(worker, folder, ["plot", str(path), "--out-dir", "figs"])
-    r = check(worker, folder, ["replay", str(path), "--save", "view.rrd", "--speed", "max"])
+    r = check(worker, folder, ["replay", str(path), "-o", "view.rrd", "--speed", "max"])
     if r["code"] == 0 and info["code"] in (0, 4) and info["stdout"].strip():  # the ticks log info counted
         ticks = json.loads(info["stdout"])["ticks"]
         assert f"rig replay: {ticks} ticks from 1 log(s)" in r["stdout"], r["stdout"]

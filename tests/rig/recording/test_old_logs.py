@@ -185,5 +185,5 @@ def test_plot_and_replay_take_an_old_log(old_log, tmp_path, capsys):
     written = json.loads(capsys.readouterr().out)
     assert all(Path(written[k]).is_file() for k in ("traces", "hysteresis"))  # virtual time: no lateness
     rrd = tmp_path / "old.rrd"
-    assert main(["replay", str(path), "--speed", "max", "--save", str(rrd)]) == 0
+    assert main(["replay", str(path), "--speed", "max", "-o", str(rrd)]) == 0
     assert f"{len(rows) - 1} ticks" in capsys.readouterr().out and rrd.stat().st_size > 0

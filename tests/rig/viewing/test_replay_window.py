@@ -37,7 +37,7 @@ def test_replay_json_names_the_file_and_the_rrd_holds_the_window(drop_log, tmp_p
     log = read_log(drop_log)
     t = log.state["t_s"]
     expected = t[(t >= 0.4) & (t <= 0.8)]
-    assert main(["replay", str(drop_log), "--save", "out.rrd", "--speed", "max", "--from", "0.4", "--to", "0.8",
+    assert main(["replay", str(drop_log), "-o", "out.rrd", "--speed", "max", "--from", "0.4", "--to", "0.8",
                  "--json", "--resimulate"]) == 0
     captured = capsys.readouterr()
     out = _last_json(captured.out)
@@ -52,7 +52,7 @@ def test_replay_json_names_the_file_and_the_rrd_holds_the_window(drop_log, tmp_p
 
 
 def test_replay_json_of_the_whole_log(drop_log, tmp_path, capsys):
-    assert main(["replay", str(drop_log), "--save", "all.rrd", "--json"]) == 0
+    assert main(["replay", str(drop_log), "-o", "all.rrd", "--json"]) == 0
     out = _last_json(capsys.readouterr().out)
     log = read_log(drop_log)
     assert out["ticks"] == log.ticks and out["rows"] == log.ticks + 1 and out["events"] == len(log.events)
@@ -61,7 +61,7 @@ def test_replay_json_of_the_whole_log(drop_log, tmp_path, capsys):
 
 
 def test_replay_refuses_a_window_outside_the_log(drop_log, tmp_path, capsys):
-    assert main(["replay", str(drop_log), "--save", "x.rrd", "--from", "3"]) == 3
+    assert main(["replay", str(drop_log), "-o", "x.rrd", "--from", "3"]) == 3
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--from 3: outside" in err and "from 0 to 1 s" in err
     assert not (tmp_path / "x.rrd").exists()

@@ -95,7 +95,7 @@ def test_replay_save_does_not_wait_for_recorded_speed(sim_log, tmp_path, monkeyp
 
     waits = []
     monkeypatch.setattr(replay.time, "sleep", waits.append)
-    assert main(["replay", str(sim_log), "--save", str(tmp_path / "x.rrd")]) == 0
+    assert main(["replay", str(sim_log), "-o", str(tmp_path / "x.rrd")]) == 0
     assert waits == [] and (tmp_path / "x.rrd").stat().st_size > 0
-    assert main(["replay", str(sim_log), "--save", str(tmp_path / "y.rrd"), "--speed", "5"]) == 0
+    assert main(["replay", str(sim_log), "-o", str(tmp_path / "y.rrd"), "--speed", "5"]) == 0
     assert waits  # a speed given is still honoured

@@ -112,19 +112,19 @@ def test_replay_side_by_side_and_resimulated(run_log, tmp_path, capsys):
     second = tmp_path / "second.mcap"
     shutil.copy(log_path, second)
     both = tmp_path / "both.rrd"
-    assert main(["replay", str(log_path), str(second), "--speed", "max", "--save", str(both)]) == 0
+    assert main(["replay", str(log_path), str(second), "--speed", "max", "-o", str(both)]) == 0
     rows = entity_rows(both)
     ticks = read_log(log_path).ticks
     prefixed = [e for e in rows if e.endswith("/angle/theta_deg")]
     assert len(prefixed) == 2 and all(rows[e] == ticks for e in prefixed)
     # re-simulated through the model it was made with: the residual is encoder quantisation only
     same = tmp_path / "same.rrd"
-    assert main(["replay", str(log_path), "--speed", "max", "--save", str(same), "--resimulate"]) == 0
+    assert main(["replay", str(log_path), "--speed", "max", "-o", str(same), "--resimulate"]) == 0
     _, resid = scalars(same, "/residual/theta_deg")
     assert resid.size == ticks and np.max(np.abs(resid)) < 360 / 4096
     # ... and through the Dahl model: the replay shows what that simulation gets wrong
     other = tmp_path / "dahl.rrd"
-    assert main(["replay", str(log_path), "--speed", "max", "--save", str(other), "--resimulate",
+    assert main(["replay", str(log_path), "--speed", "max", "-o", str(other), "--resimulate",
                  "--plant", "dahl"]) == 0
     _, resid_dahl = scalars(other, "/residual/theta_deg")
     assert np.sqrt(np.mean(resid_dahl**2)) > 10 * np.sqrt(np.mean(resid**2))
@@ -134,7 +134,7 @@ def test_replay_side_by_side_and_resimulated(run_log, tmp_path, capsys):
 def test_replay_at_recorded_speed_takes_the_recorded_time(run_log, tmp_path):
     log_path, _ = run_log
     t0 = time.monotonic()
-    assert main(["replay", str(log_path), "--speed", "3", "--save", str(tmp_path / "x.rrd")]) == 0
+    assert main(["replay", str(log_path), "--speed", "3", "-o", str(tmp_path / "x.rrd")]) == 0
     assert 0.4 < time.monotonic() - t0 < 3.0  # 1.5 s of log at 3x
 
 
@@ -143,7 +143,7 @@ def test_a_truncated_log_replays_what_is_readable(run_log, tmp_path, capsys):
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(log_path.read_bytes()[: log_path.stat().st_size // 2])
     out = tmp_path / "cut.rrd"
-    assert main(["replay", str(cut), "--speed", "max", "--save", str(out)]) == 0
+    assert main(["replay", str(cut), "--speed", "max", "-o", str(out)]) == 0
     text = capsys.readouterr().out
     assert "truncated" in text
     n = entity_rows(out)["/angle/theta_deg"]
@@ -153,7 +153,7 @@ def test_a_truncated_log_replays_what_is_readable(run_log, tmp_path, capsys):
 def test_replay_rejects_bad_speed_and_non_mcap_files(tmp_path, capsys):
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"not an mcap file at all")
-    assert main(["replay", str(junk), "--speed", "max", "--save", str(tmp_path / "j.rrd")]) == 4
+    assert main(["replay", str(junk), "--speed", "max", "-o", str(tmp_path / "j.rrd")]) == 4
     assert "not an MCAP file" in capsys.readouterr().err
     assert main(["replay", str(junk), "--speed", "-2"]) == 3
 
