@@ -279,6 +279,7 @@ def _report(req, args, outcome) -> None:
         "ticks": result.ticks,
         "duration_s": round(result.duration_s, 6),
         "clamped_ticks": result.clamped,
+        "i_max_a": req.limits.i_max_a,
         "timing": result.timing.to_dict(),
         "realtime": outcome.realtime.to_dict(),
         "link": outcome.link,
@@ -414,7 +415,9 @@ def _print_summary(s: dict) -> None:
         print(f"  RMS arm angle {s['rms_angle_deg']:.4f} deg, mean current {s['mean_current_a']:.3f} A")
     print(f"  lateness p50 {t['lateness_p50_us']:.1f} us, p99 {t['lateness_p99_us']:.1f} us, "
           f"max {t['lateness_max_us']:.1f} us; compute p99 {t['compute_p99_us']:.1f} us")
-    print(f"  overruns {t['overruns']}, missed deadlines {t['missed_deadlines']}, clamped ticks {s['clamped_ticks']}")
+    held = f" (commands outside 0 to {s['i_max_a']:g} A, the --i-max-a limit, held to it)" if s["clamped_ticks"] else ""
+    print(f"  overruns {t['overruns']}, missed deadlines {t['missed_deadlines']}, clamped ticks {s['clamped_ticks']}"
+          + held)
     if t.get("phase_locked"):
         ages = (f"sample age p50 {_us(t['sample_age_p50_us'])}, p99 {_us(t['sample_age_p99_us'])} when the loop had "
                 f"them" if t["sample_age_p50_us"] is not None else "no sample age measured (too few samples)")

@@ -119,3 +119,15 @@ def test_a_run_log_takes_no_column_map(capsys):
     code, a, _ = run(capsys, "--duration", "0.05")
     got, _, err = run(capsys, "--schedule", f"file:{a['log']},t=x", "--duration", "0.1")
     assert got == 3 and "a run log's are its own" in err
+
+
+def test_the_summary_says_what_a_clamped_tick_was_held_to(capsys, tmp_path):
+    from sas_rig.rig.cli import main
+
+    assert main(["run", "--schedule", "const:5", "--i-max-a", "0.8", "--duration", "0.2", "--log-dir",
+                 str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "clamped ticks 201 (commands outside 0 to 0.8 A, the --i-max-a limit, held to it)" in out
+    assert main(["run", "--schedule", "const:0.5", "--duration", "0.2", "--log-dir", str(tmp_path), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert s["clamped_ticks"] == 0 and s["i_max_a"] == 1.0
