@@ -16,6 +16,7 @@ JSON texts, each refused in one line naming the record and field) and read withi
 
 from __future__ import annotations
 
+import codecs
 import struct
 import zlib
 from dataclasses import dataclass, field
@@ -250,6 +251,11 @@ def _read_stream(path: Path) -> RunLog:
             footer_seen = True
     metadata.pop("events", None)  # the complete list is only there when the file is complete
     if n_records == 0:
+        text = _text_head(path)
+        if text is not None:
+            raise InputDataError(f"{str(path)!r}: not an MCAP file: it is text (its first line: {text!r}). A run log "
+                                 f"is a .mcap file that rig run writes; a table of measured tests goes to rig fit, "
+                                 f"rig diagnose or rig compare")
         raise InputDataError(f"{str(path)!r}: not an MCAP file ({problem or 'empty'})")
     topics = sorted({c.topic for c in channels.values()})
     if lf.STATE_TOPIC not in topics and "run" not in metadata and (channels or footer_seen):
@@ -261,3 +267,17 @@ def _read_stream(path: Path) -> RunLog:
     checks.check_model(path, metadata)
     return RunLog(path, metadata, state, events, counts, truncated=not footer_seen or problem is not None,
                   problem=problem, schemas=schemas)
+
+
+def _text_head(path: Path, size: int = 256) -> str | None:
+    """The first line of a file that is text (a CSV given where a run log belongs), or None."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(size)
+        text = codecs.getincrementaldecoder("utf-8")().decode(head, final=False)  # a cut last character is fine
+    except (OSError, UnicodeDecodeError):
+        return None
+    line = text.splitlines()[0] if text.strip() else ""
+    if not line or not line.isprintable():
+        return None
+    return line[:60]

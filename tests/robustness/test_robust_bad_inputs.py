@@ -43,6 +43,8 @@ def world(tmp_path_factory):
     (d / "a_file").write_text("not a folder")
     (d / "junk.mcap").write_bytes(b"not an mcap file at all")
     (d / "empty.mcap").write_bytes(b"")
+    (d / "table.csv").write_text("t,theta,current\n0,0.01,0\n")
+    (d / "binary.mcap").write_bytes(bytes(range(255, -1, -1)))
     good = dataclasses.asdict(SASPlant.paper_bouc_wen())
 
     def plant(**changes):
@@ -202,6 +204,9 @@ CASES = [
     (["log", "info", "missing.mcap"], "config", "no such file"),
     (["log", "info", "junk.mcap"], "input", "not an MCAP file"),
     (["log", "info", "empty.mcap"], "input", "not an MCAP file"),
+    (["log", "info", "table.csv"], "input", "not an MCAP file: it is text (its first line: 't,theta,current')"),
+    (["plot", "table.csv"], "input", "a table of measured tests goes to rig fit"),
+    (["log", "info", "binary.mcap"], "input", "not an MCAP file (InvalidMagic"),
     (["log", "info", "folder.toml"], "config", "no such file"),
     # rig emulate (every option is checked before a pty is made)
     (["emulate", "--serial", "--rate", "0"], "config", "--rate 0.0"),
