@@ -66,7 +66,12 @@ class CanBackend(BridgeBackend):
             while self.status is None and time.perf_counter() < deadline:
                 self._early.extend(self._receive(0.05))
             if self.status is None:
-                raise BackendError(f"{self.where}: no SAS_STATUS from a rig bridge within {self.options.handshake_ms:g} ms")
+                # python-can's virtual buses meet only inside one process: no bridge elsewhere can be on one
+                hint = ("; the virtual interface reaches only a bridge in this process (rig run --emulate); a rig's "
+                        "bridge is on your adapter: --interface socketcan --channel can0, or pcan, kvaser, ..."
+                        if self.options.interface == "virtual" else "")
+                raise BackendError(f"{self.where}: no SAS_STATUS from a rig bridge within "
+                                   f"{self.options.handshake_ms:g} ms{hint}")
         except BaseException:
             self._release()
             raise
