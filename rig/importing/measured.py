@@ -204,6 +204,9 @@ class _Columns:
         return np.full(n, float(given))
 
     def meta(self, notes: list[str]) -> dict:
+        comma = getattr(self.table.columns, "decimal_comma", [])
+        if comma:  # read, not assumed: the column was no number otherwise
+            notes = [*notes, f"{', '.join(repr(c) for c in comma)} read with a decimal comma"]
         return {"source": str(self.path), "notes": notes, "command_unit": self.options.command_unit,
                 **self.options.meta}
 

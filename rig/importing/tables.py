@@ -4,15 +4,18 @@ Text tables (CSV with comma, semicolon or tab, or whitespace-separated; a header
 ``%`` comment lines) and MATLAB .mat files. Every problem is one :class:`InputDataError` naming the file,
 the column and the row (data rows count from 1; the line number in the file is given too).
 
-Published files are read as they are: a trailing delimiter (on the header, the rows or both) and unnamed
-columns that hold nothing are no columns, and a column is parsed only when it is read, so a column nobody
-maps (a sample rate written once in row 1, a text note) cannot refuse the file.
+Published files are read as they are: numbers with a decimal comma where the delimiter is a semicolon, a
+tab or whitespace (the import's notes say so; a comma that could as well group thousands is refused), a
+trailing delimiter (on the header, the rows or both) and unnamed columns that hold nothing are no columns, and
+a column is parsed only when it is read, so a column nobody maps (a sample rate written once in row 1, a text
+note) cannot refuse the file.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
+import re
 from pathlib import Path
 
 import numpy as np
@@ -66,7 +69,7 @@ def _decode(path: Path) -> str:
 
 
 def _delimiter(line: str) -> str | None:
-    for d in (",", ";", "\t"):
+    for d in (";", "\t", ","):  # beside a semicolon or a tab, a comma is a decimal comma
         if d in line:
             return d
     return None  # whitespace
@@ -80,14 +83,40 @@ def _split(line: str, delim: str | None) -> list[str]:
     return line.split(delim) if delim else line.split()
 
 
-def _is_number(s: str) -> bool:
+def _is_number(s: str, delim: str | None = ",") -> bool:
     if "_" in s:
         return False
     try:
         float(s)
     except ValueError:
-        return False
+        return delim != "," and bool(_DECIMAL_COMMA.match(s))  # 0,5 where commas do not delimit
     return True
+
+
+#: A number written with a decimal comma (European spreadsheets' exports), where the delimiter is not a comma
+_DECIMAL_COMMA = re.compile(r"^[+-]?(\d+,\d*|,\d+)([eE][+-]?\d+)?$")
+#: What a thousands separator would make of a field: groups of three digits after a first group of 1 to 3
+_THOUSANDS = re.compile(r"^[+-]?[1-9]\d{0,2}(,\d{3})+$")
+
+
+def decimal_comma_values(fields: list[str]) -> np.ndarray | None:
+    """A column's fields read with a decimal comma, or None when they are not all numbers that way.
+
+    A comma that could as well group thousands (every field like 1,234 or 12,500) is not guessed: that
+    column is refused with both readings named."""
+    cleaned = [_clean(f) for f in fields]
+    if not all(_DECIMAL_COMMA.match(f) or _is_plain_integer(f) for f in cleaned) or not any("," in f for f in cleaned):
+        return None
+    with_comma = [f for f in cleaned if "," in f]
+    if all(_THOUSANDS.match(f) for f in with_comma):
+        example = with_comma[0]
+        raise ValueError(f"{example!r} could be {example.replace(',', '.')} (a decimal comma) or "
+                         f"{example.replace(',', '')} (a thousands separator)")
+    return np.array([f.replace(",", ".") for f in cleaned], dtype=float)
+
+
+def _is_plain_integer(s: str) -> bool:
+    return bool(re.match(r"^[+-]?\d+$", s))
 
 
 def _read_text(path: Path) -> Table:
@@ -111,7 +140,7 @@ def _read_text(path: Path) -> Table:
         first.pop()  # a trailing delimiter names no column
     if not first:
         raise InputDataError(f"{path}: line {line_nos[0]}: only delimiters, no column name or number")
-    has_header = not all(_is_number(f) for f in first)
+    has_header = not all(_is_number(f, delim) for f in first)
     header_no = line_nos[0]
     if has_header:
         names = first
@@ -138,6 +167,8 @@ class _TextColumns(Mapping):
     def __init__(self, path: Path, names: list[str], has_header: bool, line_nos, lines: list[str],
                  delim: str | None):
         self.path, self.names, self.has_header, self.line_nos = path, names, has_header, line_nos
+        self.delim = delim
+        self.decimal_comma: list[str] = []  # the columns read with a decimal comma, for the import's notes
         self._index = {n: k for k, n in enumerate(names) if n}
         self._cache: dict[str, np.ndarray] = {}
         self._flat = None
@@ -211,6 +242,14 @@ class _TextColumns(Mapping):
                 values = np.array(raw, dtype=float)  # the fast path: numpy parses the whole column
             except ValueError:
                 pass
+        if values is None and self.delim != ",":
+            try:
+                values = decimal_comma_values(raw)
+            except ValueError as exc:
+                raise InputDataError(f"{self.path}: column {name!r}: {exc}; write the numbers with a decimal "
+                                     f"point") from None
+            if values is not None:
+                self.decimal_comma.append(name)
         if values is None:
             values = self._parse_cells(name, raw)
         bad = np.flatnonzero(~np.isfinite(values))

@@ -178,3 +178,48 @@ def test_a_constant_voltage_for_a_file_without_a_command_column(tmp_path, capsys
 def test_a_signal_mapped_twice_is_refused_not_the_last_one_taken():
     with pytest.raises(InputDataError, match=r"--columns theta: mapped twice \('t' and 't:rad'\)"):
         parse_column_map("theta=t:deg,theta=t:rad")
+
+
+def _european(delim: str, rows, header: str | None) -> str:
+    """Rows as a European spreadsheet exports them: a decimal comma, the fields apart by ``delim``."""
+    body = "".join(delim.join(f"{c:.10g}".replace(".", ",") for c in r) + "\n" for r in rows)
+    return (header + "\n" if header else "") + body
+
+
+@pytest.mark.parametrize("delim", [";", "\t", " "])
+def test_a_decimal_comma_beside_a_semicolon_tab_or_space_is_read_and_said(tmp_path, delim):
+    t, x, _, force = _truth(500.0, 600)
+    header = delim.join(["Zeit [s]", "Weg [mm]", "Kraft [kN]"]) if delim != " " else "Zeit Weg Kraft"
+    path = tmp_path / "messung.csv"
+    path.write_text(_european(delim, zip(t, x * 1e3, force / 1e3), header))
+    names = header.split(delim)
+    test = _load(path, f"t={names[0]}:s,x={names[1]}:mm,force={names[2]}:kN", current_a=0.5)
+    np.testing.assert_allclose(test.x, x, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(test.force, force, rtol=1e-9, atol=1e-9)
+    assert any("read with a decimal comma" in n and repr(names[2]) in n for n in test.meta["notes"])
+
+
+def test_a_headerless_tab_file_with_decimal_commas_has_no_header(tmp_path):
+    t, x, _, force = _truth(500.0, 300)
+    path = tmp_path / "raw.txt"
+    path.write_text(_european("\t", zip(t, x, force), None))
+    test = _load(path, "t=1,x=2,force=3", current_a=0.0)
+    assert test.x.size == 300  # the first row is data, not a header
+    np.testing.assert_allclose(test.force, force, rtol=1e-9, atol=1e-9)
+
+
+def test_a_comma_that_could_group_thousands_is_refused_with_both_readings(tmp_path):
+    path = tmp_path / "counts.csv"
+    path.write_text("t;x;force\n" + "".join(f"{k * 0.001:.3f};0,001;{1 + k % 3},{250 + k:03d}\n".replace(".", ",")
+                                           for k in range(50)))
+    with pytest.raises(InputDataError, match=r"column 'force': '1,250' could be 1\.250 \(a decimal comma\) or 1250 "
+                                             r"\(a thousands separator\)"):
+        _load(path, "", current_a=0.0)
+
+
+def test_in_a_comma_separated_file_a_comma_still_separates(tmp_path):
+    path = tmp_path / "plain.csv"
+    path.write_text("t,x,force\n" + "".join(f"{k * 0.002:g},{k * 0.001:g},{k + 1.5:g}\n" for k in range(12)))
+    test = _load(path, "", current_a=0.0)
+    np.testing.assert_array_equal(test.force, np.arange(12) + 1.5)
+    assert not any("decimal comma" in n for n in test.meta["notes"])
