@@ -130,3 +130,52 @@ def check_magnitude(path, signal: str, values: np.ndarray, source: str, command_
             f"{path}: column {source!r} ({signal}), row {k + 1}: {values[k]:.6g} {unit} is beyond the plausible "
             f"{limit:.3g} {unit}; is it in {likely}? (map it with --columns {signal}={source}:{likely}"
             + (f", or, for a command voltage, {signal}={source}:V)" if voltage else ")"))
+
+
+#: Words a column's name starts with, per signal, in the languages labs write their headers in (a guess for
+#: an error message's suggestion, never a mapping taken without being asked).
+NAME_WORDS = {
+    "t": ("t", "time", "zeit", "tiempo", "temps", "tempo"),
+    "theta": ("theta", "angle", "winkel", "angulo", "phi"),
+    "x": ("x", "disp", "displacement", "position", "pos", "stroke", "travel", "weg", "desplazamiento"),
+    "v": ("v", "vel", "velocity", "speed", "geschwindigkeit", "velocidad"),
+    "force": ("force", "f", "load", "kraft", "fuerza"),
+    "current": ("current", "i", "coil", "strom", "corriente"),
+}
+
+
+def _name_and_unit(column: str) -> tuple[str, str]:
+    """('time', 'ms') from 'Time [ms]', 'Time (ms)' or 'time_ms'; (name, '') when no unit is written."""
+    import re
+
+    m = re.match(r"^\s*(.*?)\s*[\[(]\s*([^\])]+?)\s*[\])]\s*$", column)
+    if m:
+        return m.group(1).lower(), m.group(2)
+    base, sep, unit = column.rpartition("_")
+    if sep and unit.lower() in UNITS:
+        return base.lower(), unit
+    return column.lower(), ""
+
+
+def suggest_column_map(columns) -> str | None:
+    """A ``--columns`` value for a table whose names are not the signals' (``Time [s]``, ``Disp [mm]``,
+    ``Force [kN]``), or None when its names do not say enough for a rig or a bench test."""
+    import re
+
+    found: dict[str, str] = {}
+    for column in columns:
+        if any(c in column for c in ",=") or ":" in column:
+            continue  # a name --columns cannot carry
+        name, unit = _name_and_unit(column)
+        word = re.split(r"[^a-z]+", name.strip())[0] if name.strip() else ""
+        for signal, words in NAME_WORDS.items():
+            if signal not in found and word in words:
+                try:
+                    parse_unit(signal, unit, "")
+                except InputDataError:
+                    unit = ""  # a unit of another quantity: left for the user to give
+                found[signal] = f"{signal}={column}" + (f":{unit}" if unit else "")
+                break
+    if "theta" not in found and not ("force" in found and ("x" in found or "v" in found)):
+        return None
+    return "'" + ",".join(found.values()) + "'"

@@ -19,7 +19,7 @@ import numpy as np
 
 from sas_rig.models.errors import InputDataError
 from sas_rig.models.identification.core.data import ElementTest, SystemTest
-from sas_rig.rig.importing.columns import VOLTAGE_LIMIT, Column, check_magnitude
+from sas_rig.rig.importing.columns import VOLTAGE_LIMIT, Column, check_magnitude, suggest_column_map
 from sas_rig.rig.importing.tables import Table, read_table
 
 LEVELS = ("system", "element")
@@ -165,9 +165,11 @@ class _Columns:
         if self.has("force") and (self.has("x") or self.has("v")):
             return "element"
         header = "" if self.table.has_header else " (no header: columns are numbered from 1)"
+        guess = suggest_column_map(self.table.columns) if self.table.has_header else None
         raise InputDataError(f"{self.path}: cannot tell the level from the columns {', '.join(self.table.columns)}"
                              f"{header}: a rig test has t, theta, current; a bench test has t, x and/or v, force, "
-                             f"current; map names with --columns or give --level")
+                             f"current; map names with --columns or give --level"
+                             + (f" (from the names, perhaps: --columns {guess})" if guess else ""))
 
     def time(self) -> np.ndarray:
         rate = self.options.rate_hz

@@ -223,3 +223,45 @@ def test_in_a_comma_separated_file_a_comma_still_separates(tmp_path):
     test = _load(path, "", current_a=0.0)
     np.testing.assert_array_equal(test.force, np.arange(12) + 1.5)
     assert not any("decimal comma" in n for n in test.meta["notes"])
+
+
+@pytest.mark.parametrize("header, expected", [
+    ("Time [s],Disp [mm],Force [kN],Current [A]", "'t=Time [s]:s,x=Disp [mm]:mm,force=Force [kN]:kN,current=Current [A]:A'"),
+    ("time_ms,angle_deg,coil_mA", "'t=time_ms:ms,theta=angle_deg:deg,current=coil_mA:mA'"),
+    ("Zeit (s),Weg (mm),Kraft (N)", "'t=Zeit (s):s,x=Weg (mm):mm,force=Kraft (N):N'"),
+    ("Time [s],Velocity [in/s],Load [lbf]", "'t=Time [s]:s,v=Velocity [in/s]:in/s,force=Load [lbf]:lbf'"),
+    ("time [s],position [furlong],force [N]", "'t=time [s]:s,x=position [furlong],force=force [N]:N'"),  # unit left out
+])
+def test_a_table_whose_names_are_not_the_signals_gets_a_mapping_to_paste(tmp_path, capsys, header, expected):
+    path = tmp_path / "lab.csv"
+    width = header.count(",") + 1
+    path.write_text(_lines(header, [(k * 0.002, *[0.001 * k] * (width - 1)) for k in range(20)]))
+    assert main(["fit", str(path)]) == 4
+    assert f"(from the names, perhaps: --columns {expected})" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("level", ["element", "system"])
+def test_the_suggested_mapping_pasted_loads_the_file_in_si(tmp_path, capsys, level):
+    t, x, _, force = _truth(500.0, 400)
+    path = tmp_path / "lab.csv"
+    if level == "element":
+        path.write_text(_lines("Time [s],Disp [mm],Force [kN],Current [A]", zip(t, x * 1e3, force / 1e3, [0.5] * t.size)))
+    else:
+        path.write_text(_lines("time_ms,angle_deg,coil_mA", zip(t * 1e3, np.rad2deg(x), [500.0] * t.size)))
+    assert main(["fit", str(path)]) == 4
+    mapping = capsys.readouterr().err.split("perhaps: --columns '")[1].split("'")[0]
+    test = _load(path, mapping)
+    np.testing.assert_allclose(test.t_s, t, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(test.current_a, 0.5)
+    if level == "element":
+        np.testing.assert_allclose(test.force, force, rtol=1e-8, atol=1e-6)
+        np.testing.assert_allclose(test.x, x, rtol=1e-8, atol=1e-12)
+    else:
+        np.testing.assert_allclose(test.theta_rad, x, rtol=1e-8, atol=1e-12)
+
+
+def test_names_that_say_nothing_get_no_suggestion(tmp_path, capsys):
+    path = tmp_path / "anon.csv"
+    path.write_text(_lines("a,b,c", [(k * 0.01, 0.1 * k, 2.0) for k in range(20)]))
+    assert main(["fit", str(path)]) == 4
+    assert "perhaps" not in capsys.readouterr().err
