@@ -11,6 +11,7 @@ voltage: ``current=U:V`` (or ``mV``) keeps it in volts, and everything downstrea
 from __future__ import annotations
 
 import math
+import re
 from typing import NamedTuple
 
 import numpy as np
@@ -146,8 +147,6 @@ NAME_WORDS = {
 
 def _name_and_unit(column: str) -> tuple[str, str]:
     """('time', 'ms') from 'Time [ms]', 'Time (ms)' or 'time_ms'; (name, '') when no unit is written."""
-    import re
-
     m = re.match(r"^\s*(.*?)\s*[\[(]\s*([^\])]+?)\s*[\])]\s*$", column)
     if m:
         return m.group(1).lower(), m.group(2)
@@ -160,8 +159,6 @@ def _name_and_unit(column: str) -> tuple[str, str]:
 def suggest_column_map(columns) -> str | None:
     """A ``--columns`` value for a table whose names are not the signals' (``Time [s]``, ``Disp [mm]``,
     ``Force [kN]``), or None when its names do not say enough for a rig or a bench test."""
-    import re
-
     found: dict[str, str] = {}
     for column in columns:
         if any(c in column for c in ",=") or ":" in column:
