@@ -13,9 +13,9 @@ note) cannot refuse the file.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
-import re
 from pathlib import Path
 
 import numpy as np
