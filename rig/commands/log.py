@@ -142,8 +142,11 @@ def run(args: argparse.Namespace) -> int:
               + ", ".join(f"{t} ({n})" for t, n in s["topics"].items()))
         t = s["timing"]
         if s["ticks"]:
-            print(f"  lateness p50 {t['lateness_p50_us']} us, p99 {t['lateness_p99_us']} us, max {t['lateness_max_us']} us;"
-                  f" compute p99 {t['compute_p99_us']} us")
+            if s["clock"] == "virtual":  # its time only moves tick by tick: every figure would read 0
+                print("  timing: none to measure in virtual time (no lateness, no compute time)")
+            else:
+                print(f"  lateness p50 {t['lateness_p50_us']} us, p99 {t['lateness_p99_us']} us, max "
+                      f"{t['lateness_max_us']} us; compute p99 {t['compute_p99_us']} us")
             print(f"  missed deadlines {t['missed_deadlines']}, overruns {t['overruns']} (lateness + compute beyond "
                   f"the {t['period_us']} us period)")
             g = s["signals"]

@@ -413,8 +413,11 @@ def _print_summary(s: dict) -> None:
     print(f"  {s['ticks']} ticks, {s['duration_s']:.3f} s, ended: {ended}")
     if "rms_angle_deg" in s:
         print(f"  RMS arm angle {s['rms_angle_deg']:.4f} deg, mean current {s['mean_current_a']:.3f} A")
-    print(f"  lateness p50 {t['lateness_p50_us']:.1f} us, p99 {t['lateness_p99_us']:.1f} us, "
-          f"max {t['lateness_max_us']:.1f} us; compute p99 {t['compute_p99_us']:.1f} us")
+    if s["clock"] == "virtual":  # its time only moves tick by tick: every figure would read 0
+        print("  timing: none to measure in virtual time (no lateness, no compute time); --clock wall measures it")
+    else:
+        print(f"  lateness p50 {t['lateness_p50_us']:.1f} us, p99 {t['lateness_p99_us']:.1f} us, "
+              f"max {t['lateness_max_us']:.1f} us; compute p99 {t['compute_p99_us']:.1f} us")
     held = f" (commands outside 0 to {s['i_max_a']:g} A, the --i-max-a limit, held to it)" if s["clamped_ticks"] else ""
     print(f"  overruns {t['overruns']}, missed deadlines {t['missed_deadlines']}, clamped ticks {s['clamped_ticks']}"
           + held)

@@ -128,6 +128,13 @@ def test_the_summary_says_what_a_clamped_tick_was_held_to(capsys, tmp_path):
                  str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "clamped ticks 201 (commands outside 0 to 0.8 A, the --i-max-a limit, held to it)" in out
+    # virtual time has no lateness or compute time to measure: said, not printed as zeros
+    assert "timing: none to measure in virtual time" in out and "lateness p50" not in out
+    log = next(tmp_path.glob("*.mcap"))
+    assert main(["log", "info", str(log)]) == 0
+    info = capsys.readouterr().out
+    assert "timing: none to measure in virtual time" in info and "lateness p50" not in info
+    assert "arm angle RMS" in info and "missed deadlines 0" in info
     assert main(["run", "--schedule", "const:0.5", "--duration", "0.2", "--log-dir", str(tmp_path), "--json"]) == 0
     s = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert s["clamped_ticks"] == 0 and s["i_max_a"] == 1.0
