@@ -72,7 +72,8 @@ def rule_text(what: str, min_gain: float, alpha: float) -> str:
     """The acceptance rule in the report's own quantity."""
     return (f"A candidate is accepted when its {what} is at least {100 * min_gain:.0f} % lower than at the start "
             f"of its round (pooled over the paired blocks) and a paired test over blocks of the held-out tests "
-            f"finds it lower (p < {alpha:g}).")
+            f"finds it lower (p < {alpha:g}). Each round decides on its best refit; the other refits' rows give "
+            f"their paired test alone, with no decision.")
 
 
 def capitalised(text: str) -> str:
