@@ -32,6 +32,10 @@ def _no_check() -> None:
     return None
 
 
+#: (handler, check) of the blocks in force, innermost last: a block inside another shares its flag
+_ACTIVE: list[tuple[Callable, Callable[[], None]]] = []
+
+
 @contextmanager
 def ctrl_c_at_safe_points() -> Iterator[Callable[[], None]]:
     """Within the block, SIGINT is deferred to the returned ``check()``; the previous handler comes back at
@@ -39,9 +43,17 @@ def ctrl_c_at_safe_points() -> Iterator[Callable[[], None]]:
 
     Only where Python's own handler is in place, on the main thread: elsewhere (a worker that ignores
     SIGINT, a caller with its own handler, another thread) nothing changes and ``check`` does nothing.
+    Inside another such block (a command's whole run around a wait for tasks) the block gets the outer
+    one's ``check``: the same flag, looked at in both places.
     """
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+    if threading.current_thread() is not threading.main_thread():
+        yield _no_check
+        return
+    handler = signal.getsignal(signal.SIGINT)
+    if _ACTIVE and handler is _ACTIVE[-1][0]:
+        yield _ACTIVE[-1][1]
+        return
+    if handler is not signal.default_int_handler:
         yield _no_check
         return
     # a list, not an Event: setting an Event takes a lock the interrupted thread may hold. Each Ctrl-C
@@ -60,9 +72,11 @@ def ctrl_c_at_safe_points() -> Iterator[Callable[[], None]]:
             raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, on_sigint)
+    _ACTIVE.append((on_sigint, check))
     try:
         yield check
     finally:
+        _ACTIVE.pop()
         signal.signal(signal.SIGINT, signal.default_int_handler)
     check()
 

@@ -64,22 +64,32 @@ def run(args: argparse.Namespace) -> int:
         folder = args.out_dir or output.parent
         figures = check_new_files(folder, [f"{output.stem}_{m}.png" for m in spec.study.metrics], force=args.force,
                                   inputs=[args.spec, output], what="figure")
-    with ProgressLine(not args.json, every_s=0.2) as line:  # cleared on every way out, errors included
+    from sas_rig.models.interrupts import ctrl_c_at_safe_points
 
-        def progress(done: int, total: int) -> None:
-            if line.say:
-                line.say(f"sweep: {bar(done, total)} {done}/{total} tasks")
+    # Ctrl-C acts between steps, never inside Dask's own code: raised in the middle of a client's start it
+    # left the scheduler waiting 10 s to close, and in a weakref callback Python dropped it and the study ran
+    # on to exit 0 (the waits for tasks look at the same flag every 50 ms)
+    with ctrl_c_at_safe_points() as check:
+        with ProgressLine(not args.json, every_s=0.2) as line:  # cleared on every way out, errors included
 
-        if args.serial:
-            result = run_study(spec, progress=progress, rows_per_task=args.rows_per_task)
-        else:
-            with dask_client(args.scheduler, args.workers, args.connect_timeout_s) as client:
-                result = run_study(spec, client=client, progress=progress, rows_per_task=args.rows_per_task)
-    write_table(output, result.table)
-    summary = result.summary()
-    summary["table"] = str(output)
-    summary["figures"] = [str(plot_metric(result.table, m, path, f"{args.spec.stem}: {m}"))
-                          for m, path in zip(spec.study.metrics, figures)]
+            def progress(done: int, total: int) -> None:
+                if line.say:
+                    line.say(f"sweep: {bar(done, total)} {done}/{total} tasks")
+
+            if args.serial:
+                result = run_study(spec, progress=progress, rows_per_task=args.rows_per_task)
+            else:
+                with dask_client(args.scheduler, args.workers, args.connect_timeout_s) as client:
+                    check()
+                    result = run_study(spec, client=client, progress=progress, rows_per_task=args.rows_per_task)
+        check()  # an interrupted study writes no table
+        write_table(output, result.table)
+        summary = result.summary()
+        summary["table"] = str(output)
+        summary["figures"] = []
+        for m, path in zip(spec.study.metrics, figures):
+            check()
+            summary["figures"].append(str(plot_metric(result.table, m, path, f"{args.spec.stem}: {m}")))
     if args.json:
         print(json.dumps(summary))
     else:

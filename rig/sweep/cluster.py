@@ -106,20 +106,22 @@ def map_tasks(fn: Callable, items: Sequence, *, client=None, shared=None,
     """``[fn(shared, item) for item in items]``, each call one Dask task when ``client`` is given (``shared``
     sent to the workers once), in order of ``items`` whatever order the tasks finish in. A task that fails
     raises its own error here (a project error keeps its one line and exit code)."""
+    from sas_rig.models.interrupts import POLL_S, ctrl_c_at_safe_points
+
     n = len(items)
     if client is None:
         out = []
-        for k, item in enumerate(items):
-            out.append(fn(shared, item))
-            if progress:
-                progress(k + 1, n)
+        with ctrl_c_at_safe_points() as check:
+            for k, item in enumerate(items):
+                check()
+                out.append(fn(shared, item))
+                if progress:
+                    progress(k + 1, n)
         return out
     import time
     import uuid
 
     from distributed import as_completed
-
-    from sas_rig.models.interrupts import POLL_S, ctrl_c_at_safe_points
 
     # A key of its own per call (hash=False), and one object whatever its type (in a list: a dict would be
     # scattered as keys named by its own keys). Scattered by content, the same ``shared`` as the call before

@@ -129,3 +129,32 @@ def test_a_lock_error_raised_while_a_ctrl_c_was_handled_reaches_thread_maps_call
                 print(exc)
     """)
     assert out.splitlines() == ["KeyboardInterrupt", "a job's own error"]
+
+
+def test_a_block_inside_another_shares_its_flag_and_a_ctrl_c_in_a_weakref_callback_is_not_lost():
+    # rig sweep wraps its whole run in one block and waits for tasks in another: the inner one must look at
+    # the outer one's flag. Before, Python's own handler raised in a weakref callback, where the interrupter
+    # prints "Exception ignored" and drops it: the study ran on to exit 0
+    out = _run("""
+        import signal, weakref
+        from sas_rig.models.interrupts import ctrl_c_at_safe_points
+
+        class Thing:
+            pass
+
+        with ctrl_c_at_safe_points() as outer:
+            with ctrl_c_at_safe_points() as inner:
+                print("shared:", inner is outer)
+                t = Thing()
+                ref = weakref.ref(t, lambda r: signal.raise_signal(signal.SIGINT))
+                del t  # the callback runs here, the signal with it
+                print("not raised in the callback")
+                try:
+                    inner()
+                except KeyboardInterrupt:
+                    print("raised by the inner check")
+            print("inner left the handler:", signal.getsignal(signal.SIGINT) is not signal.default_int_handler)
+        print("handler back:", signal.getsignal(signal.SIGINT) is signal.default_int_handler)
+    """)
+    assert out.splitlines() == ["shared: True", "not raised in the callback", "raised by the inner check",
+                                "inner left the handler: True", "handler back: True"]
