@@ -118,7 +118,7 @@ def on_cluster(spec, workers: int):
     fastest of :data:`REPEATS` studies: the workers' CPU time over the wall time tells whether they got their
     cores."""
     t0 = time.perf_counter()
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=logging.ERROR)
     client = Client(cluster)
     started = time.perf_counter() - t0

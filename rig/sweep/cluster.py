@@ -60,8 +60,10 @@ def dask_client(scheduler: str | None = None, workers: int = 2, timeout_s: float
         try:
             # Ctrl-C reaches the workers too, but this process closes them: they never take it (see worker_signals)
             with _ctrl_c_held(), dask.config.set({"temporary-directory": scratch}):
+                # a free port for the scheduler's HTTP server (None still takes 8787: two sweeps at once
+                # printed Dask's "Port 8787 is already in use" warning)
                 cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.ERROR,
+                                       dashboard_address=":0", silence_logs=logging.ERROR,
                                        preload=["sas_rig.rig.sweep.worker_signals"], local_directory=scratch)
         except (OSError, TimeoutError) as exc:
             raise ClusterError(f"cannot start a local Dask cluster of {workers} workers: {exc}") from None

@@ -51,7 +51,7 @@ gains = [2, 6]
 def client():
     import logging
 
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                                        silence_logs=logging.ERROR)
     c = distributed.Client(cluster)
     yield c
@@ -215,3 +215,13 @@ def test_diagnose_on_a_scheduler_gives_the_serial_result(client, tmp_path, capsy
     serial = json.loads(capsys.readouterr().out)
     assert main([*args, "--scheduler", client.scheduler.address]) == 0
     assert json.loads(capsys.readouterr().out) == serial
+
+
+def test_two_sweeps_at_once_each_take_a_free_port():
+    # a LocalCluster's dashboard_address=None still binds 8787: a second sweep beside the first printed Dask's
+    # "Port 8787 is already in use" warning (an error under this suite's filterwarnings)
+    from sas_rig.rig.sweep.cluster import dask_client
+
+    with dask_client(workers=1) as a, dask_client(workers=1) as b:
+        links = {a.dashboard_link, b.dashboard_link}
+    assert len(links) == 2 and not any(":8787/" in link for link in links), links
