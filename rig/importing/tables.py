@@ -93,8 +93,9 @@ def _is_number(s: str, delim: str | None = ",") -> bool:
     return True
 
 
-#: A number written with a decimal comma (European spreadsheets' exports), where the delimiter is not a comma
-_DECIMAL_COMMA = re.compile(r"^[+-]?(\d+,\d*|,\d+)([eE][+-]?\d+)?$")
+#: A number written with a decimal comma (European spreadsheets' exports), where the delimiter is not a comma;
+#: a whole number (no comma at all) fits too, as a column may hold some
+_DECIMAL_COMMA = re.compile(r"^[+-]?(\d+(,\d*)?|,\d+)([eE][+-]?\d+)?$")
 #: What a thousands separator would make of a field: groups of three digits after a first group of 1 to 3
 _THOUSANDS = re.compile(r"^[+-]?[1-9]\d{0,2}(,\d{3})+$")
 
@@ -105,7 +106,7 @@ def decimal_comma_values(fields: list[str]) -> np.ndarray | None:
     A comma that could as well group thousands (every field like 1,234 or 12,500) is not guessed: that
     column is refused with both readings named."""
     cleaned = [_clean(f) for f in fields]
-    if not all(_DECIMAL_COMMA.match(f) or _is_plain_integer(f) for f in cleaned) or not any("," in f for f in cleaned):
+    if not any("," in f for f in cleaned) or not all(_DECIMAL_COMMA.match(f) for f in cleaned):
         return None
     with_comma = [f for f in cleaned if "," in f]
     if all(_THOUSANDS.match(f) for f in with_comma):
@@ -113,10 +114,6 @@ def decimal_comma_values(fields: list[str]) -> np.ndarray | None:
         raise ValueError(f"{example!r} could be {example.replace(',', '.')} (a decimal comma) or "
                          f"{example.replace(',', '')} (a thousands separator)")
     return np.array([f.replace(",", ".") for f in cleaned], dtype=float)
-
-
-def _is_plain_integer(s: str) -> bool:
-    return bool(re.match(r"^[+-]?\d+$", s))
 
 
 def _read_text(path: Path) -> Table:
